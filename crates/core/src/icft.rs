@@ -119,7 +119,11 @@ impl<T: Real, const N: usize> ImpedanceLoop<T, N> {
         let q = meas.q;
         let qd = meas.qd;
         let f_e = meas.force;
-        let valid = q.iter().chain(qd.iter()).chain(f_e.iter()).all(|v| is_finite(*v))
+        let valid = q
+            .iter()
+            .chain(qd.iter())
+            .chain(f_e.iter())
+            .all(|v| is_finite(*v))
             && is_finite(r.x_v)
             && is_finite(r.xd_v)
             && r.x_d.iter().chain(r.xd_d.iter()).all(|v| is_finite(*v));
@@ -263,7 +267,9 @@ mod tests {
         // With the exact model, τ − g − Cq̇ − Jᵀf_e = M·u_q and J·u_q + J̇q̇ = u_c.
         let arm = Planar2Link::<f64>::puma_560_links_2_3();
         let c = icft();
-        let q = arm.inverse_kinematics(&Vector2::new(0.505, -0.3), true).unwrap();
+        let q = arm
+            .inverse_kinematics(&Vector2::new(0.505, -0.3), true)
+            .unwrap();
         let meas = Measurement {
             time: 0.0,
             q,

@@ -116,9 +116,11 @@ mod tests {
 
     #[test]
     fn critically_damped_values() {
-        let imp =
-            Impedance::<f64, 2>::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(250.0, 2500.0))
-                .unwrap();
+        let imp = Impedance::<f64, 2>::critically_damped(
+            Vector2::new(2.5, 2.5),
+            Vector2::new(250.0, 2500.0),
+        )
+        .unwrap();
         // 2·sqrt(2.5·250) = 50, 2·sqrt(2.5·2500) = 158.113883...
         assert!((imp.b_d()[0] - 50.0).abs() < 1e-12);
         assert!((imp.b_d()[1] - 158.113_883_008_418_97).abs() < 1e-9);

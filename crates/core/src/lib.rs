@@ -31,8 +31,8 @@ pub mod icft;
 pub mod impedance;
 pub mod linalg;
 pub mod model;
-pub mod real;
 pub mod plant;
+pub mod real;
 pub mod virtual_trajectory;
 
 pub use error::ParamError;

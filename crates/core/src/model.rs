@@ -217,12 +217,7 @@ impl<T: Real> Manipulator<T, 2> for Planar2Link<T> {
         let [l1, l2] = self.length;
         let q12 = q[0] + q[1];
         let (s1, c1, s12, c12) = (q[0].sin(), q[0].cos(), q12.sin(), q12.cos());
-        SMatrix::<T, 2, 2>::new(
-            -l1 * s1 - l2 * s12,
-            -l2 * s12,
-            l1 * c1 + l2 * c12,
-            l2 * c12,
-        )
+        SMatrix::<T, 2, 2>::new(-l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12)
     }
 
     fn jdot_qdot(&self, q: &Vector2<T>, qd: &Vector2<T>) -> Vector2<T> {
@@ -316,6 +311,8 @@ mod tests {
             assert!((a.position(&q) - p).norm() < 1e-12);
             assert_eq!(q[1] < 0.0, elbow_up);
         }
-        assert!(a.inverse_kinematics(&Vector2::new(0.9, 0.0), true).is_none());
+        assert!(a
+            .inverse_kinematics(&Vector2::new(0.9, 0.0), true)
+            .is_none());
     }
 }

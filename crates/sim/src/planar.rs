@@ -1,0 +1,317 @@
+//! The planar 2-link arm of seeds 000 and 001 in contact with a surface.
+//!
+//! Dynamics, seed 000 eq. (1):
+//! `M(q)·q̈ + C(q, q̇)·q̇ + g(q) + d(q̇) = τ − Jᵀ·f_e`, integrated with RK4 over
+//! `substeps` equal steps per control period, the torque held constant
+//! (zero-order hold). `d(q̇)` is viscous plus smoothed Coulomb joint friction.
+//! The force sensor is sampled once per control period, after the step.
+
+use forcectl_core::model::{Manipulator, Planar2Link};
+use forcectl_core::plant::{Command, Measurement, Plant};
+use nalgebra::{Vector2, Vector4};
+use serde::{Deserialize, Serialize};
+
+use crate::integrate::rk4;
+use crate::sensor::ForceSensor;
+use crate::surface::{ContactState, Environment};
+
+/// Joint friction `d(q̇) = viscous·q̇ + coulomb·tanh(q̇/smoothing)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointFriction {
+    /// Viscous coefficients, N·m·s/rad.
+    #[serde(default)]
+    pub viscous: [f64; 2],
+    /// Coulomb torques, N·m.
+    #[serde(default)]
+    pub coulomb: [f64; 2],
+    /// Joint speed (rad/s) below which the Coulomb sign is smoothed.
+    #[serde(default = "JointFriction::default_smoothing")]
+    pub smoothing: f64,
+}
+
+impl JointFriction {
+    fn default_smoothing() -> f64 {
+        1e-2
+    }
+
+    /// No friction.
+    pub fn none() -> Self {
+        Self {
+            viscous: [0.0; 2],
+            coulomb: [0.0; 2],
+            smoothing: Self::default_smoothing(),
+        }
+    }
+
+    /// The friction torque at joint velocity `qd`.
+    pub fn torque(&self, qd: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::from_fn(|i, _| {
+            self.viscous[i] * qd[i]
+                + self.coulomb[i] * forcectl_core::real::smooth_sign(qd[i], self.smoothing)
+        })
+    }
+}
+
+impl Default for JointFriction {
+    fn default() -> Self {
+        Self::none()
+    }
+}
+
+/// What the simulator knows and the controller does not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Truth {
+    /// Time, s.
+    pub time: f64,
+    /// Tool position in task space, m.
+    pub position: Vector2<f64>,
+    /// Tool velocity, m/s.
+    pub velocity: Vector2<f64>,
+    /// The contact (all zero without an environment).
+    pub contact: ContactState,
+    /// Torque applied over the last period, N·m.
+    pub torque: Vector2<f64>,
+}
+
+/// The arm, its environment and its sensor.
+#[derive(Debug, Clone)]
+pub struct PlanarArmWorld {
+    arm: Planar2Link<f64>,
+    friction: JointFriction,
+    env: Option<Environment>,
+    sensor: ForceSensor<2>,
+    substeps: usize,
+    time: f64,
+    state: Vector4<f64>,
+    torque: Vector2<f64>,
+    measured: Vector2<f64>,
+}
+
+impl PlanarArmWorld {
+    /// A world with the arm at rest at `q0`. `substeps >= 1`.
+    pub fn new(
+        arm: Planar2Link<f64>,
+        friction: JointFriction,
+        env: Option<Environment>,
+        sensor: ForceSensor<2>,
+        substeps: usize,
+        q0: Vector2<f64>,
+    ) -> Self {
+        let mut w = Self {
+            arm,
+            friction,
+            env,
+            sensor,
+            substeps: substeps.max(1),
+            time: 0.0,
+            state: Vector4::new(q0[0], q0[1], 0.0, 0.0),
+            torque: Vector2::zeros(),
+            measured: Vector2::zeros(),
+        };
+        let f = w.contact_at(0.0, &w.state).force;
+        w.measured = w.sensor.sample(&f);
+        w
+    }
+
+    /// The arm model.
+    pub fn arm(&self) -> &Planar2Link<f64> {
+        &self.arm
+    }
+
+    /// Joint positions.
+    pub fn q(&self) -> Vector2<f64> {
+        Vector2::new(self.state[0], self.state[1])
+    }
+
+    /// Joint velocities.
+    pub fn qd(&self) -> Vector2<f64> {
+        Vector2::new(self.state[2], self.state[3])
+    }
+
+    /// Simulation time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    fn contact_at(&self, t: f64, s: &Vector4<f64>) -> ContactState {
+        match &self.env {
+            None => ContactState::default(),
+            Some(env) => {
+                let q = Vector2::new(s[0], s[1]);
+                let qd = Vector2::new(s[2], s[3]);
+                let p = self.arm.position(&q);
+                let v = self.arm.jacobian(&q) * qd;
+                env.contact(t, &p, &v)
+            }
+        }
+    }
+
+    /// `[q̇; q̈]` of eq. (1) at state `s`, time `t`, under torque `tau`.
+    pub fn derivative(&self, t: f64, s: &Vector4<f64>, tau: &Vector2<f64>) -> Vector4<f64> {
+        let q = Vector2::new(s[0], s[1]);
+        let qd = Vector2::new(s[2], s[3]);
+        let f_e = self.contact_at(t, s).force;
+        let j = self.arm.jacobian(&q);
+        let rhs = tau
+            - j.transpose() * f_e
+            - self.arm.coriolis(&q, &qd)
+            - self.arm.gravity(&q)
+            - self.friction.torque(&qd);
+        let m = self.arm.mass_matrix(&q);
+        let qdd = m
+            .cholesky()
+            .map(|ch| ch.solve(&rhs))
+            .unwrap_or_else(Vector2::zeros);
+        Vector4::new(qd[0], qd[1], qdd[0], qdd[1])
+    }
+
+    /// Integrates over `dt` with the current torque.
+    pub fn step(&mut self, dt: f64) {
+        let h = dt / self.substeps as f64;
+        let tau = self.torque;
+        let mut s = self.state;
+        let t0 = self.time;
+        for i in 0..self.substeps {
+            let t = t0 + i as f64 * h;
+            s = rk4(&mut |t, x| self.derivative(t, x, &tau), t, &s, h);
+        }
+        self.state = s;
+        self.time = t0 + dt;
+        let f = self.contact_at(self.time, &self.state).force;
+        self.measured = self.sensor.sample(&f);
+    }
+
+    /// Ground truth at the current instant.
+    pub fn truth(&self) -> Truth {
+        let q = self.q();
+        let qd = self.qd();
+        Truth {
+            time: self.time,
+            position: self.arm.position(&q),
+            velocity: self.arm.jacobian(&q) * qd,
+            contact: self.contact_at(self.time, &self.state),
+            torque: self.torque,
+        }
+    }
+
+    /// Total mechanical energy `½q̇ᵀMq̇ + V(q)`, J (contact energy excluded).
+    pub fn energy(&self) -> f64 {
+        let q = self.q();
+        self.arm.kinetic_energy(&q, &self.qd()) + self.arm.potential_energy(&q)
+    }
+}
+
+/// The simulator never fails.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("simulation fault")]
+pub enum Never {}
+
+impl Plant<f64, 2> for PlanarArmWorld {
+    type Error = Never;
+
+    fn measure(&mut self) -> Result<Measurement<f64, 2>, Never> {
+        Ok(Measurement {
+            time: self.time,
+            q: self.q(),
+            qd: self.qd(),
+            force: self.measured,
+        })
+    }
+
+    fn apply(&mut self, command: &Command<f64, 2>) -> Result<(), Never> {
+        if let Command::Torque(tau) = command {
+            self.torque = *tau;
+        }
+        Ok(())
+    }
+
+    fn advance(&mut self, dt: f64) -> Result<(), Never> {
+        self.step(dt);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{Friction, NormalLaw};
+    use crate::profile::Profile;
+    use crate::surface::{ContactSpec, Line};
+
+    #[test]
+    fn free_undamped_arm_conserves_energy() {
+        // No damping, contact or input: RK4 at 1 kHz over 1 s, released from
+        // rest away from equilibrium so it swings hard.
+        let arm = Planar2Link::puma_560_links_2_3();
+        let mut w = PlanarArmWorld::new(
+            arm,
+            JointFriction::none(),
+            None,
+            ForceSensor::ideal(),
+            1,
+            Vector2::new(0.3, 0.8),
+        );
+        let e0 = w.energy();
+        let scale = e0
+            .abs()
+            .max(w.arm().kinetic_energy(&w.q(), &Vector2::new(5.0, 5.0)));
+        let mut max_drift: f64 = 0.0;
+        for _ in 0..1000 {
+            w.step(1e-3);
+            max_drift = max_drift.max((w.energy() - e0).abs());
+        }
+        // the arm really moved
+        assert!(w.qd().norm() > 1.0, "{}", w.qd());
+        let rel = max_drift / scale;
+        assert!(rel < 1e-6, "relative energy drift {rel:e}");
+    }
+
+    #[test]
+    fn contact_pushes_back() {
+        // An arm held by gravity compensation only, started moving into a wall:
+        // the wall pushes back, never pulls.
+        let arm = Planar2Link::puma_560_links_2_3();
+        let line = Line::through(
+            Vector2::new(0.5, 0.0),
+            Vector2::new(0.5, -1.0),
+            Vector2::new(1.0, 0.0),
+        )
+        .unwrap();
+        let env = Environment {
+            line,
+            offset: Profile::Constant(0.0),
+            contact: ContactSpec {
+                law: NormalLaw::MarhefkaOrin { rho: 5000.0 },
+                stiffness: Profile::Constant(1000.0),
+                friction: Friction::default(),
+            },
+        };
+        let q0 = arm
+            .inverse_kinematics(&Vector2::new(0.49, -0.4), true)
+            .unwrap();
+        let mut w = PlanarArmWorld::new(
+            arm,
+            JointFriction::none(),
+            Some(env),
+            ForceSensor::ideal(),
+            4,
+            q0,
+        );
+        // initial velocity towards the wall
+        let v = Vector2::new(0.5, 0.0);
+        let qd0 = arm.jacobian(&q0).lu().solve(&v).unwrap();
+        w.state[2] = qd0[0];
+        w.state[3] = qd0[1];
+        let mut max_force: f64 = 0.0;
+        for _ in 0..500 {
+            let g = arm.gravity(&w.q());
+            w.apply(&Command::Torque(g)).unwrap();
+            w.step(1e-3);
+            let t = w.truth();
+            assert!(t.contact.normal_force >= 0.0);
+            max_force = max_force.max(t.contact.normal_force);
+        }
+        assert!(max_force > 1.0, "{max_force}");
+    }
+}
