@@ -1,1 +1,177 @@
-fn main() {}
+//! The `forcectl` command-line tool (see INTERFACE.md).
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+
+use clap::{Parser, Subcommand};
+use forcectl::experiment::{load_file, parse_override};
+use forcectl::metrics::Metrics;
+use forcectl::runner::{run, RunOptions};
+
+#[derive(Parser)]
+#[command(
+    name = "forcectl",
+    version,
+    about = "Robot force/position control: run and check experiments"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run an experiment, write an MCAP log and print the metrics.
+    Run {
+        /// The experiment (TOML).
+        experiment: PathBuf,
+        /// The log to write (default: EXPERIMENT-STEM.mcap in the current folder).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Print the metrics as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+        /// No progress bar.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Override one TOML value by dotted path, e.g. --set controller.pd.kd=300.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Validate an experiment without running it.
+    Check {
+        /// The experiment (TOML).
+        experiment: PathBuf,
+        /// Override one TOML value by dotted path.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match real_main(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn overrides(set: &[String]) -> Result<Vec<(String, String)>, forcectl::Error> {
+    set.iter()
+        .map(|s| parse_override(s).map_err(forcectl::Error::from))
+        .collect()
+}
+
+fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
+    match cli.command {
+        Command::Check { experiment, set } => {
+            let loaded = load_file(&experiment, &overrides(&set)?)?;
+            let name = loaded.experiment.name.as_deref().unwrap_or("experiment");
+            println!("{}: ok ({name})", experiment.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Run {
+            experiment,
+            output,
+            json,
+            quiet,
+            set,
+        } => {
+            let loaded = load_file(&experiment, &overrides(&set)?)?;
+            let out = output.unwrap_or_else(|| {
+                let stem = experiment
+                    .file_stem()
+                    .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned());
+                PathBuf::from(format!("{stem}.mcap"))
+            });
+            let cancel: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));
+            let show_bar =
+                !quiet && std::io::stdout().is_terminal() && std::io::stderr().is_terminal();
+            let bar = show_bar.then(|| {
+                let b = indicatif::ProgressBar::new(0);
+                b.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{spinner} [{bar:40}] {pos}/{len} steps {elapsed_precise} ETA {eta}",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+                );
+                b
+            });
+            let mut progress = |done: usize, total: usize| {
+                if let Some(b) = &bar {
+                    b.set_length(total as u64);
+                    b.set_position(done as u64);
+                }
+            };
+            let result = run(
+                &loaded,
+                RunOptions {
+                    log: Some(out.clone()),
+                    progress: Some(&mut progress),
+                    cancel: Some(cancel),
+                },
+            )?;
+            if let Some(b) = &bar {
+                b.finish_and_clear();
+            }
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&result.metrics).unwrap_or_else(|_| "{}".into())
+                );
+            } else {
+                print_table(&result.metrics);
+                println!("log: {}", out.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn print_table(m: &Metrics) {
+    let rows: Vec<(&str, String, &str)> = vec![
+        (
+            "force_error_norm",
+            format!("{:.6}", m.force_error_norm),
+            "N",
+        ),
+        ("force_error_max", format!("{:.6}", m.force_error_max), "N"),
+        ("force_sse", format!("{:.6}", m.force_sse), "N²"),
+        (
+            "position_error_norm",
+            format!("{:.6}", m.position_error_norm),
+            "m",
+        ),
+        (
+            "position_error_max",
+            format!("{:.6e}", m.position_error_max),
+            "m",
+        ),
+        ("contact_lost_s", format!("{:.3}", m.contact_lost_s), "s"),
+        ("steps", m.steps.to_string(), ""),
+        (
+            "stopped",
+            m.stopped.clone().unwrap_or_else(|| "-".into()),
+            "",
+        ),
+    ];
+    let mut rows = rows;
+    let extra: Vec<(String, String)> = m
+        .extra
+        .iter()
+        .map(|(k, v)| (k.clone(), format!("{v:.6}")))
+        .collect();
+    println!("{:<22} {:>16} unit", "metric", "value");
+    for (k, v, u) in rows.drain(..) {
+        println!("{k:<22} {v:>16} {u}");
+    }
+    for (k, v) in extra {
+        println!("{k:<22} {v:>16}");
+    }
+}

@@ -1,13 +1,10 @@
 //! Contact laws: the normal force as a function of penetration and its rate,
 //! and dry friction along the sliding direction.
 
-use serde::{Deserialize, Serialize};
-
 /// The law of the normal contact force `f_n(δ, δ̇)` (N) for penetration
 /// `δ > 0` (m) and penetration rate `δ̇` (m/s). Every law returns zero
 /// without penetration and never pulls (`f_n >= 0`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum NormalLaw {
     /// Seed 000, eq. (3) (Marhefka & Orin): `f_n = k_e·δ + ρ_e·δ·δ̇`, with
     /// `ρ_e` in N·s/m².
@@ -51,23 +48,20 @@ impl NormalLaw {
 }
 
 /// Dry (Coulomb) plus viscous friction along the sliding direction.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction {
     /// Dry friction coefficient `μ` (seed 000 eq. 4).
-    #[serde(default)]
     pub mu: f64,
     /// Viscous friction, N·s/m.
-    #[serde(default)]
     pub viscous: f64,
     /// Sliding speed (m/s) below which the sign of eq. (4) is smoothed:
     /// `sgn(v) ≈ tanh(v/v_eps)`.
-    #[serde(default = "Friction::default_smoothing")]
     pub smoothing_speed: f64,
 }
 
 impl Friction {
-    fn default_smoothing() -> f64 {
+    /// The default smoothing speed of the sign, 1 mm/s.
+    pub fn default_smoothing() -> f64 {
         1e-3
     }
 

@@ -9,29 +9,25 @@
 use forcectl_core::model::{Manipulator, Planar2Link};
 use forcectl_core::plant::{Command, Measurement, Plant};
 use nalgebra::{Vector2, Vector4};
-use serde::{Deserialize, Serialize};
 
 use crate::integrate::rk4;
 use crate::sensor::ForceSensor;
 use crate::surface::{ContactState, Environment};
 
 /// Joint friction `d(q̇) = viscous·q̇ + coulomb·tanh(q̇/smoothing)`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointFriction {
     /// Viscous coefficients, N·m·s/rad.
-    #[serde(default)]
     pub viscous: [f64; 2],
     /// Coulomb torques, N·m.
-    #[serde(default)]
     pub coulomb: [f64; 2],
     /// Joint speed (rad/s) below which the Coulomb sign is smoothed.
-    #[serde(default = "JointFriction::default_smoothing")]
     pub smoothing: f64,
 }
 
 impl JointFriction {
-    fn default_smoothing() -> f64 {
+    /// The default smoothing speed of the Coulomb sign, 0.01 rad/s.
+    pub fn default_smoothing() -> f64 {
         1e-2
     }
 

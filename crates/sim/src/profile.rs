@@ -1,10 +1,7 @@
 //! Piecewise time profiles: `k_e(t)` of seed 000 eq. (29), a moving wall.
 
-use serde::{Deserialize, Serialize};
-
 /// One piece of a [`Profile`]. Time `t` is the simulation time in seconds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Piece {
     /// `value`.
     Constant {
@@ -20,7 +17,6 @@ pub enum Piece {
         /// Angular frequency, rad/s.
         omega: f64,
         /// Phase, rad.
-        #[serde(default)]
         phase: f64,
     },
     /// `scale·exp(−rate·(t − t0))`.
@@ -76,20 +72,16 @@ impl Piece {
 
 /// A time profile: pieces in order, each valid up to its `until` time
 /// (exclusive); the last piece holds for ever.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
     /// End of this piece's interval, s (omit on the last piece).
-    #[serde(default)]
     pub until: Option<f64>,
     /// The piece.
-    #[serde(flatten)]
     pub piece: Piece,
 }
 
 /// A piecewise profile of time.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Profile {
     /// A constant.
     Constant(f64),

@@ -2,7 +2,6 @@
 //! time-varying stiffness and location.
 
 use nalgebra::Vector2;
-use serde::{Deserialize, Serialize};
 
 use crate::contact::{Friction, NormalLaw};
 use crate::profile::Profile;
@@ -49,16 +48,13 @@ impl Line {
 
 /// Environment configuration: surface, contact law, stiffness and location
 /// profiles, friction.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ContactSpec {
     /// The normal-force law.
-    #[serde(flatten)]
     pub law: NormalLaw,
     /// Stiffness `k_e(t)`, N/m.
     pub stiffness: Profile,
     /// Friction along the surface.
-    #[serde(default)]
     pub friction: Friction,
 }
 

@@ -1,0 +1,793 @@
+//! Experiments: the TOML schema, deserialised into validated types.
+//!
+//! Every table rejects unknown keys; every error names its place
+//! (`FILE:LINE:COLUMN`). Vectors over the task axes (`[x, y]`) may be given as
+//! one number for both axes. See `experiments/seed000_icft.toml` for a
+//! documented example of every section.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::Deserialize;
+
+use crate::error::ConfigError;
+use crate::locate::Locator;
+
+/// A value per task axis (`[x, y]`); one number sets both.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axes(pub [f64; 2]);
+
+impl Axes {
+    /// Both axes set to `v`.
+    pub const fn splat(v: f64) -> Self {
+        Axes([v, v])
+    }
+}
+
+impl Default for Axes {
+    fn default() -> Self {
+        Axes([0.0; 2])
+    }
+}
+
+impl<'de> Deserialize<'de> for Axes {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Axes;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or an array of 2 numbers")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Axes, E> {
+                Ok(Axes::splat(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Axes, E> {
+                Ok(Axes::splat(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Axes, E> {
+                Ok(Axes::splat(v as f64))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Axes, A::Error> {
+                let a: f64 = seq
+                    .next_element()?
+                    .ok_or_else(|| de::Error::invalid_length(0, &self))?;
+                let b: f64 = seq
+                    .next_element()?
+                    .ok_or_else(|| de::Error::invalid_length(1, &self))?;
+                if seq.next_element::<de::IgnoredAny>()?.is_some() {
+                    return Err(de::Error::invalid_length(3, &self));
+                }
+                Ok(Axes([a, b]))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A whole experiment.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// A short name.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// What the experiment reproduces.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Duration, period, pacing.
+    pub run: RunSpec,
+    /// The robot.
+    pub robot: RobotSpec,
+    /// The surface the robot touches (none: free motion).
+    #[serde(default)]
+    pub environment: Option<EnvironmentSpec>,
+    /// The force sensor.
+    #[serde(default)]
+    pub sensor: SensorSpec,
+    /// Desired force and motion.
+    pub reference: ReferenceSpec,
+    /// The control law.
+    pub controller: ControllerSpec,
+    /// How the metrics are computed.
+    #[serde(default)]
+    pub metrics: MetricsSpec,
+}
+
+/// The `[run]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Length of the run, s.
+    pub duration: f64,
+    /// Control period, s.
+    pub control_period: f64,
+    /// Pace the loop to the wall clock (needed with real devices).
+    #[serde(default)]
+    pub realtime: bool,
+    /// RK4 steps per control period in simulation.
+    #[serde(default = "default_substeps")]
+    pub substeps: u32,
+}
+
+fn default_substeps() -> u32 {
+    10
+}
+
+/// Robot models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotModel {
+    /// Two revolute joints in a vertical plane, gravity along −y.
+    #[serde(rename = "planar_2link")]
+    Planar2Link,
+}
+
+/// Named robot parameter sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotPreset {
+    /// PUMA 560 links 2 and 3 (seeds 000, 001): 15.91 kg, 11.86 kg, 0.432 m,
+    /// 0.432 m; uniform rods assumed.
+    #[serde(rename = "puma560_links_2_3")]
+    Puma560Links23,
+}
+
+/// Elbow configuration of the initial pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Elbow {
+    /// `q2 < 0`.
+    #[default]
+    Up,
+    /// `q2 > 0`.
+    Down,
+}
+
+/// The `[robot]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// The kinematic structure.
+    pub model: RobotModel,
+    /// A named parameter set; explicit keys below override it.
+    #[serde(default)]
+    pub preset: Option<RobotPreset>,
+    /// Link lengths, m.
+    #[serde(default)]
+    pub length: Option<[f64; 2]>,
+    /// Link masses, kg.
+    #[serde(default)]
+    pub mass: Option<[f64; 2]>,
+    /// Centre-of-mass distance from each proximal joint, m (default: mid-link).
+    #[serde(default)]
+    pub com: Option<[f64; 2]>,
+    /// Link inertia about the centre of mass, kg·m² (default: uniform rod).
+    #[serde(default)]
+    pub inertia: Option<[f64; 2]>,
+    /// Gravitational acceleration along −y, m/s² (default 9.81).
+    #[serde(default)]
+    pub gravity: Option<f64>,
+    /// Elbow configuration at the start.
+    #[serde(default)]
+    pub elbow: Elbow,
+    /// Start position of the tool, m (default: the position reference at t = 0).
+    #[serde(default)]
+    pub start: Option<[f64; 2]>,
+    /// Joint friction (simulated, never modelled by the controller).
+    #[serde(default)]
+    pub joint_friction: JointFrictionSpec,
+}
+
+/// `[robot.joint_friction]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct JointFrictionSpec {
+    /// Viscous coefficient per joint, N·m·s/rad.
+    #[serde(default)]
+    pub viscous: Axes,
+    /// Coulomb torque per joint, N·m.
+    #[serde(default)]
+    pub coulomb: Axes,
+    /// Joint speed below which the Coulomb sign is smoothed, rad/s.
+    #[serde(default)]
+    pub smoothing: Option<f64>,
+}
+
+/// Normal-force laws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LawKind {
+    /// Seed 000 eq. (3): `k_e·δ + ρ_e·δ·δ̇`.
+    MarhefkaOrin,
+    /// `k_e·δⁿ + λ·δⁿ·δ̇`.
+    HuntCrossley,
+    /// `k_e·δ + b·δ̇`, clamped at zero.
+    Linear,
+}
+
+/// The `[environment]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentSpec {
+    /// The surface: a line through two points, material on the `inward` side.
+    pub surface: SurfaceSpec,
+    /// The normal-force law.
+    pub law: LawKind,
+    /// `ρ_e` of the Marhefka-Orin law, N·s/m².
+    #[serde(default)]
+    pub rho: Option<f64>,
+    /// Exponent `n` of Hunt-Crossley (default 1.5).
+    #[serde(default)]
+    pub exponent: Option<f64>,
+    /// `λ` of Hunt-Crossley, N·s/m^(n+1).
+    #[serde(default)]
+    pub lambda: Option<f64>,
+    /// `b` of the linear law, N·s/m.
+    #[serde(default)]
+    pub damping: Option<f64>,
+    /// Stiffness `k_e(t)`: a number or a list of pieces.
+    pub stiffness: ProfileSpec,
+    /// Motion of the surface along its normal over time, m.
+    #[serde(default)]
+    pub offset: Option<ProfileSpec>,
+    /// Friction along the surface.
+    #[serde(default)]
+    pub friction: FrictionSpec,
+}
+
+/// `environment.surface`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceSpec {
+    /// A point on the surface, m.
+    pub from: [f64; 2],
+    /// A second point on the surface, m.
+    pub to: [f64; 2],
+    /// A direction pointing into the material.
+    pub inward: [f64; 2],
+}
+
+/// `environment.friction`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionSpec {
+    /// Dry friction coefficient `μ` (seed 000 eq. 4).
+    #[serde(default)]
+    pub mu: f64,
+    /// Viscous friction, N·s/m.
+    #[serde(default)]
+    pub viscous: f64,
+    /// Sliding speed below which the sign is smoothed, m/s (default 1e-3).
+    #[serde(default)]
+    pub smoothing_speed: Option<f64>,
+}
+
+/// A time profile: one number, or a list of pieces `{ until, kind, ... }`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProfileSpec {
+    /// A constant.
+    Constant(f64),
+    /// Pieces in time order.
+    Pieces(Vec<PieceSpec>),
+}
+
+impl<'de> Deserialize<'de> for ProfileSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ProfileSpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or an array of profile pieces")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<ProfileSpec, E> {
+                Ok(ProfileSpec::Constant(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<ProfileSpec, E> {
+                Ok(ProfileSpec::Constant(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<ProfileSpec, E> {
+                Ok(ProfileSpec::Constant(v as f64))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<ProfileSpec, A::Error> {
+                let mut v = Vec::new();
+                while let Some(p) = seq.next_element()? {
+                    v.push(p);
+                }
+                Ok(ProfileSpec::Pieces(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Kinds of profile piece.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PieceKind {
+    /// `value`.
+    Constant,
+    /// `offset + amplitude·sin(omega·t + phase)`.
+    Sine,
+    /// `scale·exp(−rate·(t − t0))`.
+    Exp,
+    /// Linear from `from` at `t0` to `to` at `t1`.
+    Ramp,
+}
+
+/// One piece of a profile.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PieceSpec {
+    /// End of the piece (exclusive), s; omit on the last.
+    #[serde(default)]
+    pub until: Option<f64>,
+    /// The kind of piece.
+    pub kind: PieceKind,
+    /// `constant`: the value.
+    #[serde(default)]
+    pub value: Option<f64>,
+    /// `sine`: mean.
+    #[serde(default)]
+    pub offset: Option<f64>,
+    /// `sine`: amplitude.
+    #[serde(default)]
+    pub amplitude: Option<f64>,
+    /// `sine`: angular frequency, rad/s.
+    #[serde(default)]
+    pub omega: Option<f64>,
+    /// `sine`: phase, rad.
+    #[serde(default)]
+    pub phase: Option<f64>,
+    /// `exp`: value at `t0`.
+    #[serde(default)]
+    pub scale: Option<f64>,
+    /// `exp`: decay rate, 1/s.
+    #[serde(default)]
+    pub rate: Option<f64>,
+    /// `exp`, `ramp`: reference (start) time, s.
+    #[serde(default)]
+    pub t0: Option<f64>,
+    /// `ramp`: end time, s.
+    #[serde(default)]
+    pub t1: Option<f64>,
+    /// `ramp`: start value.
+    #[serde(default)]
+    pub from: Option<f64>,
+    /// `ramp`: end value.
+    #[serde(default)]
+    pub to: Option<f64>,
+}
+
+/// The `[sensor]` table.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Standard deviation of white noise per axis, N.
+    #[serde(default)]
+    pub noise_std: Axes,
+    /// Constant bias per axis, N.
+    #[serde(default)]
+    pub bias: Axes,
+    /// Seed of the noise generator.
+    #[serde(default)]
+    pub seed: u64,
+    /// Low-pass filter applied to the measurement.
+    #[serde(default)]
+    pub filter: FilterSpec,
+}
+
+/// Filter kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FilterKind {
+    /// No filter.
+    #[default]
+    None,
+    /// First-order low-pass.
+    FirstOrder,
+    /// Second-order Butterworth.
+    Butterworth2,
+}
+
+/// A filter: `{ kind = "butterworth2", cutoff = 50.0 }`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct FilterSpec {
+    /// The kind.
+    #[serde(default)]
+    pub kind: FilterKind,
+    /// Cut-off frequency, Hz (sample rate = 1/control_period).
+    #[serde(default)]
+    pub cutoff: Option<f64>,
+}
+
+/// The `[reference]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSpec {
+    /// Desired normal force `f_d(t)`.
+    pub force: ForceRefSpec,
+    /// Desired tool position `x_d(t)` (the force axis entry is unused by force control).
+    pub position: PositionRefSpec,
+}
+
+/// Force reference kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceRefKind {
+    /// `value` throughout.
+    Constant,
+    /// From `from` to `to`, starting at `start`, over `rise` seconds, with
+    /// the quintic smoothstep `10s³ − 15s⁴ + 6s⁵` (zero slope and curvature
+    /// at both ends).
+    SmoothStep,
+}
+
+/// `reference.force`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceRefSpec {
+    /// The kind.
+    pub kind: ForceRefKind,
+    /// `constant`: the force, N.
+    #[serde(default)]
+    pub value: Option<f64>,
+    /// `smooth_step`: initial force, N.
+    #[serde(default)]
+    pub from: Option<f64>,
+    /// `smooth_step`: final force, N.
+    #[serde(default)]
+    pub to: Option<f64>,
+    /// `smooth_step`: start time, s.
+    #[serde(default)]
+    pub start: Option<f64>,
+    /// `smooth_step`: rise time, s.
+    #[serde(default)]
+    pub rise: Option<f64>,
+}
+
+/// Position reference kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PositionRefKind {
+    /// `from` throughout.
+    Constant,
+    /// From `from` to `to` with a quintic time law starting at `start`,
+    /// lasting `duration` (zero velocity and acceleration at both ends).
+    Quintic,
+}
+
+/// `reference.position`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PositionRefSpec {
+    /// The kind.
+    pub kind: PositionRefKind,
+    /// Start (or constant) position, m.
+    pub from: [f64; 2],
+    /// `quintic`: end position, m.
+    #[serde(default)]
+    pub to: Option<[f64; 2]>,
+    /// `quintic`: start time, s (default 0).
+    #[serde(default)]
+    pub start: Option<f64>,
+    /// `quintic`: duration, s.
+    #[serde(default)]
+    pub duration: Option<f64>,
+}
+
+/// Controllers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// Impedance control with force tracking (seed 000, section 3.2).
+    Icft,
+}
+
+/// Task axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    /// x (index 0).
+    #[default]
+    X,
+    /// y (index 1).
+    Y,
+}
+
+impl Axis {
+    /// Index in task space.
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+        }
+    }
+}
+
+/// Target damping: `"critical"`, or values per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DampingSpec {
+    /// `b_d = 2·sqrt(m_d·k_d)`.
+    Critical,
+    /// Explicit `b_d`, N·s/m.
+    Values(Axes),
+}
+
+impl Default for DampingSpec {
+    fn default() -> Self {
+        DampingSpec::Critical
+    }
+}
+
+impl<'de> Deserialize<'de> for DampingSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = DampingSpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("\"critical\", a number or an array of 2 numbers")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<DampingSpec, E> {
+                if v == "critical" {
+                    Ok(DampingSpec::Critical)
+                } else {
+                    Err(E::invalid_value(de::Unexpected::Str(v), &self))
+                }
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<DampingSpec, E> {
+                Ok(DampingSpec::Values(Axes::splat(v)))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<DampingSpec, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<DampingSpec, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<DampingSpec, A::Error> {
+                Axes::deserialize(de::value::SeqAccessDeserializer::new(seq))
+                    .map(DampingSpec::Values)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `controller.impedance`: the target impedance of eq. (5).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImpedanceSpec {
+    /// `M_d` diagonal, kg.
+    pub mass: Axes,
+    /// `K_d` diagonal, N/m.
+    pub stiffness: Axes,
+    /// `B_d` diagonal, N·s/m, or `"critical"`.
+    #[serde(default)]
+    pub damping: DampingSpec,
+}
+
+/// `controller.pd`: the PD compensation of eq. (14) on the position axes.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PdSpec {
+    /// `K_P`, 1/s².
+    #[serde(default)]
+    pub kp: Axes,
+    /// `K_D`, 1/s.
+    #[serde(default)]
+    pub kd: Axes,
+}
+
+/// `controller.model`: the controller's estimate of the robot (eq. 16).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InnerModelSpec {
+    /// Factor on the mass matrix (seed 000: 0.8).
+    #[serde(default = "one")]
+    pub inertia_scale: f64,
+    /// Factor on gravity (seed 000: 0.8).
+    #[serde(default = "one")]
+    pub gravity_scale: f64,
+    /// Factor on Coriolis terms (seed 000: 0, neglected).
+    #[serde(default = "one")]
+    pub coriolis_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for InnerModelSpec {
+    fn default() -> Self {
+        Self {
+            inertia_scale: 1.0,
+            gravity_scale: 1.0,
+            coriolis_scale: 1.0,
+        }
+    }
+}
+
+/// The `[controller]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// The control law.
+    pub kind: ControllerKind,
+    /// The force-controlled task axis (the surface normal).
+    #[serde(default)]
+    pub force_axis: Axis,
+    /// Target impedance.
+    pub impedance: ImpedanceSpec,
+    /// PD compensation of eq. (14).
+    #[serde(default)]
+    pub pd: PdSpec,
+    /// The controller's estimate `x_e` of the surface location along the force axis, m.
+    pub surface_estimate: f64,
+    /// Known stiffness `k_e` (N/m) for eq. (12); omit for eq. (13).
+    #[serde(default)]
+    pub stiffness_estimate: Option<f64>,
+    /// Forces at or below this count as no contact in eq. (13), N.
+    #[serde(default = "default_min_force")]
+    pub min_force: f64,
+    /// Damping of the least-squares Jacobian inverse near singularities, m.
+    #[serde(default = "default_singular_damping")]
+    pub singular_damping: f64,
+    /// The inner-loop model.
+    #[serde(default)]
+    pub model: InnerModelSpec,
+}
+
+fn default_min_force() -> f64 {
+    1e-3
+}
+
+fn default_singular_damping() -> f64 {
+    1e-3
+}
+
+/// The `[metrics]` table.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct MetricsSpec {
+    /// Evaluation window `[t0, t1]`, s (default: the whole run).
+    #[serde(default)]
+    pub window: Option<[f64; 2]>,
+}
+
+/// An experiment with the text it came from.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The validated experiment.
+    pub experiment: Experiment,
+    /// The TOML text after `--set` overrides (what the log stores).
+    pub resolved: String,
+    /// The file it was read from.
+    pub file: Option<PathBuf>,
+}
+
+/// Reads, overrides, deserialises and validates an experiment file.
+pub fn load_file(path: &Path, overrides: &[(String, String)]) -> Result<Loaded, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+        place: None,
+        file: Some(path.to_path_buf()),
+        message: format!("cannot read experiment: {e}"),
+    })?;
+    load_str(&text, Some(path.to_path_buf()), overrides)
+}
+
+/// Parses `KEY=VALUE` (as given to `--set`).
+pub fn parse_override(s: &str) -> Result<(String, String), ConfigError> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
+        _ => Err(ConfigError::new(format!(
+            "--set {s}: expected KEY=VALUE with a dotted key, e.g. controller.pd.kd=300"
+        ))),
+    }
+}
+
+/// Applies `--set` overrides to a TOML text.
+pub fn apply_overrides(text: &str, overrides: &[(String, String)]) -> Result<String, ConfigError> {
+    if overrides.is_empty() {
+        return Ok(text.to_string());
+    }
+    let mut doc: toml_edit::DocumentMut = text
+        .parse()
+        .map_err(|e: toml_edit::TomlError| ConfigError::new(format!("invalid TOML: {e}")))?;
+    for (key, raw) in overrides {
+        // A TOML value (number, bool, array, quoted string); anything else is a bare string.
+        let value: toml_edit::Value = raw
+            .parse()
+            .unwrap_or_else(|_| toml_edit::Value::from(raw.as_str()));
+        let parts: Vec<&str> = key.split('.').collect();
+        let mut table = doc.as_table_mut() as &mut dyn toml_edit::TableLike;
+        for (i, part) in parts.iter().enumerate() {
+            if part.is_empty() {
+                return Err(ConfigError::new(format!(
+                    "--set {key}={raw}: empty key segment"
+                )));
+            }
+            if i + 1 == parts.len() {
+                table.insert(part, toml_edit::Item::Value(value.clone()));
+                break;
+            }
+            if table.get(part).is_none() {
+                table.insert(part, toml_edit::Item::Table(toml_edit::Table::new()));
+            }
+            let next = table.get_mut(part).and_then(|it| it.as_table_like_mut());
+            table = match next {
+                Some(t) => t,
+                None => {
+                    return Err(ConfigError::new(format!(
+                        "--set {key}={raw}: `{}` is not a table",
+                        parts[..=i].join(".")
+                    )))
+                }
+            };
+        }
+    }
+    Ok(doc.to_string())
+}
+
+/// Overrides, deserialises and validates an experiment given as text.
+pub fn load_str(
+    text: &str,
+    file: Option<PathBuf>,
+    overrides: &[(String, String)],
+) -> Result<Loaded, ConfigError> {
+    let resolved = apply_overrides(text, overrides)?;
+    let locator = Locator::new(&resolved, file.clone());
+    // An error inside an overridden value is reported against the --set flag.
+    let in_override = |offset: usize| -> Option<String> {
+        overrides.iter().find_map(|(k, v)| {
+            locator
+                .span(k)
+                .filter(|s| s.start <= offset && offset < s.end.max(s.start + 1))
+                .map(|_| format!("--set {k}={v}"))
+        })
+    };
+    let experiment: Experiment = toml::from_str(&resolved).map_err(|e| {
+        let message = e.message().trim().to_string();
+        match e.span() {
+            Some(span) => match in_override(span.start) {
+                Some(flag) => ConfigError::new(format!("{flag}: {message}")),
+                None => ConfigError::at(&resolved, file.clone(), span.start, message),
+            },
+            None => ConfigError {
+                place: None,
+                file: file.clone(),
+                message,
+            },
+        }
+    })?;
+    crate::scenario::Scenario::build(&experiment, &locator)
+        .map(|_| ())
+        .map_err(|mut e| {
+            if let Some(place) = &e.place {
+                let offset = offset_of(&resolved, place.line, place.column);
+                if let Some(flag) = in_override(offset) {
+                    e = ConfigError::new(format!("{flag}: {}", e.message));
+                }
+            }
+            e
+        })?;
+    Ok(Loaded {
+        experiment,
+        resolved,
+        file,
+    })
+}
+
+fn offset_of(text: &str, line: usize, column: usize) -> usize {
+    let mut off = 0;
+    for (i, l) in text.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            return off
+                + l.char_indices()
+                    .nth(column.saturating_sub(1))
+                    .map_or(l.len(), |(b, _)| b);
+        }
+        off += l.len();
+    }
+    off
+}

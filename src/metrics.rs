@@ -1,0 +1,161 @@
+//! The metrics of a run (INTERFACE.md, "Metrics"), computed from samples at
+//! the control rate inside the evaluation window.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// The metrics object (`--json`, `Result.metrics`, the `/metrics` message).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// ‖f_d − f_n‖ over the window, N.
+    pub force_error_norm: f64,
+    /// max |f_d − f_n|, N.
+    pub force_error_max: f64,
+    /// Σ (f_d − f_n)², N².
+    pub force_sse: f64,
+    /// ‖x_d − x‖ along the position-controlled axis, m.
+    pub position_error_norm: f64,
+    /// max |x_d − x| along the position-controlled axis, m.
+    pub position_error_max: f64,
+    /// Time without contact while the desired force was positive, s.
+    pub contact_lost_s: f64,
+    /// Control steps run.
+    pub steps: u64,
+    /// Why a safety limit or fault stopped the run, or `None`.
+    pub stopped: Option<String>,
+    /// Solver and controller figures (extra keys).
+    #[serde(flatten)]
+    pub extra: BTreeMap<String, f64>,
+}
+
+/// One sample for the metrics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// Desired normal force, N.
+    pub f_d: f64,
+    /// Actual normal force, N.
+    pub f_n: f64,
+    /// Desired position on the position axis, m.
+    pub p_d: f64,
+    /// Actual position on the position axis, m.
+    pub p: f64,
+}
+
+/// Accumulates metrics sample by sample.
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    window: (f64, f64),
+    dt: f64,
+    contact_threshold: f64,
+    f_sse: f64,
+    f_max: f64,
+    p_sse: f64,
+    p_max: f64,
+    lost: u64,
+    steps: u64,
+}
+
+impl MetricsAccumulator {
+    /// Over `window = (t0, t1)`, at control period `dt`; contact is required
+    /// when `f_d > contact_threshold`.
+    pub fn new(window: (f64, f64), dt: f64, contact_threshold: f64) -> Self {
+        Self {
+            window,
+            dt,
+            contact_threshold,
+            f_sse: 0.0,
+            f_max: 0.0,
+            p_sse: 0.0,
+            p_max: 0.0,
+            lost: 0,
+            steps: 0,
+        }
+    }
+
+    /// Adds a sample (counted as a step whether or not it lies in the window).
+    pub fn push(&mut self, s: &Sample) {
+        self.steps += 1;
+        // a sample time that falls on a window edge up to rounding is inside
+        let eps = 1e-6 * self.dt;
+        if s.t + eps < self.window.0 || s.t - eps > self.window.1 {
+            return;
+        }
+        let ef = s.f_d - s.f_n;
+        let ep = s.p_d - s.p;
+        self.f_sse += ef * ef;
+        self.f_max = self.f_max.max(ef.abs());
+        self.p_sse += ep * ep;
+        self.p_max = self.p_max.max(ep.abs());
+        if s.f_d > self.contact_threshold && !(s.f_n > 0.0) {
+            self.lost += 1;
+        }
+    }
+
+    /// The metrics so far.
+    pub fn finish(&self, stopped: Option<String>) -> Metrics {
+        Metrics {
+            force_error_norm: self.f_sse.sqrt(),
+            force_error_max: self.f_max,
+            force_sse: self.f_sse,
+            position_error_norm: self.p_sse.sqrt(),
+            position_error_max: self.p_max,
+            contact_lost_s: self.lost as f64 * self.dt,
+            steps: self.steps,
+            stopped,
+            extra: BTreeMap::new(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn by_hand() {
+        let mut m = MetricsAccumulator::new((0.0, f64::INFINITY), 0.1, 1e-3);
+        for (t, f_d, f_n, p_d, p) in [
+            (0.0, 1.0, 0.0, 0.0, 0.0),
+            (0.1, 2.0, 4.0, 1.0, 0.5),
+            (0.2, 1.0, 1.0, 0.0, 0.0),
+        ] {
+            m.push(&Sample {
+                t,
+                f_d,
+                f_n,
+                p_d,
+                p,
+            });
+        }
+        let r = m.finish(None);
+        assert!((r.force_sse - 5.0).abs() < 1e-12);
+        assert!((r.force_error_norm - 5f64.sqrt()).abs() < 1e-12);
+        assert_eq!(r.force_error_max, 2.0);
+        assert_eq!(r.position_error_max, 0.5);
+        assert!((r.contact_lost_s - 0.1).abs() < 1e-12);
+        assert_eq!(r.steps, 3);
+        let json = serde_json::to_value(&r).unwrap();
+        assert!(json["stopped"].is_null());
+    }
+
+    #[test]
+    fn window_excludes_samples() {
+        let mut m = MetricsAccumulator::new((0.15, 1.0), 0.1, 1e-3);
+        for (i, e) in [5.0, 5.0, 1.0].iter().enumerate() {
+            m.push(&Sample {
+                t: i as f64 * 0.1,
+                f_d: *e,
+                f_n: 0.0,
+                p_d: 0.0,
+                p: 0.0,
+            });
+        }
+        // only t = 0.2 is inside [0.15, 1.0]
+        let r = m.finish(None);
+        assert_eq!(r.force_sse, 1.0);
+        assert_eq!(r.steps, 3);
+    }
+}

@@ -1,0 +1,320 @@
+//! The control loop: plant → controller → plant, logged to MCAP, measured.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use forcectl_core::plant::Plant;
+use serde::Serialize;
+use serde_json::{json, Map, Value};
+
+use crate::error::Error;
+use crate::experiment::{self, Loaded};
+use crate::locate::Locator;
+use crate::log::{LogWriter, TopicId};
+use crate::metrics::{Metrics, MetricsAccumulator, Sample};
+use crate::scenario::Scenario;
+
+/// Options of one run.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// Where to write the MCAP log (`None`: no log).
+    pub log: Option<PathBuf>,
+    /// Called every few steps with `(steps done, steps in all)`.
+    pub progress: Option<&'a mut dyn FnMut(usize, usize)>,
+    /// Set to stop the run early (Ctrl-C); the log is still finished.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+/// Time series at the control rate, for Python and plots.
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    /// Column names in order, and their values.
+    pub columns: BTreeMap<&'static str, Vec<f64>>,
+}
+
+impl Series {
+    fn push(&mut self, name: &'static str, v: f64) {
+        self.columns.entry(name).or_default().push(v);
+    }
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// The metrics.
+    pub metrics: Metrics,
+    /// The series (see [`Series`]): `t`, `force`, `force_ref`, `force_measured`,
+    /// `position`, `position_ref`, `x`, `x_v`, `tau1`, `tau2`, `penetration`.
+    pub series: Series,
+    /// The log written, if any.
+    pub log: Option<PathBuf>,
+    /// The run was cancelled before its end.
+    pub cancelled: bool,
+}
+
+/// Loads an experiment file and runs it.
+pub fn run_file(
+    path: &Path,
+    overrides: &[(String, String)],
+    opts: RunOptions,
+) -> Result<RunResult, Error> {
+    let loaded = experiment::load_file(path, overrides)?;
+    run(&loaded, opts)
+}
+
+/// Runs a loaded experiment.
+pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
+    let locator = Locator::new(&loaded.resolved, loaded.file.clone());
+    let mut sc = Scenario::build(&loaded.experiment, &locator)?;
+    let mut log = match &opts.log {
+        Some(p) => Some(Log::create(p, loaded)?),
+        None => None,
+    };
+    let mut acc = MetricsAccumulator::new(sc.window, sc.dt, sc.contact_threshold);
+    let mut series = Series::default();
+    let fa = sc.force_axis;
+    let pa = 1 - fa;
+    let wall_start = Instant::now();
+    let mut cancelled = false;
+    let progress_every = (sc.steps / 200).max(1);
+
+    for k in 0..sc.steps {
+        if opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            cancelled = true;
+            break;
+        }
+        let t = k as f64 * sc.dt;
+        if sc.realtime {
+            let due = wall_start + Duration::from_secs_f64(t);
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            }
+        }
+        let meas = match sc.world.measure() {
+            Ok(m) => m,
+            Err(never) => match never {},
+        };
+        let r = sc.reference.sample(t);
+        let step = sc.controller.update(&meas, &r);
+        if let Err(never) = sc.world.apply(&step.command) {
+            match never {}
+        }
+        let truth = sc.world.truth();
+        let tau = match step.command {
+            forcectl_core::plant::Command::Torque(t) => t,
+            forcectl_core::plant::Command::Position(_) => nalgebra::Vector2::zeros(),
+        };
+        acc.push(&Sample {
+            t,
+            f_d: r.f_d,
+            f_n: truth.contact.normal_force,
+            p_d: r.x_d[pa],
+            p: truth.position[pa],
+        });
+        series.push("t", t);
+        series.push("force", truth.contact.normal_force);
+        series.push("force_ref", r.f_d);
+        series.push("force_measured", meas.force[fa]);
+        series.push("friction", truth.contact.tangential_force);
+        series.push("position", truth.position[pa]);
+        series.push("position_ref", r.x_d[pa]);
+        series.push("x", truth.position[fa]);
+        series.push("x_v", step.x_v);
+        series.push("tau1", tau[0]);
+        series.push("tau2", tau[1]);
+        series.push("penetration", truth.contact.penetration);
+        if let Some(log) = &mut log {
+            let ns = (t * 1e9).round() as u64;
+            log.write(
+                log.joint_state,
+                ns,
+                &json!({
+                    "t": t,
+                    "position": [meas.q[0], meas.q[1]],
+                    "velocity": [meas.qd[0], meas.qd[1]],
+                    "effort": [tau[0], tau[1]],
+                }),
+            )?;
+            log.write(
+                log.ee_pose,
+                ns,
+                &json!({
+                    "t": t,
+                    "position": [truth.position[0], truth.position[1]],
+                    "velocity": [truth.velocity[0], truth.velocity[1]],
+                }),
+            )?;
+            log.write(
+                log.wrench,
+                ns,
+                &json!({
+                    "t": t,
+                    "force": [meas.force[0], meas.force[1]],
+                    "normal": meas.force[fa],
+                    "tangential": meas.force[pa],
+                    "torque": 0.0,
+                }),
+            )?;
+            log.write(
+                log.reference,
+                ns,
+                &json!({
+                    "t": t,
+                    "force": r.f_d,
+                    "position": [r.x_d[0], r.x_d[1]],
+                    "velocity": [r.xd_d[0], r.xd_d[1]],
+                }),
+            )?;
+            let mut state: Map<String, Value> = step.record.clone();
+            state.insert("t".into(), json!(t));
+            log.write(log.controller, ns, &Value::Object(state))?;
+            log.write(
+                log.contact,
+                ns,
+                &json!({
+                    "t": t,
+                    "normal_force": truth.contact.normal_force,
+                    "tangential_force": truth.contact.tangential_force,
+                    "penetration": truth.contact.penetration,
+                    "stiffness": truth.contact.stiffness,
+                }),
+            )?;
+        }
+        if let Err(never) = sc.world.advance(sc.dt) {
+            match never {}
+        }
+        if let Some(p) = opts.progress.as_mut() {
+            if k % progress_every == 0 || k + 1 == sc.steps {
+                p(k + 1, sc.steps);
+            }
+        }
+    }
+
+    let metrics = acc.finish(None);
+    let log_path = match log {
+        Some(mut log) => {
+            let end_ns = (sc.steps as f64 * sc.dt * 1e9).round() as u64;
+            log.write(log.metrics, end_ns, &metrics)?;
+            log.finish()?;
+            opts.log.clone()
+        }
+        None => None,
+    };
+    Ok(RunResult {
+        metrics,
+        series,
+        log: log_path,
+        cancelled,
+    })
+}
+
+/// The MCAP log of a run with its topics.
+struct Log {
+    w: LogWriter<std::io::BufWriter<std::fs::File>>,
+    joint_state: TopicId,
+    ee_pose: TopicId,
+    wrench: TopicId,
+    reference: TopicId,
+    controller: TopicId,
+    contact: TopicId,
+    metrics: TopicId,
+}
+
+fn schema(title: &str, props: Value) -> Value {
+    json!({ "type": "object", "title": title, "properties": props })
+}
+
+fn num() -> Value {
+    json!({ "type": "number" })
+}
+
+fn arr() -> Value {
+    json!({ "type": "array", "items": { "type": "number" } })
+}
+
+impl Log {
+    fn create(path: &Path, loaded: &Loaded) -> Result<Self, Error> {
+        let mut w = LogWriter::create(path)?;
+        let joint_state = w.add_topic(
+            "/robot/joint_state",
+            "forcectl.JointState",
+            &schema(
+                "JointState: rad, rad/s, N·m",
+                json!({"t": num(), "position": arr(), "velocity": arr(), "effort": arr()}),
+            ),
+        )?;
+        let ee_pose = w.add_topic(
+            "/robot/ee_pose",
+            "forcectl.EePose",
+            &schema(
+                "Tool point in the base frame: m, m/s",
+                json!({"t": num(), "position": arr(), "velocity": arr()}),
+            ),
+        )?;
+        let wrench = w.add_topic(
+            "/sensor/wrench",
+            "forcectl.Wrench",
+            &schema("Measured force as the controller sees it: N, N·m", json!({"t": num(), "force": arr(), "normal": num(), "tangential": num(), "torque": num()})),
+        )?;
+        let reference = w.add_topic(
+            "/reference",
+            "forcectl.Reference",
+            &schema(
+                "Desired force (N) and position (m)",
+                json!({"t": num(), "force": num(), "position": arr(), "velocity": arr()}),
+            ),
+        )?;
+        let controller = w.add_topic(
+            "/controller/state",
+            "forcectl.ControllerState",
+            &schema("Controller internals: x_v (m), u_c (m/s²), u_q (rad/s²)", json!({"t": num(), "x_v": num(), "u_c": arr(), "u_q": arr(), "singular": {"type": "boolean"}, "invalid_input": {"type": "boolean"}})),
+        )?;
+        let contact = w.add_topic(
+            "/sim/contact",
+            "forcectl.Contact",
+            &schema("Simulated ground truth: N, m, N/m", json!({"t": num(), "normal_force": num(), "tangential_force": num(), "penetration": num(), "stiffness": num()})),
+        )?;
+        let metrics = w.add_topic(
+            "/metrics",
+            "forcectl.Metrics",
+            &schema("Run metrics (INTERFACE.md)", json!({
+                "force_error_norm": num(), "force_error_max": num(), "force_sse": num(),
+                "position_error_norm": num(), "position_error_max": num(), "contact_lost_s": num(),
+                "steps": {"type": "integer"}, "stopped": {"type": ["string", "null"]}
+            })),
+        )?;
+        let mut meta = BTreeMap::new();
+        meta.insert("toml".to_string(), loaded.resolved.clone());
+        if let Some(f) = &loaded.file {
+            meta.insert("file".to_string(), f.display().to_string());
+        }
+        meta.insert(
+            "forcectl_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        );
+        w.write_metadata("experiment", &meta)?;
+        Ok(Self {
+            w,
+            joint_state,
+            ee_pose,
+            wrench,
+            reference,
+            controller,
+            contact,
+            metrics,
+        })
+    }
+
+    fn write<M: Serialize>(&mut self, topic: TopicId, ns: u64, msg: &M) -> Result<(), Error> {
+        self.w.write(topic, ns, msg)?;
+        Ok(())
+    }
+
+    fn finish(self) -> Result<(), Error> {
+        self.w.finish()?;
+        Ok(())
+    }
+}

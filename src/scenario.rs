@@ -1,0 +1,589 @@
+//! Turns a deserialised [`Experiment`] into the objects of a run (world,
+//! controller, reference), checking every value on the way. Every error
+//! names the key it concerns and its place in the file.
+
+use forcectl_core::filter::{Butterworth2, Filter, LowPass1};
+use forcectl_core::icft::{Icft, IcftReference, IcftState, ImpedanceLoop};
+use forcectl_core::impedance::Impedance;
+use forcectl_core::model::{Estimated, Planar2Link};
+use forcectl_core::plant::{Command, Measurement};
+use forcectl_core::virtual_trajectory::{Stiffness, VirtualTrajectory};
+use forcectl_core::ParamError;
+use forcectl_sim::contact::{Friction, NormalLaw};
+use forcectl_sim::planar::{JointFriction, PlanarArmWorld};
+use forcectl_sim::profile::{Piece, Profile, Segment};
+use forcectl_sim::sensor::ForceSensor;
+use forcectl_sim::surface::{ContactSpec, Environment, Line};
+use nalgebra::Vector2;
+use serde_json::{json, Map, Value};
+
+use crate::error::ConfigError;
+use crate::experiment::*;
+use crate::locate::Locator;
+use crate::reference::{ForceRef, PositionRef, RefSample, Reference};
+
+/// A control law as the run loop drives it.
+pub trait LoopController {
+    /// One control period: read the measurement and the reference, return
+    /// the command and the controller's internals for `/controller/state`.
+    fn update(&mut self, meas: &Measurement<f64, 2>, r: &RefSample) -> ControlStep;
+}
+
+/// What a controller returns each period.
+#[derive(Debug, Clone)]
+pub struct ControlStep {
+    /// The command to apply.
+    pub command: Command<f64, 2>,
+    /// The virtual position `x_v` on the force axis, m (NaN if the law has none).
+    pub x_v: f64,
+    /// Everything else worth logging (`/controller/state`).
+    pub record: Map<String, Value>,
+}
+
+/// Impedance control with force tracking over the planar arm.
+pub struct IcftController {
+    /// Parameters.
+    pub params: Icft<f64, 2>,
+    /// State.
+    pub state: IcftState<f64>,
+    /// The controller's model of the arm (eq. 16).
+    pub model: Estimated<Planar2Link<f64>>,
+}
+
+impl LoopController for IcftController {
+    fn update(&mut self, meas: &Measurement<f64, 2>, r: &RefSample) -> ControlStep {
+        let out = self.params.update(
+            &self.model,
+            &mut self.state,
+            meas,
+            &IcftReference {
+                f_d: r.f_d,
+                x_d: r.x_d,
+                xd_d: r.xd_d,
+            },
+        );
+        let mut record = Map::new();
+        record.insert("x_v".into(), json!(self.state.x_v));
+        record.insert("u_c".into(), json!([out.u_c[0], out.u_c[1]]));
+        record.insert("u_q".into(), json!([out.u_q[0], out.u_q[1]]));
+        record.insert("singular".into(), json!(out.singular));
+        record.insert("invalid_input".into(), json!(out.invalid_input));
+        ControlStep {
+            command: Command::Torque(out.tau),
+            x_v: self.state.x_v,
+            record,
+        }
+    }
+}
+
+/// Everything a run needs.
+pub struct Scenario {
+    /// The simulated plant.
+    pub world: PlanarArmWorld,
+    /// The control law.
+    pub controller: Box<dyn LoopController>,
+    /// Desired force and motion.
+    pub reference: Reference,
+    /// Control period, s.
+    pub dt: f64,
+    /// Number of control steps.
+    pub steps: usize,
+    /// Pace to the wall clock.
+    pub realtime: bool,
+    /// Index of the force-controlled task axis.
+    pub force_axis: usize,
+    /// Metrics window `[t0, t1]`, s.
+    pub window: (f64, f64),
+    /// Below this desired force (N), contact is not required (`contact_lost_s`).
+    pub contact_threshold: f64,
+}
+
+struct Ctx<'a> {
+    loc: &'a Locator<'a>,
+}
+
+impl Ctx<'_> {
+    fn err(&self, path: &str, msg: impl std::fmt::Display) -> ConfigError {
+        self.loc.error(path, msg)
+    }
+    fn finite(&self, path: &str, v: f64) -> Result<f64, ConfigError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(path, format!("must be a finite number, got {v}")))
+        }
+    }
+    fn positive(&self, path: &str, v: f64) -> Result<f64, ConfigError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(path, format!("must be greater than zero, got {v}")))
+        }
+    }
+    fn non_negative(&self, path: &str, v: f64) -> Result<f64, ConfigError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(path, format!("must not be negative, got {v}")))
+        }
+    }
+    fn each(
+        &self,
+        path: &str,
+        v: &[f64],
+        f: fn(&Self, &str, f64) -> Result<f64, ConfigError>,
+    ) -> Result<(), ConfigError> {
+        for (i, &x) in v.iter().enumerate() {
+            // A scalar given for both axes has no element to point at; the
+            // locator falls back to the key.
+            f(self, &format!("{path}[{i}]"), x)?;
+        }
+        Ok(())
+    }
+    fn required<T: Copy>(&self, path: &str, v: Option<T>, why: &str) -> Result<T, ConfigError> {
+        v.ok_or_else(|| self.err(path, format!("is required {why}")))
+    }
+    fn param(&self, prefix: &str, e: ParamError) -> ConfigError {
+        self.err(&format!("{prefix}.{}", e.field()), e)
+    }
+}
+
+impl Scenario {
+    /// Builds and validates a run from an experiment.
+    pub fn build(exp: &Experiment, loc: &Locator) -> Result<Scenario, ConfigError> {
+        let cx = Ctx { loc };
+        // [run]
+        let duration = cx.positive("run.duration", exp.run.duration)?;
+        let dt = cx.positive("run.control_period", exp.run.control_period)?;
+        if dt > duration {
+            return Err(cx.err(
+                "run.control_period",
+                format!("must not exceed run.duration ({duration} s), got {dt} s"),
+            ));
+        }
+        let steps = (duration / dt).round() as usize;
+        if steps > 100_000_000 {
+            return Err(cx.err("run.control_period", "gives more than 10^8 control steps"));
+        }
+        if exp.run.substeps == 0 || exp.run.substeps > 10_000 {
+            return Err(cx.err("run.substeps", "must be between 1 and 10000"));
+        }
+
+        let reference = build_reference(&cx, exp, duration)?;
+        let arm = build_arm(&cx, &exp.robot)?;
+        let elbow_up = exp.robot.elbow == Elbow::Up;
+        for (i, p) in reference.position.path_points(50).iter().enumerate() {
+            if arm.inverse_kinematics(p, elbow_up).is_none() {
+                let path = if i == 0 {
+                    "reference.position.from"
+                } else {
+                    "reference.position.to"
+                };
+                return Err(cx.err(
+                    path,
+                    format!(
+                        "the path passes through ({:.4}, {:.4}) m, out of the arm's reach",
+                        p.x, p.y
+                    ),
+                ));
+            }
+        }
+        let start = match exp.robot.start {
+            Some(s) => {
+                cx.each("robot.start", &s, Ctx::finite)?;
+                Vector2::new(s[0], s[1])
+            }
+            None => reference.sample(0.0).x_d,
+        };
+        let q0 = arm.inverse_kinematics(&start, elbow_up).ok_or_else(|| {
+            cx.err(
+                "robot.start",
+                format!("({}, {}) m is out of the arm's reach", start.x, start.y),
+            )
+        })?;
+
+        let jf = &exp.robot.joint_friction;
+        cx.each(
+            "robot.joint_friction.viscous",
+            &jf.viscous.0,
+            Ctx::non_negative,
+        )?;
+        cx.each(
+            "robot.joint_friction.coulomb",
+            &jf.coulomb.0,
+            Ctx::non_negative,
+        )?;
+        let joint_friction = JointFriction {
+            viscous: jf.viscous.0,
+            coulomb: jf.coulomb.0,
+            smoothing: match jf.smoothing {
+                Some(s) => cx.positive("robot.joint_friction.smoothing", s)?,
+                None => JointFriction::default_smoothing(),
+            },
+        };
+
+        let env = match &exp.environment {
+            Some(e) => Some(build_environment(&cx, e, duration)?),
+            None => None,
+        };
+        let sensor = build_sensor(&cx, &exp.sensor, dt)?;
+        let world = PlanarArmWorld::new(
+            arm,
+            joint_friction,
+            env,
+            sensor,
+            exp.run.substeps as usize,
+            q0,
+        );
+
+        let controller = build_controller(&cx, &exp.controller, arm)?;
+
+        let window = match exp.metrics.window {
+            Some([a, b]) => {
+                cx.non_negative("metrics.window[0]", a)?;
+                cx.finite("metrics.window[1]", b)?;
+                if !(b > a) {
+                    return Err(cx.err(
+                        "metrics.window",
+                        format!("must be [t0, t1] with t0 < t1, got [{a}, {b}]"),
+                    ));
+                }
+                (a, b)
+            }
+            None => (0.0, f64::INFINITY),
+        };
+        Ok(Scenario {
+            world,
+            controller,
+            reference,
+            dt,
+            steps,
+            realtime: exp.run.realtime,
+            force_axis: exp.controller.force_axis.index(),
+            window,
+            contact_threshold: exp.controller.min_force.max(1e-9),
+        })
+    }
+}
+
+fn build_arm(cx: &Ctx, r: &RobotSpec) -> Result<Planar2Link<f64>, ConfigError> {
+    match r.model {
+        RobotModel::Planar2Link => {}
+    }
+    let base = r.preset.map(|p| match p {
+        RobotPreset::Puma560Links23 => Planar2Link::<f64>::puma_560_links_2_3(),
+    });
+    let length = match (r.length, base) {
+        (Some(l), _) => l,
+        (None, Some(b)) => b.length,
+        (None, None) => return Err(cx.err("robot", "needs `preset` or `length` and `mass`")),
+    };
+    let mass = match (r.mass, base) {
+        (Some(m), _) => m,
+        (None, Some(b)) => b.mass,
+        (None, None) => return Err(cx.err("robot", "needs `preset` or `length` and `mass`")),
+    };
+    cx.each("robot.length", &length, Ctx::positive)?;
+    cx.each("robot.mass", &mass, Ctx::positive)?;
+    let gravity = cx.non_negative("robot.gravity", r.gravity.unwrap_or(9.81))?;
+    let rods = Planar2Link::uniform_rods(length, mass, gravity);
+    let com = r.com.unwrap_or(rods.com);
+    let inertia = r.inertia.unwrap_or(rods.inertia);
+    cx.each("robot.com", &com, Ctx::non_negative)?;
+    cx.each("robot.inertia", &inertia, Ctx::non_negative)?;
+    Planar2Link::new(length, mass, com, inertia, gravity).map_err(|e| cx.param("robot", e))
+}
+
+fn build_profile(cx: &Ctx, path: &str, p: &ProfileSpec) -> Result<Profile, ConfigError> {
+    match p {
+        ProfileSpec::Constant(v) => Ok(Profile::Constant(cx.finite(path, *v)?)),
+        ProfileSpec::Pieces(pieces) => {
+            if pieces.is_empty() {
+                return Err(cx.err(path, "needs at least one piece"));
+            }
+            let mut out = Vec::with_capacity(pieces.len());
+            let mut last_until = f64::NEG_INFINITY;
+            for (i, s) in pieces.iter().enumerate() {
+                let at = format!("{path}[{i}]");
+                let req = |name: &str, v: Option<f64>| -> Result<f64, ConfigError> {
+                    match v {
+                        Some(v) => cx.finite(&format!("{at}.{name}"), v),
+                        None => Err(cx.err(
+                            &at,
+                            format!("a `{}` piece needs `{name}`", kind_name(s.kind)),
+                        )),
+                    }
+                };
+                let piece = match s.kind {
+                    PieceKind::Constant => Piece::Constant {
+                        value: req("value", s.value)?,
+                    },
+                    PieceKind::Sine => Piece::Sine {
+                        offset: req("offset", s.offset)?,
+                        amplitude: req("amplitude", s.amplitude)?,
+                        omega: req("omega", s.omega)?,
+                        phase: s.phase.unwrap_or(0.0),
+                    },
+                    PieceKind::Exp => Piece::Exp {
+                        scale: req("scale", s.scale)?,
+                        rate: req("rate", s.rate)?,
+                        t0: s.t0.unwrap_or(0.0),
+                    },
+                    PieceKind::Ramp => Piece::Ramp {
+                        from: req("from", s.from)?,
+                        to: req("to", s.to)?,
+                        t0: req("t0", s.t0)?,
+                        t1: req("t1", s.t1)?,
+                    },
+                };
+                if let Some(u) = s.until {
+                    cx.finite(&format!("{at}.until"), u)?;
+                    if u <= last_until {
+                        return Err(
+                            cx.err(&format!("{at}.until"), "must increase from piece to piece")
+                        );
+                    }
+                    last_until = u;
+                } else if i + 1 != pieces.len() {
+                    return Err(cx.err(&at, "every piece but the last needs `until`"));
+                }
+                out.push(Segment {
+                    until: s.until,
+                    piece,
+                });
+            }
+            Ok(Profile::Piecewise(out))
+        }
+    }
+}
+
+fn kind_name(k: PieceKind) -> &'static str {
+    match k {
+        PieceKind::Constant => "constant",
+        PieceKind::Sine => "sine",
+        PieceKind::Exp => "exp",
+        PieceKind::Ramp => "ramp",
+    }
+}
+
+fn build_environment(
+    cx: &Ctx,
+    e: &EnvironmentSpec,
+    duration: f64,
+) -> Result<Environment, ConfigError> {
+    cx.each("environment.surface.from", &e.surface.from, Ctx::finite)?;
+    cx.each("environment.surface.to", &e.surface.to, Ctx::finite)?;
+    cx.each("environment.surface.inward", &e.surface.inward, Ctx::finite)?;
+    let line = Line::through(
+        Vector2::from(e.surface.from),
+        Vector2::from(e.surface.to),
+        Vector2::from(e.surface.inward),
+    )
+    .ok_or_else(|| {
+        cx.err(
+            "environment.surface",
+            "`from` and `to` must differ and `inward` must not be parallel to the surface",
+        )
+    })?;
+    let law = match e.law {
+        LawKind::MarhefkaOrin => NormalLaw::MarhefkaOrin {
+            rho: cx.non_negative(
+                "environment.rho",
+                cx.required("environment.rho", e.rho, "for law = \"marhefka_orin\"")?,
+            )?,
+        },
+        LawKind::HuntCrossley => NormalLaw::HuntCrossley {
+            exponent: cx.positive("environment.exponent", e.exponent.unwrap_or(1.5))?,
+            lambda: cx.non_negative(
+                "environment.lambda",
+                cx.required(
+                    "environment.lambda",
+                    e.lambda,
+                    "for law = \"hunt_crossley\"",
+                )?,
+            )?,
+        },
+        LawKind::Linear => NormalLaw::Linear {
+            damping: cx.non_negative("environment.damping", e.damping.unwrap_or(0.0))?,
+        },
+    };
+    let stiffness = build_profile(cx, "environment.stiffness", &e.stiffness)?;
+    let k_min = stiffness.min_over(0.0, duration, 1e-3);
+    if !(k_min >= 0.0) {
+        return Err(cx.err(
+            "environment.stiffness",
+            format!("must not be negative during the run, reaches {k_min} N/m"),
+        ));
+    }
+    let offset = match &e.offset {
+        Some(o) => build_profile(cx, "environment.offset", o)?,
+        None => Profile::Constant(0.0),
+    };
+    let friction = Friction {
+        mu: cx.non_negative("environment.friction.mu", e.friction.mu)?,
+        viscous: cx.non_negative("environment.friction.viscous", e.friction.viscous)?,
+        smoothing_speed: match e.friction.smoothing_speed {
+            Some(s) => cx.positive("environment.friction.smoothing_speed", s)?,
+            None => Friction::default_smoothing(),
+        },
+    };
+    Ok(Environment {
+        line,
+        offset,
+        contact: ContactSpec {
+            law,
+            stiffness,
+            friction,
+        },
+    })
+}
+
+fn build_sensor(cx: &Ctx, s: &SensorSpec, dt: f64) -> Result<ForceSensor<2>, ConfigError> {
+    cx.each("sensor.noise_std", &s.noise_std.0, Ctx::non_negative)?;
+    cx.each("sensor.bias", &s.bias.0, Ctx::finite)?;
+    let fs = 1.0 / dt;
+    let cutoff = |why: &str| -> Result<f64, ConfigError> {
+        let c = cx.required("sensor.filter.cutoff", s.filter.cutoff, why)?;
+        cx.positive("sensor.filter.cutoff", c)?;
+        if c >= fs / 2.0 {
+            return Err(cx.err(
+                "sensor.filter.cutoff",
+                format!(
+                    "must be below half the control rate ({} Hz), got {c} Hz",
+                    fs / 2.0
+                ),
+            ));
+        }
+        Ok(c)
+    };
+    let filter = match s.filter.kind {
+        FilterKind::None => Filter::None,
+        FilterKind::FirstOrder => Filter::FirstOrder(
+            LowPass1::new(cutoff("for a first_order filter")?, fs)
+                .map_err(|e| cx.param("sensor.filter", e))?,
+        ),
+        FilterKind::Butterworth2 => Filter::Butterworth2(
+            Butterworth2::new(cutoff("for a butterworth2 filter")?, fs)
+                .map_err(|e| cx.param("sensor.filter", e))?,
+        ),
+    };
+    ForceSensor::new(s.noise_std.0.into(), s.bias.0.into(), filter, s.seed)
+        .map_err(|e| cx.err("sensor.noise_std", e))
+}
+
+fn build_reference(cx: &Ctx, exp: &Experiment, _duration: f64) -> Result<Reference, ConfigError> {
+    let f = &exp.reference.force;
+    let force = match f.kind {
+        ForceRefKind::Constant => ForceRef::Constant(cx.finite(
+            "reference.force.value",
+            cx.required("reference.force.value", f.value, "for kind = \"constant\"")?,
+        )?),
+        ForceRefKind::SmoothStep => {
+            let why = "for kind = \"smooth_step\"";
+            ForceRef::SmoothStep {
+                from: cx.finite("reference.force.from", f.from.unwrap_or(0.0))?,
+                to: cx.finite(
+                    "reference.force.to",
+                    cx.required("reference.force.to", f.to, why)?,
+                )?,
+                start: cx.non_negative("reference.force.start", f.start.unwrap_or(0.0))?,
+                rise: cx.positive(
+                    "reference.force.rise",
+                    cx.required("reference.force.rise", f.rise, why)?,
+                )?,
+            }
+        }
+    };
+    let p = &exp.reference.position;
+    cx.each("reference.position.from", &p.from, Ctx::finite)?;
+    let position = match p.kind {
+        PositionRefKind::Constant => PositionRef::Constant(Vector2::from(p.from)),
+        PositionRefKind::Quintic => {
+            let why = "for kind = \"quintic\"";
+            let to = cx.required("reference.position.to", p.to, why)?;
+            cx.each("reference.position.to", &to, Ctx::finite)?;
+            PositionRef::Quintic {
+                from: Vector2::from(p.from),
+                to: Vector2::from(to),
+                start: cx.non_negative("reference.position.start", p.start.unwrap_or(0.0))?,
+                duration: cx.positive(
+                    "reference.position.duration",
+                    cx.required("reference.position.duration", p.duration, why)?,
+                )?,
+            }
+        }
+    };
+    Ok(Reference { force, position })
+}
+
+fn build_controller(
+    cx: &Ctx,
+    c: &ControllerSpec,
+    arm: Planar2Link<f64>,
+) -> Result<Box<dyn LoopController>, ConfigError> {
+    let imp = &c.impedance;
+    cx.each("controller.impedance.mass", &imp.mass.0, Ctx::positive)?;
+    cx.each(
+        "controller.impedance.stiffness",
+        &imp.stiffness.0,
+        Ctx::non_negative,
+    )?;
+    let m_d = Vector2::from(imp.mass.0);
+    let k_d = Vector2::from(imp.stiffness.0);
+    let impedance = match imp.damping {
+        DampingSpec::Critical => Impedance::critically_damped(m_d, k_d),
+        DampingSpec::Values(b) => {
+            cx.each("controller.impedance.damping", &b.0, Ctx::non_negative)?;
+            Impedance::new(m_d, Vector2::from(b.0), k_d)
+        }
+    }
+    .map_err(|e| cx.param("controller.impedance", e))?;
+    cx.each("controller.pd.kp", &c.pd.kp.0, Ctx::non_negative)?;
+    cx.each("controller.pd.kd", &c.pd.kd.0, Ctx::non_negative)?;
+    let axis = c.force_axis.index();
+    cx.positive(
+        &format!("controller.impedance.stiffness[{axis}]"),
+        imp.stiffness.0[axis],
+    )
+    .map_err(|_| {
+        cx.err(
+            "controller.impedance.stiffness",
+            "must be greater than zero on the force axis (eqs 12-13 divide by k_d)",
+        )
+    })?;
+    let inner = ImpedanceLoop::new(
+        impedance,
+        axis,
+        Vector2::from(c.pd.kp.0),
+        Vector2::from(c.pd.kd.0),
+        cx.positive("controller.singular_damping", c.singular_damping)?,
+    )
+    .map_err(|e| cx.param("controller", e))?;
+    let stiffness = match c.stiffness_estimate {
+        Some(k) => Stiffness::Known(cx.positive("controller.stiffness_estimate", k)?),
+        None => Stiffness::Unknown,
+    };
+    let trajectory = VirtualTrajectory::new(
+        k_d[axis],
+        cx.finite("controller.surface_estimate", c.surface_estimate)?,
+        stiffness,
+        cx.non_negative("controller.min_force", c.min_force)?,
+    )
+    .map_err(|e| cx.param("controller", e))?;
+    let model = Estimated {
+        model: arm,
+        inertia_scale: cx.positive("controller.model.inertia_scale", c.model.inertia_scale)?,
+        gravity_scale: cx.non_negative("controller.model.gravity_scale", c.model.gravity_scale)?,
+        coriolis_scale: cx
+            .non_negative("controller.model.coriolis_scale", c.model.coriolis_scale)?,
+    };
+    match c.kind {
+        ControllerKind::Icft => Ok(Box::new(IcftController {
+            params: Icft { inner, trajectory },
+            state: IcftState {
+                x_v: c.surface_estimate,
+            },
+            model,
+        })),
+    }
+}
