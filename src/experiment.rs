@@ -507,18 +507,13 @@ impl Axis {
 }
 
 /// Target damping: `"critical"`, or values per axis.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum DampingSpec {
     /// `b_d = 2·sqrt(m_d·k_d)`.
+    #[default]
     Critical,
     /// Explicit `b_d`, N·s/m.
     Values(Axes),
-}
-
-impl Default for DampingSpec {
-    fn default() -> Self {
-        DampingSpec::Critical
-    }
 }
 
 impl<'de> Deserialize<'de> for DampingSpec {

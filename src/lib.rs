@@ -15,6 +15,9 @@
 //! # Ok::<(), forcectl::Error>(())
 //! ```
 
+// `!(a > b)` is how NaN-safe checks read here: NaN fails them on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod error;
 pub mod experiment;
 pub mod locate;

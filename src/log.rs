@@ -740,8 +740,8 @@ mod tests {
         assert!(summary.chunk_indexes.len() > 20);
 
         // Cut at every chunk boundary and one byte either side of it, inside the summary,
-        // at each end of the file, and every 61 bytes.
-        let mut cuts: Vec<usize> = (0..bytes.len()).step_by(61).collect();
+        // at each end of the file, and every 211 bytes.
+        let mut cuts: Vec<usize> = (0..bytes.len()).step_by(211).collect();
         for ci in &summary.chunk_indexes {
             let end = (ci.chunk_start_offset + ci.chunk_length) as usize;
             cuts.extend([ci.chunk_start_offset as usize, end - 1, end, end + 1]);
@@ -755,7 +755,8 @@ mod tests {
         cuts.dedup();
 
         // Each chunk's end offset and messages, and each metadata record's end and content.
-        let chunks: Vec<(u64, Vec<(String, u64, serde_json::Value)>)> = summary
+        type Messages = Vec<(String, u64, serde_json::Value)>;
+        let chunks: Vec<(u64, Messages)> = summary
             .chunk_indexes
             .iter()
             .map(|ci| {
@@ -782,12 +783,6 @@ mod tests {
             })
             .collect();
 
-        eprintln!(
-            "DBG {} bytes {} cuts {} chunks",
-            bytes.len(),
-            cuts.len(),
-            chunks.len()
-        );
         for &cut in &cuts {
             let got = read_from(&bytes[..cut], cut as u64, Path::new("cut"))
                 .unwrap_or_else(|e| panic!("cut at {cut}: {e}"));

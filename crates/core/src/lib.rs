@@ -19,6 +19,8 @@
 //!
 //! The crate builds for `thumbv7em-none-eabihf`; nothing in it allocates.
 #![no_std]
+// `!(a > b)` is how NaN-safe checks read here: NaN fails them on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 

@@ -29,11 +29,7 @@ pub fn to_f64<T: Real>(x: T) -> f64 {
 /// `true` when `x` is neither NaN nor infinite.
 #[inline(always)]
 pub fn is_finite<T: Real>(x: T) -> bool {
-    // NaN compares unequal to itself; infinities are larger than T::max_value.
-    match T::max_value() {
-        Some(max) => x == x && x.abs() <= max,
-        None => x == x,
-    }
+    x.is_finite()
 }
 
 /// Smooth sign: `tanh(x / eps)`, which is `sgn(x)` away from zero and passes

@@ -13,6 +13,9 @@
 //! - [`integrate`]: the RK4 step.
 //! - [`planar`]: the planar 2-link arm world, a [`Plant`](forcectl_core::plant::Plant).
 
+// `!(a > b)` is how NaN-safe checks read here: NaN fails them on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod contact;
 pub mod integrate;
 pub mod planar;

@@ -1,0 +1,169 @@
+//! The `forcectl` binary: exit codes, messages, outputs (INTERFACE.md, "CLI").
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn forcectl(args: &[&str], cwd: &std::path::Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_forcectl"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run forcectl")
+}
+
+fn experiment() -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../experiments/seed000_icft.toml")
+        .canonicalize()
+        .unwrap()
+        .display()
+        .to_string()
+}
+
+fn workdir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli-tests")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn run_writes_default_log_and_prints_json() {
+    let dir = workdir("run");
+    let o = forcectl(&["run", &experiment(), "--json"], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let m: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    for key in [
+        "force_error_norm",
+        "force_error_max",
+        "force_sse",
+        "position_error_norm",
+        "position_error_max",
+        "contact_lost_s",
+        "steps",
+        "stopped",
+    ] {
+        assert!(m.get(key).is_some(), "{key} missing in {m}");
+    }
+    assert_eq!(m["steps"], 3000);
+    assert!(m["stopped"].is_null());
+    // EXPERIMENT-STEM.mcap in the current folder, and no progress bar on a pipe
+    assert!(dir.join("seed000_icft.mcap").is_file());
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+}
+
+#[test]
+fn run_prints_a_table_and_honours_set_and_output() {
+    let dir = workdir("table");
+    let o = forcectl(
+        &[
+            "run",
+            &experiment(),
+            "-o",
+            "x.mcap",
+            "--set",
+            "run.duration=0.5",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("force_error_norm"), "{out}");
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("steps") && l.contains("500")),
+        "{out}"
+    );
+    assert!(dir.join("x.mcap").is_file());
+}
+
+/// Runs the experiment with `text_from` replaced; returns the exit code,
+/// stderr and the line the replacement is on.
+fn bad(text_from: &str, text_to: &str, name: &str) -> (i32, String, usize) {
+    let dir = workdir(name);
+    let src = std::fs::read_to_string(experiment()).unwrap();
+    let at = src.find(text_from).expect(text_from);
+    let line = src[..at].matches('\n').count() + 1;
+    std::fs::write(dir.join("bad.toml"), src.replacen(text_from, text_to, 1)).unwrap();
+    let o = forcectl(&["run", "bad.toml"], &dir);
+    (o.status.code().unwrap_or(-1), stderr(&o), line)
+}
+
+#[test]
+fn misspelt_key_exits_2_with_place() {
+    let (code, err, line) = bad(
+        "control_period = 0.001",
+        "control_perod = 0.001",
+        "misspelt",
+    );
+    assert_eq!(code, 2);
+    let want = format!("error: bad.toml:{line}:1: unknown field `control_perod`");
+    assert!(err.starts_with(&want), "{err}");
+}
+
+#[test]
+fn negative_stiffness_exits_2_with_place() {
+    let (code, err, line) = bad(
+        "stiffness = [250.0, 2500.0]",
+        "stiffness = [-250.0, 2500.0]",
+        "negative",
+    );
+    assert_eq!(code, 2);
+    let want = format!(
+        "error: bad.toml:{line}:14: `controller.impedance.stiffness[0]`: must not be negative"
+    );
+    assert!(err.starts_with(&want), "{err}");
+}
+
+#[test]
+fn string_for_number_exits_2_with_place() {
+    let (code, err, line) = bad("rho = 45.0", "rho = \"soft\"", "string");
+    assert_eq!(code, 2);
+    let want = format!("error: bad.toml:{line}:7: invalid type: string \"soft\", expected f64");
+    assert!(err.starts_with(&want), "{err}");
+}
+
+#[test]
+fn missing_file_exits_2() {
+    let dir = workdir("missing");
+    let o = forcectl(&["run", "nope.toml"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).starts_with("error: nope.toml: cannot read experiment"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("nope.mcap").exists());
+}
+
+#[test]
+fn check_validates_without_running() {
+    let dir = workdir("check");
+    let o = forcectl(&["check", &experiment()], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        std::fs::read_dir(&dir).unwrap().next().is_none(),
+        "check wrote files"
+    );
+    let o = forcectl(
+        &[
+            "check",
+            &experiment(),
+            "--set",
+            "sensor.filter.kind=\"butterworth2\"",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`sensor.filter.cutoff`: is required"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -1,0 +1,17 @@
+"""forcectl: robot force/position control.
+
+    >>> import forcectl
+    >>> r = forcectl.run("experiments/seed000_icft.toml", overrides={"controller.pd.kd": 300})
+    >>> r.metrics["force_error_norm"], r.series["force"][:3]
+
+`run(path, overrides=None, output=None)` and `run_toml(text, ...)` return a
+`Result` with `.metrics` (dict, the keys of INTERFACE.md), `.series` (dict of
+numpy arrays: t, force, force_ref, force_measured, friction, position,
+position_ref, x, x_v, tau1, tau2, penetration) and `.log` (the MCAP path
+written, or None). `check(path)` validates an experiment. Invalid input raises
+ValueError with the message the CLI prints.
+"""
+
+from ._forcectl import Result, __version__, check, run, run_toml
+
+__all__ = ["Result", "check", "run", "run_toml", "__version__"]

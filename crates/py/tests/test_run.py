@@ -1,0 +1,95 @@
+"""forcectl.run / run_toml / check from Python, and the MCAP log read back
+with the official `mcap` Python reader."""
+
+import json
+import pathlib
+
+import numpy as np
+import pytest
+
+import forcectl
+
+ROOT = pathlib.Path(__file__).resolve().parents[3]
+SEED000 = ROOT / "experiments" / "seed000_icft.toml"
+METRIC_KEYS = {
+    "force_error_norm",
+    "force_error_max",
+    "force_sse",
+    "position_error_norm",
+    "position_error_max",
+    "contact_lost_s",
+    "steps",
+    "stopped",
+}
+
+
+def test_run_returns_metrics_and_series(tmp_path):
+    r = forcectl.run(str(SEED000), output=str(tmp_path / "run.mcap"))
+    assert METRIC_KEYS <= set(r.metrics)
+    assert r.metrics["steps"] == 3000
+    assert r.metrics["stopped"] is None
+    for key in ("t", "force", "force_ref", "position", "position_ref"):
+        a = r.series[key]
+        assert isinstance(a, np.ndarray) and a.dtype == np.float64 and a.shape == (3000,)
+    assert np.all(r.series["force"] >= 0.0)
+    # the metrics are those of the series
+    e = r.series["force_ref"] - r.series["force"]
+    assert np.isclose(np.linalg.norm(e), r.metrics["force_error_norm"], rtol=1e-12)
+    assert np.isclose(np.abs(e).max(), r.metrics["force_error_max"], rtol=1e-12)
+    ep = r.series["position_ref"] - r.series["position"]
+    assert np.isclose(np.linalg.norm(ep), r.metrics["position_error_norm"], rtol=1e-12)
+    assert r.log == tmp_path / "run.mcap" or str(r.log) == str(tmp_path / "run.mcap")
+
+
+def test_overrides_accept_python_values():
+    base = forcectl.run(str(SEED000))
+    r = forcectl.run(
+        str(SEED000),
+        overrides={"controller.pd.kd": 300, "run.duration": 1.0, "sensor.noise_std": [0.1, 0.0]},
+    )
+    assert r.metrics["steps"] == 1000
+    assert r.metrics["force_error_norm"] != base.metrics["force_error_norm"]
+
+
+def test_invalid_input_raises_value_error_with_cli_message():
+    with pytest.raises(ValueError, match=r"^--set run.duration=-1: `run.duration`: must be greater than zero"):
+        forcectl.run(str(SEED000), overrides={"run.duration": -1})
+    with pytest.raises(ValueError, match="cannot read experiment"):
+        forcectl.run("no/such.toml")
+    text = SEED000.read_text().replace("control_period", "control_perod")
+    with pytest.raises(ValueError, match=r"^<experiment>:\d+:1: unknown field `control_perod`"):
+        forcectl.run_toml(text)
+    with pytest.raises(ValueError):
+        forcectl.check(str(SEED000), overrides={"controller.kind": "pid"})
+    forcectl.check(str(SEED000))
+
+
+def test_run_toml_matches_run():
+    a = forcectl.run(str(SEED000))
+    b = forcectl.run_toml(SEED000.read_text())
+    assert a.metrics == b.metrics
+    assert b.log is None
+
+
+def test_log_reads_with_official_mcap_reader(tmp_path):
+    mcap_reader = pytest.importorskip("mcap.reader")
+    path = tmp_path / "seed000.mcap"
+    r = forcectl.run(str(SEED000), output=str(path))
+    counts = {}
+    with open(path, "rb") as f:
+        reader = mcap_reader.make_reader(f, validate_crcs=True)
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics.message_count > 0
+        for schema, channel, message in reader.iter_messages():
+            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+            json.loads(message.data)
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+    for topic in ("/robot/joint_state", "/robot/ee_pose", "/sensor/wrench", "/reference", "/controller/state"):
+        assert counts[topic] == 3000, topic
+    assert counts["/metrics"] == 1
+    assert "seed000_icft" in meta["experiment"]["toml"]
+    # the last message of /metrics is the metrics object
+    with open(path, "rb") as f:
+        last = [json.loads(m.data) for _, _, m in mcap_reader.make_reader(f).iter_messages(topics=["/metrics"])]
+    assert last[0]["force_error_norm"] == r.metrics["force_error_norm"]

@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# Every test of forcectl, from a fresh machine (Rust, Python 3 with pip, Go):
+#   scripts/test.sh
+# Installs what it needs (the thumbv7em target, a Python venv in .venv with
+# maturin, numpy, pytest, mcap and the fuzzy reference libraries), then runs:
+# format check, clippy with warnings denied, the Rust tests, the no_std
+# cross-build of the core, the Python package and its tests, and checks an
+# MCAP log with the official Go mcap library.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
+step() { printf '\n== %s\n' "$*"; }
+t0=$(date +%s)
+
+step "toolchain"
+rustup component add rustfmt clippy >/dev/null 2>&1 || true
+THUMB=ok
+if ! rustup target add thumbv7em-none-eabihf; then
+  THUMB=missing
+  echo "!!! WARNING: could not install the thumbv7em-none-eabihf target: the no_std cross-build is SKIPPED !!!" >&2
+fi
+
+step "python environment (.venv)"
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+PY=.venv/bin/python
+"$PY" -m pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy (warnings denied)"
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+
+step "cargo test"
+cargo test --workspace --quiet 2>&1 | tee target/cargo-test.log
+# doc tests of the no_std core are covered by the run above
+
+step "no_std build of forcectl-core for thumbv7em-none-eabihf"
+if [ "$THUMB" = ok ]; then
+  cargo build -p forcectl-core --target thumbv7em-none-eabihf --quiet
+  echo "forcectl-core builds for thumbv7em-none-eabihf"
+else
+  echo "!!! SKIPPED: thumbv7em-none-eabihf target not installed !!!" >&2
+fi
+
+step "python package (maturin) and pytest"
+"$PY" -m maturin build --release --quiet -m crates/py/Cargo.toml -o target/wheels 2>&1 | tail -n 2
+"$PY" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/forcectl-*.whl
+"$PY" -m pytest -q crates/py/tests $(ls -d tests/python 2>/dev/null || true)
+
+step "MCAP log checked with the official Go mcap library"
+cargo run --release --quiet -p forcectl-cli -- run experiments/seed000_icft.toml -o target/seed000_icft.mcap --quiet --json >/dev/null
+if command -v go >/dev/null 2>&1; then
+  (cd tools/mcapcheck && go run . ../../target/seed000_icft.mcap)
+else
+  echo "!!! SKIPPED: go not found, MCAP not checked with the Go library !!!" >&2
+fi
+
+echo
+echo "all tests passed in $(( $(date +%s) - t0 )) s"

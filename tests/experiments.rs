@@ -1,0 +1,241 @@
+//! Whole experiments: the published scenario end to end, the steady state of
+//! eq. (11), bad input with its place, overrides, and the MCAP log.
+
+use std::path::{Path, PathBuf};
+
+use forcectl::experiment::{load_file, load_str};
+use forcectl::log::read_log;
+use forcectl::runner::{run, run_file, RunOptions};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("forcectl-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn seed000_icft() -> PathBuf {
+    root().join("experiments/seed000_icft.toml")
+}
+
+#[test]
+fn seed000_icft_end_to_end_to_mcap() {
+    let log = tmp("seed000_icft.mcap");
+    let r = run_file(
+        &seed000_icft(),
+        &[],
+        RunOptions {
+            log: Some(log.clone()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let m = &r.metrics;
+    assert_eq!(m.steps, 3000);
+    assert!(m.stopped.is_none());
+    // Table 1, ICFT row: ‖e_f‖ = 60.426 N, max 4.420 N, ‖e_p‖ = 0.041 m, max 0.836 mm.
+    // The paper's arm data are incomplete (no centres of mass, inertias, friction,
+    // step shape): same order of magnitude is the claim checked here, a factor of 3.
+    assert!(
+        (60.426 / 3.0..60.426 * 3.0).contains(&m.force_error_norm),
+        "{m:?}"
+    );
+    assert!(
+        (4.420 / 3.0..4.420 * 3.0).contains(&m.force_error_max),
+        "{m:?}"
+    );
+    assert!(
+        (0.041 / 3.0..0.041 * 3.0).contains(&m.position_error_norm),
+        "{m:?}"
+    );
+    assert!(
+        (0.836e-3 / 3.0..0.836e-3 * 3.0).contains(&m.position_error_max),
+        "{m:?}"
+    );
+    // the contact force is never negative
+    assert!(r.series.columns["force"].iter().all(|f| *f >= 0.0));
+
+    // The log: every topic, one message per step, the metrics, the experiment.
+    let back = read_log(&log).unwrap();
+    assert!(!back.truncated);
+    for topic in [
+        "/robot/joint_state",
+        "/robot/ee_pose",
+        "/sensor/wrench",
+        "/reference",
+        "/controller/state",
+    ] {
+        let msgs = &back.messages[topic];
+        assert_eq!(msgs.len(), 3000, "{topic}");
+        // log time = simulated time
+        assert_eq!(msgs[1].0, 1_000_000, "{topic}");
+    }
+    let metrics = &back.messages["/metrics"];
+    assert_eq!(metrics.len(), 1);
+    assert_eq!(
+        metrics[0].1["force_error_norm"].as_f64().unwrap(),
+        m.force_error_norm
+    );
+    let exp = &back.metadata["experiment"];
+    assert!(exp["toml"].contains("seed000_icft"));
+    // the logged forces are those of the series
+    let wrench = &back.messages["/sensor/wrench"];
+    assert_eq!(
+        wrench[1500].1["normal"].as_f64().unwrap(),
+        r.series.columns["force_measured"][1500]
+    );
+}
+
+/// A linear wall (no damping) at x = 0.5 with known k_e, exact inner model,
+/// no friction: the force settles to f_d (eqs 11-12) and the position to eq. (10).
+const LINEAR_WALL: &str = r#"
+[run]
+duration = 6.0
+control_period = 0.001
+substeps = 4
+
+[robot]
+model = "planar_2link"
+preset = "puma560_links_2_3"
+
+[environment]
+surface = { from = [0.5, 0.0], to = [0.5, -1.0], inward = [1.0, 0.0] }
+law = "linear"
+damping = 0.0
+stiffness = 1000.0
+
+[reference]
+force = { kind = "constant", value = 8.0 }
+position = { kind = "constant", from = [0.5, -0.4] }
+
+[controller]
+kind = "icft"
+surface_estimate = 0.5
+stiffness_estimate = 1000.0
+
+[controller.impedance]
+mass = 2.5
+stiffness = [250.0, 2500.0]
+damping = "critical"
+
+[controller.pd]
+kp = 5000.0
+kd = 500.0
+"#;
+
+#[test]
+fn steady_state_force_of_eq11_on_a_linear_wall() {
+    let loaded = load_str(LINEAR_WALL, None, &[]).unwrap();
+    let r = run(&loaded, RunOptions::default()).unwrap();
+    let f = r.series.columns["force"].last().copied().unwrap();
+    let x = r.series.columns["x"].last().copied().unwrap();
+    let x_v = r.series.columns["x_v"].last().copied().unwrap();
+    let (k_d, k_e, x_e) = (250.0, 1000.0, 0.5);
+    // eq. (12): x_v = x_e + f_d (k_e + k_d)/(k_e k_d) = 0.5 + 8·1250/250000 = 0.54
+    assert!((x_v - 0.54).abs() < 1e-12, "{x_v}");
+    // eq. (11): f_ss = k_d k_e/(k_d + k_e)·(x_v − x_e) = 8 N
+    let f_ss = k_d * k_e / (k_d + k_e) * (x_v - x_e);
+    assert!((f - f_ss).abs() < 1e-3, "f = {f}, eq. (11) = {f_ss}");
+    // eq. (10): x_ss = (k_d x_v + k_e x_e)/(k_d + k_e) = 0.508
+    let x_ss = (k_d * x_v + k_e * x_e) / (k_d + k_e);
+    assert!((x - x_ss).abs() < 1e-6, "x = {x}, eq. (10) = {x_ss}");
+}
+
+#[test]
+fn overrides_change_the_run_and_are_logged() {
+    let log = tmp("override.mcap");
+    let a = run_file(&seed000_icft(), &[], RunOptions::default()).unwrap();
+    let b = run_file(
+        &seed000_icft(),
+        &[(
+            "controller.impedance.stiffness".into(),
+            "[400.0, 2500.0]".into(),
+        )],
+        RunOptions {
+            log: Some(log.clone()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_ne!(a.metrics.force_error_norm, b.metrics.force_error_norm);
+    let back = read_log(&log).unwrap();
+    assert!(back.metadata["experiment"]["toml"].contains("stiffness = [400.0, 2500.0]"));
+}
+
+fn err_of(text: &str) -> String {
+    load_str(text, Some("e.toml".into()), &[])
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn misspelt_key_is_placed() {
+    let text = LINEAR_WALL.replace("control_period", "control_perod");
+    let e = err_of(&text);
+    assert!(
+        e.starts_with("e.toml:4:1: unknown field `control_perod`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn negative_stiffness_is_placed() {
+    let text = LINEAR_WALL.replace("stiffness = 1000.0\n", "stiffness = -1000.0\n");
+    let e = err_of(&text);
+    assert!(
+        e.starts_with("e.toml:15:13: `environment.stiffness`"),
+        "{e}"
+    );
+    assert!(e.contains("negative"), "{e}");
+    let text = LINEAR_WALL.replace(
+        "stiffness = [250.0, 2500.0]",
+        "stiffness = [250.0, -2500.0]",
+    );
+    let e = err_of(&text);
+    assert!(
+        e.starts_with("e.toml:28:21: `controller.impedance.stiffness[1]`: must not be negative"),
+        "{e}"
+    );
+}
+
+#[test]
+fn string_for_a_number_is_placed() {
+    let text = LINEAR_WALL.replace("duration = 6.0", "duration = \"six\"");
+    let e = err_of(&text);
+    assert!(
+        e.starts_with("e.toml:3:12: invalid type: string \"six\", expected f64"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_file_is_named() {
+    let e = load_file(Path::new("no/such/experiment.toml"), &[]).unwrap_err();
+    let s = e.to_string();
+    assert!(
+        s.starts_with("no/such/experiment.toml: cannot read experiment"),
+        "{s}"
+    );
+}
+
+#[test]
+fn bad_override_names_the_flag() {
+    let e = load_file(&seed000_icft(), &[("run.duration".into(), "-3".into())]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "--set run.duration=-3: `run.duration`: must be greater than zero, got -3"
+    );
+    let e = load_file(&seed000_icft(), &[("controller.gain".into(), "3".into())]).unwrap_err();
+    assert!(e.to_string().contains("unknown field `gain`"), "{e}");
+}
+
+#[test]
+fn missing_required_values_are_named() {
+    let e = err_of(&LINEAR_WALL.replace("law = \"linear\"", "law = \"marhefka_orin\""));
+    assert!(e.contains("`environment.rho`: is required"), "{e}");
+    let e = err_of(&LINEAR_WALL.replace("[controller]\nkind = \"icft\"\n", "[controller]\n"));
+    assert!(e.contains("missing field `kind`"), "{e}");
+}
