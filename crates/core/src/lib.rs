@@ -14,6 +14,7 @@
 //! - [`model`]: the manipulator-model trait the inverse-dynamics inner loop is
 //!   written against, and the analytic planar 2-link arm.
 //! - [`filter`]: first-order and second-order Butterworth low-pass filters.
+//! - [`fuzzy`]: Mamdani and zero-order Sugeno fuzzy inference (seeds 001-003), const-generic capacities.
 //! - [`plant`]: the [`Measurement`](plant::Measurement) a controller reads, the
 //!   [`Command`](plant::Command) it writes and the [`Plant`](plant::Plant) between them.
 //!
@@ -29,6 +30,7 @@ extern crate std;
 
 pub mod error;
 pub mod filter;
+pub mod fuzzy;
 pub mod icft;
 pub mod impedance;
 pub mod linalg;
