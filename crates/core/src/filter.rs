@@ -24,14 +24,14 @@ pub struct Butterworth2<T: Real> {
 }
 
 /// State of a [`LowPass1`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LowPass1State<T: Real> {
     y: T,
     primed: bool,
 }
 
 /// State of a [`Butterworth2`] (direct form I).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Butterworth2State<T: Real> {
     x: [T; 2],
     y: [T; 2],
@@ -123,10 +123,38 @@ pub enum Filter<T: Real> {
 }
 
 /// State of a [`Filter`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterState<T: Real> {
     first: LowPass1State<T>,
     second: Butterworth2State<T>,
+}
+
+impl<T: Real> Default for LowPass1State<T> {
+    fn default() -> Self {
+        Self {
+            y: T::zero(),
+            primed: false,
+        }
+    }
+}
+
+impl<T: Real> Default for Butterworth2State<T> {
+    fn default() -> Self {
+        Self {
+            x: [T::zero(); 2],
+            y: [T::zero(); 2],
+            primed: false,
+        }
+    }
+}
+
+impl<T: Real> Default for FilterState<T> {
+    fn default() -> Self {
+        Self {
+            first: LowPass1State::default(),
+            second: Butterworth2State::default(),
+        }
+    }
 }
 
 impl<T: Real> Filter<T> {

@@ -13,6 +13,7 @@
 //! - [`icft`]: impedance control with force tracking, eqs (7), (14)-(16).
 //! - [`model`]: the manipulator-model trait the inverse-dynamics inner loop is
 //!   written against, and the analytic planar 2-link arm.
+//! - [`mpa`]: model predictive force control by branch-and-bound with the fuzzy scaling machine (seed 000 section 4).
 //! - [`filter`]: first-order and second-order Butterworth low-pass filters.
 //! - [`fuzzy`]: Mamdani and zero-order Sugeno fuzzy inference (seeds 001-003), const-generic capacities.
 //! - [`plant`]: the [`Measurement`](plant::Measurement) a controller reads, the
@@ -35,6 +36,7 @@ pub mod icft;
 pub mod impedance;
 pub mod linalg;
 pub mod model;
+pub mod mpa;
 pub mod plant;
 pub mod real;
 pub mod virtual_trajectory;

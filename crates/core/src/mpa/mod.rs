@@ -1,0 +1,341 @@
+//! Model predictive force control with branch-and-bound and the fuzzy
+//! scaling machine, seed 000 section 4.
+//!
+//! Each control period the [`ForceMpa`] controller
+//!
+//! 1. measures `x`, `ẋ` and `f_n` along the constrained direction;
+//! 2. computes the model-plant mismatch `e_m = f_n − f_m` (eq. 18), with
+//!    `f_m` the environment model of eq. (3) at the measured state, low-pass
+//!    filters it to `e_mf` and corrects the reference,
+//!    `f_dc(k+i) = f_d(k+i) − e_mf(k)` (eq. 19, the IMC structure);
+//! 3. asks the fuzzy scaling machine for `γ(k) = 1 − min(μ_e, μ_Δe)`
+//!    (eqs 24-28) from the predicted error `e(k+H_p)` of the warm start and
+//!    its change, or `γ = 1` during a reference transition;
+//! 4. scales the alternatives `Ω_k = γ·Ω*_k` (eqs 23-24) and solves eq. (20)
+//!    by branch-and-bound ([`BranchAndBound`]);
+//! 5. applies the first increment, `x_v(k) = x_v(k−1) + Δ*_1`, through the
+//!    impedance inner loop of eqs (7), (14)-(16).
+//!
+//! Everything is in fixed arrays sized by the const generics `H` (horizon
+//! capacity) and `M` (alternatives capacity); nothing allocates.
+
+mod bnb;
+mod model;
+
+pub use bnb::{cost, predict, BranchAndBound, Input, LowerBound, Problem, Solution, Stats, Status};
+pub use model::{ForceModel, Interval};
+
+use nalgebra::SVector;
+
+use crate::error::{check, ParamError};
+use crate::filter::{LowPass1, LowPass1State};
+use crate::fuzzy::Mf;
+use crate::icft::{ImpedanceLoop, LoopOutput, LoopReference};
+use crate::model::Manipulator;
+use crate::plant::Measurement;
+use crate::real::{is_finite, Real};
+
+/// The fuzzy scaling machine's criteria, seed 000 eqs (27)-(28):
+/// `γ = 1 − min(μ_e(e(k+H_p)), μ_Δe(Δe(k)))`, `μ_e` "small predicted error",
+/// `μ_Δe` "small change in error" (membership functions of the fuzzy engine,
+/// combined with its `min` t-norm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FuzzyScalingMachine<T: Real> {
+    /// "small predicted error", over N.
+    pub small_error: Mf<T>,
+    /// "small change in error", over N per period.
+    pub small_change: Mf<T>,
+}
+
+impl<T: Real> FuzzyScalingMachine<T> {
+    /// `γ(k)` of eq. (28), in `[0, 1]`; 1 when an input is not finite.
+    #[inline]
+    pub fn gamma(&self, e: T, de: T) -> T {
+        if !(is_finite(e) && is_finite(de)) {
+            return T::one();
+        }
+        // seed 000, eq. (27): μ_γ = min(μ_e, μ_Δe); eq. (28): γ = 1 − μ_γ
+        let mu = self
+            .small_error
+            .membership(e)
+            .min(self.small_change.membership(de));
+        (T::one() - mu).max(T::zero()).min(T::one())
+    }
+}
+
+/// The set `Ω*_k` of unscaled increments.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Alternatives<T: Real, const M: usize> {
+    /// A fixed set, e.g. seed 000 eq. (30): `[−0.05, 0, 0.05]` m.
+    Fixed {
+        /// The increments (the first `n` are used), m.
+        values: [T; M],
+        /// How many.
+        n: usize,
+    },
+    /// Eq. (23): `{0, λ_l·x_k⁺, λ_l·x_k⁻}` with `x_k^± = X^± − x_v(k−1)`, the
+    /// domain `[X⁻, X⁺]` being the problem's input constraint.
+    Domain {
+        /// `λ_l ∈ (0, 1]` (the first `n`), giving `2n + 1` alternatives.
+        lambdas: [T; M],
+        /// How many.
+        n: usize,
+    },
+}
+
+impl<T: Real, const M: usize> Alternatives<T, M> {
+    /// A fixed set from a slice (at most `M` values, all finite).
+    pub fn fixed(values: &[T]) -> Result<Self, ParamError> {
+        bnb::check_alternatives(values)?;
+        if values.len() > M {
+            return Err(ParamError::OutOfRange("alternatives"));
+        }
+        let mut v = [T::zero(); M];
+        v[..values.len()].copy_from_slice(values);
+        Ok(Self::Fixed {
+            values: v,
+            n: values.len(),
+        })
+    }
+
+    /// Eq. (23) from `λ_l` (each in `(0, 1]`, `2·len + 1 <= M`).
+    pub fn domain(lambdas: &[T]) -> Result<Self, ParamError> {
+        if lambdas.is_empty() || 2 * lambdas.len() + 1 > M {
+            return Err(ParamError::OutOfRange("lambdas"));
+        }
+        let mut v = [T::zero(); M];
+        for (slot, &l) in v.iter_mut().zip(lambdas) {
+            check::positive(l, "lambdas")?;
+            if l > T::one() {
+                return Err(ParamError::OutOfRange("lambdas"));
+            }
+            *slot = l;
+        }
+        Ok(Self::Domain {
+            lambdas: v,
+            n: lambdas.len(),
+        })
+    }
+
+    /// Writes `γ·Ω*_k` into `out`; returns the count.
+    #[inline]
+    pub fn scaled(&self, gamma: T, xv_prev: T, bounds: (T, T), out: &mut [T; M]) -> usize {
+        match self {
+            Alternatives::Fixed { values, n } => {
+                for (o, v) in out.iter_mut().zip(values.iter().take(*n)) {
+                    *o = gamma * *v;
+                }
+                (*n).min(M)
+            }
+            Alternatives::Domain { lambdas, n } => {
+                // eq. (23): x_k⁺ = X⁺ − x_v(k−1), x_k⁻ = X⁻ − x_v(k−1)
+                let up = bounds.1 - xv_prev;
+                let down = bounds.0 - xv_prev;
+                let mut k = 0;
+                let mut put = |v: T| {
+                    if let Some(o) = out.get_mut(k) {
+                        *o = v;
+                        k += 1;
+                    }
+                };
+                put(T::zero());
+                for &l in lambdas.iter().take(*n) {
+                    put(gamma * l * up);
+                    put(gamma * l * down);
+                }
+                k
+            }
+        }
+    }
+}
+
+/// Parameters of the predictive force controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceMpa<T: Real, const N: usize, const M: usize> {
+    /// The impedance inner loop (eqs 7, 14-16).
+    pub inner: ImpedanceLoop<T, N>,
+    /// The predictive problem: model, horizons, constraints, budget, bound.
+    pub problem: Problem<T>,
+    /// `Ω*_k`.
+    pub alternatives: Alternatives<T, M>,
+    /// The fuzzy scaling machine (`None`: `γ = 1` always).
+    pub scaling: Option<FuzzyScalingMachine<T>>,
+    /// The IMC filter on `e_m` (`None`: unfiltered).
+    pub imc_filter: Option<LowPass1<T>>,
+    /// Solve by exhaustive enumeration instead of branch-and-bound.
+    pub exhaustive: bool,
+}
+
+/// What one MPA step reports (for `/controller/state`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MpaFigures<T> {
+    /// Scaling factor `γ(k)`.
+    pub gamma: T,
+    /// Model-plant mismatch `e_m(k)`, N.
+    pub e_m: T,
+    /// Its filtered value `e_mf(k)`, N.
+    pub e_mf: T,
+    /// Predicted error `e(k+H_p)` of the warm start, N.
+    pub predicted_error: T,
+    /// Cost of the chosen sequence, N².
+    pub cost: T,
+    /// The solver's figures.
+    pub stats: Stats,
+    /// How the solve ended.
+    pub status: Status,
+}
+
+/// State of the predictive force controller.
+#[derive(Debug, Clone)]
+pub struct ForceMpaState<T: Real, const H: usize, const M: usize> {
+    /// The virtual position `x_v(k)`, m.
+    pub x_v: T,
+    warm: [T; H],
+    e_prev: Option<T>,
+    imc: LowPass1State<T>,
+    bnb: BranchAndBound<T, H, M>,
+    /// The last step's figures.
+    pub last: MpaFigures<T>,
+}
+
+impl<T: Real, const H: usize, const M: usize> ForceMpaState<T, H, M> {
+    /// A fresh state with the virtual position at `x_v0` (m).
+    pub fn new(x_v0: T) -> Self {
+        Self {
+            x_v: x_v0,
+            warm: [T::zero(); H],
+            e_prev: None,
+            imc: LowPass1State::default(),
+            bnb: BranchAndBound::new(),
+            last: MpaFigures {
+                gamma: T::one(),
+                e_m: T::zero(),
+                e_mf: T::zero(),
+                predicted_error: T::zero(),
+                cost: T::zero(),
+                stats: Stats::default(),
+                status: Status::Optimal,
+            },
+        }
+    }
+}
+
+/// The references of one MPA step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MpaReference<T: Real, const N: usize, const H: usize> {
+    /// Desired force `f_d(k+1) … f_d(k+H_p)`, N.
+    pub f_d: [T; H],
+    /// Desired task position `x_d` (force-axis entry unused), m.
+    pub x_d: SVector<T, N>,
+    /// Desired task velocity, m/s.
+    pub xd_d: SVector<T, N>,
+    /// The force reference is in a transition: the scaling machine is off (`γ = 1`).
+    pub transition: bool,
+}
+
+impl<T: Real, const N: usize, const M: usize> ForceMpa<T, N, M> {
+    /// One control period (see the module docs).
+    pub fn update<Mo: Manipulator<T, N>, const H: usize>(
+        &self,
+        model: &Mo,
+        state: &mut ForceMpaState<T, H, M>,
+        meas: &Measurement<T, N>,
+        r: &MpaReference<T, N, H>,
+    ) -> LoopOutput<T, N> {
+        let axis = self.inner.force_axis();
+        let p = &self.problem;
+        let h_p = p.horizon().min(H);
+        let h_c = p.control_horizon().min(h_p);
+        let q_ok = meas.q.iter().chain(meas.qd.iter()).all(|v| is_finite(*v));
+        let f_n = meas.force.get(axis).copied().unwrap_or_else(T::zero);
+        if q_ok && is_finite(f_n) {
+            let x = model.position(&meas.q)[axis];
+            let xdot = (model.jacobian(&meas.q) * meas.qd)[axis];
+            // seed 000, eq. (18): e_m = f_n − f_m, f_m the model at the measured state
+            let e_m = f_n - p.model().force(x, xdot);
+            let e_mf = match &self.imc_filter {
+                Some(f) => f.update(&mut state.imc, e_m),
+                None => e_m,
+            };
+            // seed 000, eq. (19): f_dc = f_d − e_mf
+            let mut f_dc = [T::zero(); H];
+            for (o, fd) in f_dc.iter_mut().zip(r.f_d.iter()) {
+                *o = *fd - e_mf;
+            }
+            // seed 000, eq. (25): predicted error of the warm start at k + H_p
+            let mut pred = [T::zero(); H];
+            let n = predict(p, x, xdot, state.x_v, &state.warm[..h_c], &mut pred);
+            let e_pred = match (f_dc.get(h_p - 1), pred.get(n.max(1) - 1)) {
+                (Some(a), Some(b)) => *a - *b,
+                _ => T::zero(),
+            };
+            // seed 000, eq. (26): change of the predicted error
+            let de = state.e_prev.map_or(T::zero(), |prev| e_pred - prev);
+            state.e_prev = Some(e_pred);
+            let gamma = match (&self.scaling, r.transition) {
+                (Some(s), false) => s.gamma(e_pred, de),
+                _ => T::one(),
+            };
+            // seed 000, eqs (23)-(24): Ω_k = γ·Ω*_k
+            let mut alts = [T::zero(); M];
+            let n_alt = self
+                .alternatives
+                .scaled(gamma, state.x_v, p.xv_bounds(), &mut alts);
+            let input = Input {
+                x,
+                xdot,
+                xv_prev: state.x_v,
+                f_ref: &f_dc[..h_p],
+                alternatives: &alts[..n_alt],
+                warm_start: Some(&state.warm[..h_c]),
+            };
+            let sol = if self.exhaustive {
+                state.bnb.solve_exhaustive(p, &input)
+            } else {
+                state.bnb.solve(p, &input)
+            };
+            match sol.status {
+                Status::Optimal | Status::BudgetExhausted => {
+                    state.x_v += sol.sequence[0];
+                    // the warm start of the next period: shifted, 0 appended
+                    for i in 0..H {
+                        state.warm[i] = if i + 1 < h_c {
+                            sol.sequence[i + 1]
+                        } else {
+                            T::zero()
+                        };
+                    }
+                }
+                // hold x_v (inside the constraint) when nothing is feasible
+                Status::Infeasible | Status::InvalidInput => {
+                    let (lo, hi) = p.xv_bounds();
+                    state.x_v = state.x_v.max(lo).min(hi);
+                    state.warm = [T::zero(); H];
+                }
+            }
+            state.last = MpaFigures {
+                gamma,
+                e_m,
+                e_mf,
+                predicted_error: e_pred,
+                cost: sol.cost,
+                stats: sol.stats,
+                status: sol.status,
+            };
+        }
+        self.inner.update(
+            model,
+            meas,
+            &LoopReference {
+                x_d: r.x_d,
+                xd_d: r.xd_d,
+                x_v: state.x_v,
+                // seed 000: ẋ_v = 0 in the prediction model and the inner loop
+                xd_v: T::zero(),
+            },
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests;
