@@ -79,7 +79,7 @@ impl<T: Real> Problem<T> {
         if h_c == 0 || h_c > h_p {
             return Err(ParamError::OutOfRange("control_horizon"));
         }
-        if xv_min.is_nan() || xv_max.is_nan() || xv_min > xv_max {
+        if !(xv_min <= xv_max) {
             return Err(ParamError::OutOfRange("xv_bounds"));
         }
         if !(rate_max > T::zero()) {
