@@ -20,6 +20,7 @@
 
 pub mod error;
 pub mod experiment;
+pub mod fuzzy;
 pub mod locate;
 pub mod log;
 pub mod metrics;
