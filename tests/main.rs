@@ -2,6 +2,7 @@
 
 mod alloc;
 mod experiments;
+mod fuzzy;
 
 /// A global allocator that counts allocations made on the current thread, so
 /// a test can show that a control step allocates nothing.
