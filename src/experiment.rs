@@ -483,6 +483,9 @@ pub struct PositionRefSpec {
 pub enum ControllerKind {
     /// Impedance control with force tracking (seed 000, section 3.2).
     Icft,
+    /// Model predictive force control with branch-and-bound and the fuzzy
+    /// scaling machine (seed 000, section 4); needs `[controller.mpa]`.
+    Mpa,
 }
 
 /// Task axes.
@@ -631,6 +634,114 @@ pub struct ControllerSpec {
     /// The inner-loop model.
     #[serde(default)]
     pub model: InnerModelSpec,
+    /// The predictive algorithm (`kind = "mpa"`).
+    #[serde(default)]
+    pub mpa: Option<MpaSpec>,
+}
+
+/// Solvers of the predictive problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverKind {
+    /// Branch-and-bound (seed 000 section 4.1).
+    #[default]
+    Bnb,
+    /// Exhaustive enumeration (the reference).
+    Exhaustive,
+}
+
+/// How the MPA's prediction model treats the tool off the surface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelContactKind {
+    /// Eq. (3) for every penetration, negative ones included.
+    #[default]
+    Bilateral,
+    /// Zero force without penetration.
+    Unilateral,
+}
+
+/// Lower bounds of branch-and-bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundKind {
+    /// Interval enclosure of the reachable forces (tighter, proven valid).
+    #[default]
+    Interval,
+    /// Zero.
+    Zero,
+}
+
+/// A membership function: `{ mf = "trapezoid", params = [a, b, c, d] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MfSpec {
+    /// Its kind (the names of the fuzzy-system schema).
+    pub mf: String,
+    /// Its parameters, in the schema's order.
+    pub params: Vec<f64>,
+}
+
+/// `[controller.mpa.scaling]`: the fuzzy scaling machine, eqs (24)-(28).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScalingSpec {
+    /// μ_e, "small predicted error", over the error in N.
+    pub small_error: MfSpec,
+    /// μ_Δe, "small change in error", over N per control period.
+    pub small_change: MfSpec,
+}
+
+/// `[controller.mpa]`: the predictive algorithm of seed 000 section 4.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MpaSpec {
+    /// Prediction horizon `H_p` (1-8).
+    pub horizon: usize,
+    /// Control horizon `H_c` (1..=H_p).
+    pub control_horizon: usize,
+    /// `Ω*`: the increments Δx_v to choose from, m (eq. 30); or give `lambdas`.
+    #[serde(default)]
+    pub alternatives: Option<Vec<f64>>,
+    /// `λ_l` of eq. (23): alternatives `{0, λ_l·x_k⁺, λ_l·x_k⁻}` from the domain.
+    #[serde(default)]
+    pub lambdas: Option<Vec<f64>>,
+    /// The domain `[X⁻, X⁺]` of `x_v`, m (the input constraint).
+    pub xv_bounds: [f64; 2],
+    /// Rate constraint `|Δx_v|` per period, m (default: none).
+    #[serde(default)]
+    pub rate_max: Option<f64>,
+    /// The environment model's stiffness `k_e`, N/m (seed 000: 1000, constant).
+    pub stiffness: f64,
+    /// The environment model's damping `ρ_e`, N·s/m².
+    pub damping: f64,
+    /// The model off the surface: `"bilateral"` (eq. 3 extended to δx < 0,
+    /// keeps a gradient towards contact; default) or `"unilateral"` (zero
+    /// force off the surface, as the plant).
+    #[serde(default)]
+    pub model_contact: ModelContactKind,
+    /// Cut-off of the IMC filter on `e_m`, Hz (omit: no filter).
+    #[serde(default)]
+    pub imc_cutoff: Option<f64>,
+    /// Semi-implicit Euler sub-steps per period in the prediction model.
+    #[serde(default = "one_u32")]
+    pub substeps: u32,
+    /// Node budget per solve (0: unlimited).
+    #[serde(default)]
+    pub node_budget: u32,
+    /// Branch-and-bound lower bound.
+    #[serde(default)]
+    pub bound: BoundKind,
+    /// Solver.
+    #[serde(default)]
+    pub solver: SolverKind,
+    /// The fuzzy scaling machine (omit: γ = 1).
+    #[serde(default)]
+    pub scaling: Option<ScalingSpec>,
+}
+
+fn one_u32() -> u32 {
+    1
 }
 
 fn default_min_force() -> f64 {

@@ -98,7 +98,7 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
             Err(never) => match never {},
         };
         let r = sc.reference.sample(t);
-        let step = sc.controller.update(&meas, &r);
+        let step = sc.controller.update(&meas, t, sc.dt, &sc.reference);
         if let Err(never) = sc.world.apply(&step.command) {
             match never {}
         }
@@ -193,7 +193,8 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
         }
     }
 
-    let metrics = acc.finish(None);
+    let mut metrics = acc.finish(None);
+    metrics.extra = sc.controller.summary();
     let log_path = match log {
         Some(mut log) => {
             let end_ns = (sc.steps as f64 * sc.dt * 1e9).round() as u64;

@@ -3,9 +3,14 @@
 //! names the key it concerns and its place in the file.
 
 use forcectl_core::filter::{Butterworth2, Filter, LowPass1};
+use forcectl_core::fuzzy::{Mf, MfKind};
 use forcectl_core::icft::{Icft, IcftReference, IcftState, ImpedanceLoop};
 use forcectl_core::impedance::Impedance;
 use forcectl_core::model::{Estimated, Planar2Link};
+use forcectl_core::mpa::{
+    Alternatives, ForceModel, ForceMpa, ForceMpaState, FuzzyScalingMachine, LowerBound,
+    ModelContact, MpaReference, Problem, Status,
+};
 use forcectl_core::plant::{Command, Measurement};
 use forcectl_core::virtual_trajectory::{Stiffness, VirtualTrajectory};
 use forcectl_core::ParamError;
@@ -16,17 +21,31 @@ use forcectl_sim::sensor::ForceSensor;
 use forcectl_sim::surface::{ContactSpec, Environment, Line};
 use nalgebra::Vector2;
 use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+use std::time::Instant;
 
 use crate::error::ConfigError;
 use crate::experiment::*;
 use crate::locate::Locator;
-use crate::reference::{ForceRef, PositionRef, RefSample, Reference};
+use crate::reference::{ForceRef, PositionRef, Reference};
 
 /// A control law as the run loop drives it.
 pub trait LoopController {
-    /// One control period: read the measurement and the reference, return
-    /// the command and the controller's internals for `/controller/state`.
-    fn update(&mut self, meas: &Measurement<f64, 2>, r: &RefSample) -> ControlStep;
+    /// One control period at time `t` (period `dt`): read the measurement
+    /// and the reference (predictive laws look ahead in it), return the
+    /// command and the controller's internals for `/controller/state`.
+    fn update(
+        &mut self,
+        meas: &Measurement<f64, 2>,
+        t: f64,
+        dt: f64,
+        reference: &Reference,
+    ) -> ControlStep;
+
+    /// Figures over the whole run, added to the metrics as extra keys.
+    fn summary(&self) -> BTreeMap<String, f64> {
+        BTreeMap::new()
+    }
 }
 
 /// What a controller returns each period.
@@ -51,7 +70,14 @@ pub struct IcftController {
 }
 
 impl LoopController for IcftController {
-    fn update(&mut self, meas: &Measurement<f64, 2>, r: &RefSample) -> ControlStep {
+    fn update(
+        &mut self,
+        meas: &Measurement<f64, 2>,
+        t: f64,
+        _dt: f64,
+        reference: &Reference,
+    ) -> ControlStep {
+        let r = reference.sample(t);
         let out = self.params.update(
             &self.model,
             &mut self.state,
@@ -73,6 +99,123 @@ impl LoopController for IcftController {
             x_v: self.state.x_v,
             record,
         }
+    }
+}
+
+/// Horizon capacity of the MPA in experiments.
+pub const MPA_MAX_HORIZON: usize = 8;
+/// Alternatives capacity of the MPA in experiments.
+pub const MPA_MAX_ALTERNATIVES: usize = 15;
+
+/// Seed 000's predictive force controller over the planar arm.
+pub struct MpaController {
+    /// Parameters.
+    pub params: ForceMpa<f64, 2, MPA_MAX_ALTERNATIVES>,
+    /// State (with the branch-and-bound workspace).
+    pub state: ForceMpaState<f64, MPA_MAX_HORIZON, MPA_MAX_ALTERNATIVES>,
+    /// The controller's model of the arm (eq. 16).
+    pub model: Estimated<Planar2Link<f64>>,
+    totals: MpaTotals,
+}
+
+#[derive(Default)]
+struct MpaTotals {
+    steps: u64,
+    nodes: u64,
+    nodes_max: u64,
+    leaves: u64,
+    pruned: u64,
+    infeasible: u64,
+    budget_exhausted: u64,
+    gamma: f64,
+    solve_ns: u128,
+}
+
+impl LoopController for MpaController {
+    fn update(
+        &mut self,
+        meas: &Measurement<f64, 2>,
+        t: f64,
+        dt: f64,
+        reference: &Reference,
+    ) -> ControlStep {
+        let now = reference.sample(t);
+        let h_p = self.params.problem.horizon();
+        let mut f_d = [0.0; MPA_MAX_HORIZON];
+        let mut transition = now.force_transition;
+        for (i, f) in f_d.iter_mut().enumerate().take(h_p) {
+            let r = reference.sample(t + (i + 1) as f64 * dt);
+            *f = r.f_d;
+            transition |= r.force_transition;
+        }
+        let started = Instant::now();
+        let out = self.params.update(
+            &self.model,
+            &mut self.state,
+            meas,
+            &MpaReference {
+                f_d,
+                x_d: now.x_d,
+                xd_d: now.xd_d,
+                transition,
+            },
+        );
+        let fig = self.state.last;
+        let tot = &mut self.totals;
+        tot.solve_ns += started.elapsed().as_nanos();
+        tot.steps += 1;
+        tot.nodes += fig.stats.nodes as u64;
+        tot.nodes_max = tot.nodes_max.max(fig.stats.nodes as u64);
+        tot.leaves += fig.stats.leaves as u64;
+        tot.pruned += fig.stats.pruned as u64;
+        tot.infeasible += fig.stats.infeasible as u64;
+        tot.budget_exhausted += (fig.status == Status::BudgetExhausted) as u64;
+        tot.gamma += fig.gamma;
+        let mut record = Map::new();
+        record.insert("x_v".into(), json!(self.state.x_v));
+        record.insert("gamma".into(), json!(fig.gamma));
+        record.insert("e_m".into(), json!(fig.e_m));
+        record.insert("e_mf".into(), json!(fig.e_mf));
+        record.insert("predicted_error".into(), json!(fig.predicted_error));
+        record.insert("cost".into(), json!(fig.cost));
+        record.insert("nodes".into(), json!(fig.stats.nodes));
+        record.insert("leaves".into(), json!(fig.stats.leaves));
+        record.insert("pruned".into(), json!(fig.stats.pruned));
+        record.insert("status".into(), json!(format!("{:?}", fig.status)));
+        record.insert("transition".into(), json!(transition));
+        record.insert("u_c".into(), json!([out.u_c[0], out.u_c[1]]));
+        record.insert("singular".into(), json!(out.singular));
+        record.insert("invalid_input".into(), json!(out.invalid_input));
+        ControlStep {
+            command: Command::Torque(out.tau),
+            x_v: self.state.x_v,
+            record,
+        }
+    }
+
+    fn summary(&self) -> BTreeMap<String, f64> {
+        let t = &self.totals;
+        let n = t.steps.max(1) as f64;
+        let mut m = BTreeMap::new();
+        m.insert("bnb_nodes_mean".into(), t.nodes as f64 / n);
+        m.insert("bnb_nodes_max".into(), t.nodes_max as f64);
+        m.insert("bnb_leaves_mean".into(), t.leaves as f64 / n);
+        let considered = (t.nodes + t.infeasible) as f64;
+        m.insert(
+            "bnb_pruned_fraction".into(),
+            if considered > 0.0 {
+                t.pruned as f64 / considered
+            } else {
+                0.0
+            },
+        );
+        m.insert(
+            "bnb_budget_exhausted_steps".into(),
+            t.budget_exhausted as f64,
+        );
+        m.insert("gamma_mean".into(), t.gamma / n);
+        m.insert("solve_time_mean_us".into(), t.solve_ns as f64 / n / 1e3);
+        m
     }
 }
 
@@ -236,7 +379,7 @@ impl Scenario {
             q0,
         );
 
-        let controller = build_controller(&cx, &exp.controller, arm)?;
+        let controller = build_controller(&cx, &exp.controller, arm, dt)?;
 
         let window = match exp.metrics.window {
             Some([a, b]) => {
@@ -520,6 +663,7 @@ fn build_controller(
     cx: &Ctx,
     c: &ControllerSpec,
     arm: Planar2Link<f64>,
+    dt: f64,
 ) -> Result<Box<dyn LoopController>, ConfigError> {
     let imp = &c.impedance;
     cx.each("controller.impedance.mass", &imp.mass.0, Ctx::positive)?;
@@ -577,6 +721,9 @@ fn build_controller(
         coriolis_scale: cx
             .non_negative("controller.model.coriolis_scale", c.model.coriolis_scale)?,
     };
+    if c.kind != ControllerKind::Mpa && c.mpa.is_some() {
+        return Err(cx.err("controller.mpa", "is only for kind = \"mpa\""));
+    }
     match c.kind {
         ControllerKind::Icft => Ok(Box::new(IcftController {
             params: Icft { inner, trajectory },
@@ -585,5 +732,172 @@ fn build_controller(
             },
             model,
         })),
+        ControllerKind::Mpa => {
+            let spec = c.mpa.as_ref().ok_or_else(|| {
+                cx.err(
+                    "controller",
+                    "kind = \"mpa\" needs a [controller.mpa] table",
+                )
+            })?;
+            let params = build_mpa(cx, spec, inner, c, dt)?;
+            Ok(Box::new(MpaController {
+                params,
+                state: ForceMpaState::new(c.surface_estimate),
+                model,
+                totals: MpaTotals::default(),
+            }))
+        }
     }
+}
+
+fn build_mf(cx: &Ctx, path: &str, m: &MfSpec) -> Result<Mf<f64>, ConfigError> {
+    let kind = MfKind::from_name(&m.mf).ok_or_else(|| {
+        cx.err(
+            &format!("{path}.mf"),
+            format!("unknown membership function `{}`", m.mf),
+        )
+    })?;
+    Mf::new(kind, &m.params).map_err(|e| cx.err(&format!("{path}.params"), e))
+}
+
+fn build_mpa(
+    cx: &Ctx,
+    spec: &MpaSpec,
+    inner: ImpedanceLoop<f64, 2>,
+    c: &ControllerSpec,
+    dt: f64,
+) -> Result<ForceMpa<f64, 2, MPA_MAX_ALTERNATIVES>, ConfigError> {
+    let p = "controller.mpa";
+    let axis = inner.force_axis();
+    let imp = inner.impedance();
+    if spec.horizon == 0 || spec.horizon > MPA_MAX_HORIZON {
+        return Err(cx.err(
+            &format!("{p}.horizon"),
+            format!("must be between 1 and {MPA_MAX_HORIZON}"),
+        ));
+    }
+    if spec.control_horizon == 0 || spec.control_horizon > spec.horizon {
+        return Err(cx.err(
+            &format!("{p}.control_horizon"),
+            "must be between 1 and `horizon`",
+        ));
+    }
+    let model = ForceModel::new(
+        imp.m_d()[axis],
+        imp.b_d()[axis],
+        imp.k_d()[axis],
+        cx.non_negative(&format!("{p}.stiffness"), spec.stiffness)?,
+        cx.non_negative(&format!("{p}.damping"), spec.damping)?,
+        c.surface_estimate,
+        dt,
+        spec.substeps,
+    )
+    .map_err(|e| cx.param(p, e))?
+    .with_contact(match spec.model_contact {
+        ModelContactKind::Bilateral => ModelContact::Bilateral,
+        ModelContactKind::Unilateral => ModelContact::Unilateral,
+    });
+    let [lo, hi] = spec.xv_bounds;
+    cx.finite(&format!("{p}.xv_bounds[0]"), lo)?;
+    cx.finite(&format!("{p}.xv_bounds[1]"), hi)?;
+    if !(lo < hi) {
+        return Err(cx.err(
+            &format!("{p}.xv_bounds"),
+            format!("must be [X⁻, X⁺] with X⁻ < X⁺, got [{lo}, {hi}]"),
+        ));
+    }
+    if !(lo <= c.surface_estimate && c.surface_estimate <= hi) {
+        return Err(cx.err(
+            &format!("{p}.xv_bounds"),
+            format!(
+                "must contain the initial virtual position controller.surface_estimate = {}",
+                c.surface_estimate
+            ),
+        ));
+    }
+    let rate = match spec.rate_max {
+        Some(r) => cx.positive(&format!("{p}.rate_max"), r)?,
+        None => f64::INFINITY,
+    };
+    let bound = match spec.bound {
+        BoundKind::Interval => LowerBound::Interval,
+        BoundKind::Zero => LowerBound::Zero,
+    };
+    let problem = Problem::new(
+        model,
+        spec.horizon,
+        spec.control_horizon,
+        lo,
+        hi,
+        rate,
+        spec.node_budget,
+        bound,
+    )
+    .map_err(|e| cx.param(p, e))?;
+    let alternatives = match (&spec.alternatives, &spec.lambdas) {
+        (Some(a), None) => {
+            cx.each(&format!("{p}.alternatives"), a, Ctx::finite)?;
+            if a.is_empty() || a.len() > MPA_MAX_ALTERNATIVES {
+                return Err(cx.err(
+                    &format!("{p}.alternatives"),
+                    format!("needs 1 to {MPA_MAX_ALTERNATIVES} values, got {}", a.len()),
+                ));
+            }
+            Alternatives::fixed(a).map_err(|e| cx.err(&format!("{p}.alternatives"), e))?
+        }
+        (None, Some(l)) => {
+            if l.is_empty() || 2 * l.len() + 1 > MPA_MAX_ALTERNATIVES {
+                return Err(cx.err(
+                    &format!("{p}.lambdas"),
+                    format!("needs 1 to {} values", (MPA_MAX_ALTERNATIVES - 1) / 2),
+                ));
+            }
+            for (i, &x) in l.iter().enumerate() {
+                if !(x > 0.0 && x <= 1.0) {
+                    return Err(cx.err(
+                        &format!("{p}.lambdas[{i}]"),
+                        format!("must be in (0, 1], got {x}"),
+                    ));
+                }
+            }
+            Alternatives::domain(l).map_err(|e| cx.err(&format!("{p}.lambdas"), e))?
+        }
+        (Some(_), Some(_)) => {
+            return Err(cx.err(p, "give either `alternatives` or `lambdas`, not both"))
+        }
+        (None, None) => {
+            return Err(cx.err(p, "needs `alternatives` (eq. 30) or `lambdas` (eq. 23)"))
+        }
+    };
+    let scaling = match &spec.scaling {
+        Some(s) => Some(FuzzyScalingMachine {
+            small_error: build_mf(cx, &format!("{p}.scaling.small_error"), &s.small_error)?,
+            small_change: build_mf(cx, &format!("{p}.scaling.small_change"), &s.small_change)?,
+        }),
+        None => None,
+    };
+    let imc_filter = match spec.imc_cutoff {
+        Some(fc) => {
+            let fs = 1.0 / dt;
+            if !(fc > 0.0 && fc < fs / 2.0) {
+                return Err(cx.err(
+                    &format!("{p}.imc_cutoff"),
+                    format!(
+                        "must be in (0, {}) Hz (half the control rate), got {fc}",
+                        fs / 2.0
+                    ),
+                ));
+            }
+            Some(LowPass1::new(fc, fs).map_err(|e| cx.param(p, e))?)
+        }
+        None => None,
+    };
+    Ok(ForceMpa {
+        inner,
+        problem,
+        alternatives,
+        scaling,
+        imc_filter,
+        exhaustive: spec.solver == SolverKind::Exhaustive,
+    })
 }

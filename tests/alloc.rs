@@ -71,3 +71,71 @@ fn the_counter_counts() {
     drop(v);
     assert!(allocations() > before);
 }
+
+#[test]
+fn mpa_step_allocates_nothing() {
+    use forcectl::core::fuzzy::Mf;
+    use forcectl::core::mpa::*;
+    let arm = Planar2Link::<f64>::puma_560_links_2_3();
+    let model = Estimated {
+        model: arm,
+        inertia_scale: 0.8,
+        gravity_scale: 0.8,
+        coriolis_scale: 0.0,
+    };
+    let imp =
+        Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(250.0, 2500.0)).unwrap();
+    let inner = ImpedanceLoop::new(
+        imp,
+        0,
+        Vector2::new(5000.0, 5000.0),
+        Vector2::new(500.0, 500.0),
+        1e-3,
+    )
+    .unwrap();
+    let fm = ForceModel::new(2.5, 50.0, 250.0, 1000.0, 45.0, 0.5, 1e-3, 1)
+        .unwrap()
+        .with_contact(ModelContact::Bilateral);
+    let mpa = ForceMpa::<f64, 2, 3> {
+        inner,
+        problem: Problem::new(fm, 2, 2, 0.4, 0.7, f64::INFINITY, 0, LowerBound::Interval).unwrap(),
+        alternatives: Alternatives::fixed(&[-0.05, 0.0, 0.05]).unwrap(),
+        scaling: Some(FuzzyScalingMachine {
+            small_error: Mf::trapezoid(-0.05, -0.005, 0.005, 0.05).unwrap(),
+            small_change: Mf::trapezoid(-0.01, -0.001, 0.001, 0.01).unwrap(),
+        }),
+        imc_filter: Some(forcectl::core::filter::LowPass1::new(20.0, 1000.0).unwrap()),
+        exhaustive: false,
+    };
+    let mut state = ForceMpaState::<f64, 2, 3>::new(0.5);
+    let q = arm
+        .inverse_kinematics(&Vector2::new(0.505, -0.3), true)
+        .unwrap();
+    let mut meas = Measurement {
+        time: 0.0,
+        q,
+        qd: Vector2::new(0.1, -0.2),
+        force: Vector2::new(5.0, 1.0),
+    };
+    let r = MpaReference {
+        f_d: [10.0, 10.0],
+        x_d: Vector2::new(0.5, -0.3),
+        xd_d: Vector2::new(0.0, -0.1),
+        transition: false,
+    };
+    let mut sink = 0.0;
+    let before = allocations();
+    for k in 0..1000 {
+        meas.force[0] = 5.0 + (k % 7) as f64;
+        let out = mpa.update(&model, &mut state, &meas, &r);
+        sink += out.tau[0] + state.last.stats.nodes as f64;
+    }
+    let after = allocations();
+    assert!(sink.is_finite());
+    assert_eq!(
+        after - before,
+        0,
+        "MPA steps allocated {} times",
+        after - before
+    );
+}

@@ -239,3 +239,58 @@ fn missing_required_values_are_named() {
     let e = err_of(&LINEAR_WALL.replace("[controller]\nkind = \"icft\"\n", "[controller]\n"));
     assert!(e.contains("missing field `kind`"), "{e}");
 }
+
+#[test]
+fn seed000_mpa_beats_icft_as_table1_claims() {
+    // Table 1: the MPA with the fuzzy scaling machine cuts the force error
+    // norm from 60.426 N to 0.8021 N and the maximum from 4.420 N to 0.064 N,
+    // with the same position error (0.041 m). The claim checked: force error
+    // norm and maximum at least 10x below ICFT's, position error no more than
+    // 10 % worse.
+    let icft = run_file(&seed000_icft(), &[], RunOptions::default()).unwrap();
+    let mpa = run_file(
+        &root().join("experiments/seed000_mpa.toml"),
+        &[],
+        RunOptions::default(),
+    )
+    .unwrap();
+    let (i, m) = (&icft.metrics, &mpa.metrics);
+    assert!(
+        m.force_error_norm * 10.0 <= i.force_error_norm,
+        "{m:?} vs {i:?}"
+    );
+    assert!(
+        m.force_error_max * 10.0 <= i.force_error_max,
+        "{m:?} vs {i:?}"
+    );
+    assert!(
+        m.position_error_norm <= 1.1 * i.position_error_norm,
+        "{m:?} vs {i:?}"
+    );
+    assert!(
+        m.position_error_max <= 1.1 * i.position_error_max,
+        "{m:?} vs {i:?}"
+    );
+    // the solver figures are reported, and branch-and-bound pruned
+    assert!(m.extra["bnb_nodes_mean"] > 0.0);
+    assert!(m.extra["bnb_pruned_fraction"] > 0.0);
+    assert_eq!(m.extra["bnb_budget_exhausted_steps"], 0.0);
+    assert!(mpa.series.columns["force"].iter().all(|f| *f >= 0.0));
+}
+
+#[test]
+fn mpa_exhaustive_solver_gives_the_same_run() {
+    // Branch-and-bound finds the discrete optimum each period; with equal
+    // costs on ties broken alike, the whole closed loop is the same.
+    let path = root().join("experiments/seed000_mpa.toml");
+    let set = |s: &str| {
+        vec![
+            ("controller.mpa.solver".to_string(), s.to_string()),
+            ("run.duration".to_string(), "0.8".to_string()),
+        ]
+    };
+    let a = run_file(&path, &set("\"bnb\""), RunOptions::default()).unwrap();
+    let b = run_file(&path, &set("\"exhaustive\""), RunOptions::default()).unwrap();
+    assert_eq!(a.metrics.force_error_norm, b.metrics.force_error_norm);
+    assert!(a.metrics.extra["bnb_nodes_mean"] < b.metrics.extra["bnb_nodes_mean"]);
+}

@@ -363,6 +363,23 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
         if self.n_alts == 0 {
             return Err(Status::Infeasible);
         }
+        // Smallest moves first (insertion sort by |Δ|, then Δ): the stable
+        // ordering of children then breaks exact cost ties towards the least
+        // change of x_v, in both solvers. Ties are real: out of contact the
+        // model predicts no force for any candidate.
+        let alts = &mut self.alts[..self.n_alts];
+        for i in 1..alts.len() {
+            let mut k = i;
+            while k > 0 {
+                let (a, b) = (alts[k - 1], alts[k]);
+                if b.abs() < a.abs() || (b.abs() == a.abs() && b < a) {
+                    alts.swap(k - 1, k);
+                    k -= 1;
+                } else {
+                    break;
+                }
+            }
+        }
         Ok((dmin, dmax))
     }
 

@@ -23,7 +23,7 @@ mod bnb;
 mod model;
 
 pub use bnb::{cost, predict, BranchAndBound, Input, LowerBound, Problem, Solution, Stats, Status};
-pub use model::{ForceModel, Interval};
+pub use model::{ForceModel, Interval, ModelContact};
 
 use nalgebra::SVector;
 

@@ -7,7 +7,16 @@
 //! m_d·ẍ + b_d·ẋ − k_d·(x_v − x) = −f_m,    f_m = k_e·δx + ρ_e·δx·ẋ,  δx = x − x_e
 //! ```
 //!
-//! (`f_m = 0` without penetration, never negative). **Discretisation**: over
+//! **Contact in the model.** Eq. (3) is written for contact. With
+//! [`ModelContact::Unilateral`] the model force is zero without penetration
+//! and never negative, as the plant's; then, off the surface, every
+//! candidate `x_v` predicts the same zero force over a short horizon and the
+//! cost is flat: the optimiser cannot steer back into contact (seed 000
+//! assumes contact is never lost). [`ModelContact::Bilateral`] extends
+//! eq. (3) to `δx < 0` unchanged (a spring that also pulls), which keeps a
+//! gradient towards the surface; the IMC mismatch absorbs the difference.
+//!
+//! **Discretisation**: over
 //! one control period `T`, with `x_v` held constant, `n` semi-implicit
 //! (symplectic) Euler sub-steps of `h = T/n`:
 //!
@@ -28,9 +37,19 @@
 use crate::error::{check, ParamError};
 use crate::real::Real;
 
+/// How the prediction model treats the tool off the surface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelContact {
+    /// `f_m = 0` for `δx <= 0`, and `f_m >= 0` (the plant's law).
+    Unilateral,
+    /// Eq. (3) for every `δx` (see the module docs).
+    Bilateral,
+}
+
 /// The discrete prediction model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceModel<T: Real> {
+    contact: ModelContact,
     m_d: T,
     b_d: T,
     k_d: T,
@@ -145,6 +164,7 @@ impl<T: Real> ForceModel<T> {
         }
         let h = period / crate::real::c::<T>(substeps as f64);
         Ok(Self {
+            contact: ModelContact::Unilateral,
             m_d,
             b_d,
             k_d,
@@ -156,6 +176,17 @@ impl<T: Real> ForceModel<T> {
         })
     }
 
+    /// A copy with another treatment of contact.
+    pub fn with_contact(mut self, contact: ModelContact) -> Self {
+        self.contact = contact;
+        self
+    }
+
+    /// The treatment of contact.
+    pub fn contact(&self) -> ModelContact {
+        self.contact
+    }
+
     /// The environment model's location `x_e` (m).
     pub fn x_e(&self) -> T {
         self.x_e
@@ -165,10 +196,15 @@ impl<T: Real> ForceModel<T> {
     #[inline(always)]
     pub fn force(&self, x: T, v: T) -> T {
         let d = x - self.x_e;
-        if d > T::zero() {
-            (self.k_e * d + self.rho_e * d * v).max(T::zero())
-        } else {
-            T::zero()
+        match self.contact {
+            ModelContact::Unilateral => {
+                if d > T::zero() {
+                    (self.k_e * d + self.rho_e * d * v).max(T::zero())
+                } else {
+                    T::zero()
+                }
+            }
+            ModelContact::Bilateral => self.k_e * d + self.rho_e * d * v,
         }
     }
 
@@ -187,8 +223,14 @@ impl<T: Real> ForceModel<T> {
     /// The model force as an interval, for `x`, `v` in intervals.
     #[inline(always)]
     pub fn force_interval(&self, x: Interval<T>, v: Interval<T>) -> Interval<T> {
-        let d = x.sub(Interval::point(self.x_e)).max0();
-        d.scale(self.k_e).add(d.mul(v).scale(self.rho_e)).max0()
+        let d = x.sub(Interval::point(self.x_e));
+        match self.contact {
+            ModelContact::Unilateral => {
+                let d = d.max0();
+                d.scale(self.k_e).add(d.mul(v).scale(self.rho_e)).max0()
+            }
+            ModelContact::Bilateral => d.scale(self.k_e).add(d.mul(v).scale(self.rho_e)),
+        }
     }
 
     /// [`step`](Self::step) over intervals: encloses every `(x, v)` reachable
@@ -239,8 +281,23 @@ mod tests {
     }
 
     #[test]
+    fn bilateral_model_pulls() {
+        let m = model().with_contact(ModelContact::Bilateral);
+        assert!((m.force(0.49, 0.0) + 10.0).abs() < 1e-12);
+        assert_eq!(model().force(0.49, 0.0), 0.0);
+    }
+
+    #[test]
     fn interval_step_encloses_point_steps() {
-        let m = ForceModel::new(2.5, 50.0, 250.0, 1000.0, 45.0, 0.5, 1e-3, 3).unwrap();
+        for contact in [ModelContact::Unilateral, ModelContact::Bilateral] {
+            interval_encloses(contact);
+        }
+    }
+
+    fn interval_encloses(contact: ModelContact) {
+        let m = ForceModel::new(2.5, 50.0, 250.0, 1000.0, 45.0, 0.5, 1e-3, 3)
+            .unwrap()
+            .with_contact(contact);
         let xs = Interval {
             lo: 0.495,
             hi: 0.52,

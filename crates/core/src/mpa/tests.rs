@@ -46,7 +46,12 @@ fn random_case(rng: &mut Rng, constrained: bool) -> Case {
         period,
         rng.int(1, 3) as u32,
     )
-    .unwrap();
+    .unwrap()
+    .with_contact(if rng.int(0, 1) == 0 {
+        ModelContact::Unilateral
+    } else {
+        ModelContact::Bilateral
+    });
     let xv_prev = rng.uniform(0.45, 0.6);
     let (lo, hi, rate) = if constrained {
         (
