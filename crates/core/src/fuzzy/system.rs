@@ -362,7 +362,15 @@ pub struct FuzzySystem<T: Real, const NI: usize, const NO: usize, const NS: usiz
     outputs: [Option<Variable<T, NS>>; NO],
     n_outputs: usize,
     rules: [Option<Rule<T, NI, NO>>; NR],
+    /// Each rule's antecedents as a dense list (input, set, negated), for the hot loop.
+    terms: [Terms<NI>; NR],
     n_rules: usize,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Terms<const NI: usize> {
+    list: [(u8, u8, bool); NI],
+    len: usize,
 }
 
 #[inline(always)]
@@ -386,7 +394,7 @@ fn max<T: Real>(a: T, b: T) -> T {
 impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize>
     FuzzySystem<T, NI, NO, NS, NR>
 {
-    const SETS_FIT_IN_U8: () = assert!(NS <= 256, "NS must be at most 256");
+    const SETS_FIT_IN_U8: () = assert!(NS <= 256 && NI <= 256, "NS and NI must be at most 256");
 
     /// An empty system of `kind` with `ops` (the defuzzifier must fit the
     /// kind; the resolution must lie in `2..=MAX_RESOLUTION` for Mamdani).
@@ -407,6 +415,10 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             outputs: [None; NO],
             n_outputs: 0,
             rules: [None; NR],
+            terms: [Terms {
+                list: [(0, 0, false); NI],
+                len: 0,
+            }; NR],
             n_rules: 0,
         })
     }
@@ -540,11 +552,29 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             return Err(FuzzyError::EmptyRule);
         }
         let r = self.n_rules;
-        let slot = self.rules.get_mut(r).ok_or(FuzzyError::Capacity {
-            what: "rules",
-            capacity: NR,
-        })?;
+        let mut terms = Terms {
+            list: [(0, 0, false); NI],
+            len: 0,
+        };
+        for (i, a) in rule.antecedents.iter().enumerate() {
+            let term = match *a {
+                Antecedent::Any => continue,
+                Antecedent::Is(s) => (i as u8, s, false),
+                Antecedent::IsNot(s) => (i as u8, s, true),
+            };
+            if let Some(slot) = terms.list.get_mut(terms.len) {
+                *slot = term;
+                terms.len += 1;
+            }
+        }
+        let (Some(slot), Some(tslot)) = (self.rules.get_mut(r), self.terms.get_mut(r)) else {
+            return Err(FuzzyError::Capacity {
+                what: "rules",
+                capacity: NR,
+            });
+        };
         *slot = Some(rule);
+        *tslot = terms;
         self.n_rules += 1;
         Ok(r)
     }
@@ -645,7 +675,17 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
 
         // Fuzzification: μ of every set of every input (singleton fuzzifier).
         let mut mu = [[T::zero(); NS]; NI];
-        for (i, (row, var)) in mu.iter_mut().zip(self.inputs.iter().flatten()).enumerate() {
+        for (i, (row, var)) in mu
+            .iter_mut()
+            .zip(
+                self.inputs
+                    .get(..self.n_inputs)
+                    .unwrap_or(&[])
+                    .iter()
+                    .flatten(),
+            )
+            .enumerate()
+        {
             let Some(&raw) = inputs.get(i) else {
                 return out;
             };
@@ -667,31 +707,46 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
 
         // Rule strengths: antecedents combined by and/or, times the weight.
         let one = T::one();
-        for (r, rule) in self.rules.iter().flatten().enumerate() {
-            let mut acc: Option<T> = None;
-            for (a, row) in rule.antecedents.iter().zip(mu.iter()) {
-                let m = match *a {
-                    Antecedent::Any => continue,
-                    Antecedent::Is(s) => row.get(s as usize).copied().unwrap_or_else(T::zero),
-                    Antecedent::IsNot(s) => {
-                        one - row.get(s as usize).copied().unwrap_or_else(T::zero)
-                    }
+        let rules = self.rules.get(..self.n_rules).unwrap_or(&[]);
+        let terms = self.terms.get(..self.n_rules).unwrap_or(&[]);
+        for (r, (rule, t)) in rules.iter().flatten().zip(terms).enumerate() {
+            let op = match rule.connective {
+                Connective::And => match self.ops.and {
+                    AndOp::Min => 0,
+                    AndOp::Product => 1,
+                },
+                Connective::Or => match self.ops.or {
+                    OrOp::Max => 2,
+                    OrOp::ProbSum => 3,
+                },
+            };
+            let value = |&(i, s, not): &(u8, u8, bool)| {
+                let m = mu
+                    .get(i as usize)
+                    .and_then(|row| row.get(s as usize))
+                    .copied()
+                    .unwrap_or_else(T::zero);
+                if not {
+                    one - m
+                } else {
+                    m
+                }
+            };
+            let used = t.list.get(..t.len).unwrap_or(&[]);
+            let Some((first, rest)) = used.split_first() else {
+                continue;
+            };
+            let mut acc = value(first);
+            for term in rest {
+                let m = value(term);
+                acc = match op {
+                    0 => min(acc, m),
+                    1 => acc * m,
+                    2 => max(acc, m),
+                    _ => acc + m - acc * m,
                 };
-                acc = Some(match acc {
-                    None => m,
-                    Some(p) => match rule.connective {
-                        Connective::And => match self.ops.and {
-                            AndOp::Min => min(p, m),
-                            AndOp::Product => p * m,
-                        },
-                        Connective::Or => match self.ops.or {
-                            OrOp::Max => max(p, m),
-                            OrOp::ProbSum => p + m - p * m,
-                        },
-                    },
-                });
             }
-            let w = acc.unwrap_or_else(T::zero) * rule.weight;
+            let w = acc * rule.weight;
             if w > T::zero() {
                 firing.push(r, w);
             }
