@@ -14,6 +14,8 @@
 //! - [`model`]: the manipulator-model trait the inverse-dynamics inner loop is
 //!   written against, and the analytic planar 2-link arm.
 //! - [`mpa`]: model predictive force control by branch-and-bound with the fuzzy scaling machine (seed 000 section 4).
+//! - [`chain`]: serial chains up to a const capacity: kinematics, Jacobian, RNEA, CRBA,
+//!   forward dynamics, allocation-free.
 //! - [`filter`]: first-order and second-order Butterworth low-pass filters.
 //! - [`fuzzy`]: Mamdani and zero-order Sugeno fuzzy inference (seeds 001-003), const-generic capacities.
 //! - [`plant`]: the [`Measurement`](plant::Measurement) a controller reads, the
@@ -29,6 +31,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod chain;
 pub mod error;
 pub mod filter;
 pub mod fuzzy;

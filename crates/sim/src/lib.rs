@@ -12,15 +12,29 @@
 //! - [`sensor`]: force-sensor model (seeded noise, bias, filter).
 //! - [`integrate`]: the RK4 step.
 //! - [`planar`]: the planar 2-link arm world, a [`Plant`](forcectl_core::plant::Plant).
+//! - [`urdf`]: serial chains ([`forcectl_core::chain::Chain`]) from URDF, base and tip by name.
+//! - [`geometry`]: workpieces through parry: plane, inclined plane, box, 2-D contour of
+//!   segments and arcs; penetration depth, normal, sliding direction.
+//! - [`material`]: named contact material presets (stiffness, damping, friction).
+//! - [`chain_world`]: a serial chain with a workpiece and sensor, a [`Plant`](forcectl_core::plant::Plant).
+//! - [`sensor_model`]: sampled sensors (noise, bias, quantisation, rate, delay), the F/T
+//!   calibration map of seed 003 eq. (7.11), tool gravity compensation and tare.
+//! - [`dh`]: serial chains from D-H tables (standard and modified/Craig); seed 003's PA10.
 
 // `!(a > b)` is how NaN-safe checks read here: NaN fails them on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod chain_world;
 pub mod contact;
+pub mod dh;
+pub mod geometry;
 pub mod integrate;
+pub mod material;
 pub mod planar;
 pub mod profile;
 pub mod sensor;
+pub mod sensor_model;
 pub mod surface;
+pub mod urdf;
 
 pub use forcectl_core as core;

@@ -1,0 +1,474 @@
+//! The algorithms on a [`Chain`]. Every loop runs over `0..dof` with
+//! `dof <= N` (an invariant of [`Chain::new`]); scratch space is `[_; N]`
+//! arrays on the stack, nothing is allocated.
+
+use nalgebra::{SMatrix, SVector, Vector3, Vector6};
+
+use super::spatial::{Force, Motion, Pose, SpatialInertia};
+use super::{Chain, JointKind};
+use crate::real::{c, Real};
+
+/// Motion subspace of joint `kind` with `axis`: `(s_ω, s_v)`.
+#[inline]
+fn subspace<T: Real>(kind: JointKind, axis: &Vector3<T>) -> Motion<T> {
+    match kind {
+        JointKind::Revolute => Motion {
+            ang: *axis,
+            lin: Vector3::zeros(),
+        },
+        JointKind::Prismatic => Motion {
+            ang: Vector3::zeros(),
+            lin: *axis,
+        },
+    }
+}
+
+/// `Sᵀ·f` for a joint's subspace.
+#[inline]
+fn project<T: Real>(kind: JointKind, axis: &Vector3<T>, f: &Force<T>) -> T {
+    match kind {
+        JointKind::Revolute => axis.dot(&f.ang),
+        JointKind::Prismatic => axis.dot(&f.lin),
+    }
+}
+
+impl<T: Real, const N: usize> Chain<T, N> {
+    /// The pose of each body frame relative to its parent, `X_i = placement_i · joint_i(q_i)`.
+    #[inline]
+    fn local_poses(&self, q: &SVector<T, N>) -> [Pose<T>; N] {
+        let mut x = [Pose::identity(); N];
+        for ((xi, j), qi) in x.iter_mut().zip(self.joints()).zip(q.iter()) {
+            *xi = j.pose(*qi);
+        }
+        x
+    }
+
+    /// The pose of every body frame in the base frame (entries past `dof`
+    /// repeat the last body).
+    pub fn body_poses(&self, q: &SVector<T, N>) -> [Pose<T>; N] {
+        let mut x = self.local_poses(q);
+        let mut acc = Pose::identity();
+        for (i, xi) in x.iter_mut().enumerate() {
+            if i < self.dof {
+                acc = acc.compose(xi);
+            }
+            *xi = acc;
+        }
+        x
+    }
+
+    /// Forward kinematics: the tip frame in the base frame.
+    pub fn forward_kinematics(&self, q: &SVector<T, N>) -> Pose<T> {
+        let mut acc = Pose::identity();
+        for (j, qi) in self.joints().iter().zip(q.iter()) {
+            acc = acc.compose(&j.pose(*qi));
+        }
+        acc.compose(&self.tip)
+    }
+
+    /// The geometric Jacobian at the tip, base frame: rows 0-2 map `q̇` to
+    /// the linear velocity of the tip frame's origin, rows 3-5 to the angular
+    /// velocity. Revolute column `[z × (p_tip − o); z]`, prismatic `[z; 0]`
+    /// (Siciliano et al., *Robotics*, 2009, eq. 3.30). Columns past `dof` are zero.
+    pub fn jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, 6, N> {
+        let poses = self.body_poses(q);
+        let p_tip = self.forward_kinematics(q).pos;
+        let mut jac = SMatrix::<T, 6, N>::zeros();
+        for ((j, x), mut col) in self
+            .joints()
+            .iter()
+            .zip(poses.iter())
+            .zip(jac.column_iter_mut())
+        {
+            let z = x.rot * j.axis;
+            let (lin, ang) = match j.kind {
+                JointKind::Revolute => (z.cross(&(p_tip - x.pos)), z),
+                JointKind::Prismatic => (z, Vector3::zeros()),
+            };
+            col.fixed_rows_mut::<3>(0).copy_from(&lin);
+            col.fixed_rows_mut::<3>(3).copy_from(&ang);
+        }
+        jac
+    }
+
+    /// Forward recursion of velocities and accelerations (RNEA pass 1,
+    /// Featherstone table 5.1): body velocity `v_i = X_i v_{i−1} + S_i q̇_i`,
+    /// acceleration `a_i = X_i a_{i−1} + S_i q̈_i + v_i ×ₘ S_i q̇_i`, from
+    /// `a_0 = base_acc`. Returns the local poses, velocities, accelerations.
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    fn forward_pass(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+        base_acc: Vector3<T>,
+    ) -> ([Pose<T>; N], [Motion<T>; N], [Motion<T>; N]) {
+        let x = self.local_poses(q);
+        let mut v = [Motion::zero(); N];
+        let mut a = [Motion::zero(); N];
+        let mut v_prev = Motion::zero();
+        let mut a_prev = Motion {
+            ang: Vector3::zeros(),
+            lin: base_acc,
+        };
+        for (i, j) in self.joints().iter().enumerate() {
+            let (qdi, qddi) = (qd[i], qdd[i]);
+            let s = subspace(j.kind, &j.axis);
+            let mut vi = v_prev.to_child(&x[i]);
+            vi.ang += s.ang * qdi;
+            vi.lin += s.lin * qdi;
+            let mut ai = a_prev.to_child(&x[i]);
+            // a_i += S q̈ + v_i ×ₘ (S q̇), ×ₘ: [ω × m_ω; ω × m_v + v × m_ω]
+            let (sw, sv) = (s.ang * qdi, s.lin * qdi);
+            ai.ang += s.ang * qddi + vi.ang.cross(&sw);
+            ai.lin += s.lin * qddi + vi.ang.cross(&sv) + vi.lin.cross(&sw);
+            v[i] = vi;
+            a[i] = ai;
+            v_prev = vi;
+            a_prev = ai;
+        }
+        (x, v, a)
+    }
+
+    /// Inverse dynamics by the recursive Newton-Euler algorithm (Featherstone
+    /// table 5.1): `τ = M(q)·q̈ + C(q, q̇)·q̇ + g(q)`, gravity as the base
+    /// acceleration `−g`. Joint damping and friction are not included.
+    pub fn rnea(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+    ) -> SVector<T, N> {
+        self.rnea_with_gravity(q, qd, qdd, self.gravity)
+    }
+
+    fn rnea_with_gravity(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+        g: Vector3<T>,
+    ) -> SVector<T, N> {
+        let (x, v, a) = self.forward_pass(q, qd, qdd, -g);
+        let joints = self.joints();
+        let mut tau = SVector::<T, N>::zeros();
+        let mut f_child = Force::zero();
+        for i in (0..self.dof).rev() {
+            let j = &joints[i];
+            // f_i = I_i a_i + v_i ×* I_i v_i, ×*: [ω × n + v × f; ω × f]
+            let mut f = j.inertia.mul_motion(&a[i]);
+            let mom = j.inertia.mul_motion(&v[i]);
+            f.ang += v[i].ang.cross(&mom.ang) + v[i].lin.cross(&mom.lin);
+            f.lin += v[i].ang.cross(&mom.lin);
+            // plus what the child body passes on
+            f.ang += f_child.ang;
+            f.lin += f_child.lin;
+            tau[i] = project(j.kind, &j.axis, &f);
+            f_child = f.to_parent(&x[i]);
+        }
+        tau
+    }
+
+    /// Gravity torques `g(q)` (RNEA at rest).
+    pub fn gravity_torques(&self, q: &SVector<T, N>) -> SVector<T, N> {
+        let z = SVector::<T, N>::zeros();
+        self.rnea(q, &z, &z)
+    }
+
+    /// The bias torques `C(q, q̇)·q̇ + g(q)` (RNEA with `q̈ = 0`).
+    pub fn bias(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
+        self.rnea(q, qd, &SVector::zeros())
+    }
+
+    /// Centripetal and Coriolis torques `C(q, q̇)·q̇` (RNEA with `q̈ = 0`, no gravity).
+    pub fn coriolis(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
+        self.rnea_with_gravity(q, qd, &SVector::zeros(), Vector3::zeros())
+    }
+
+    /// The joint-space inertia matrix `M(q)` by the composite rigid body
+    /// algorithm (Featherstone table 6.2). Entries past `dof` are zero.
+    pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+        let x = self.local_poses(q);
+        let joints = self.joints();
+        let n = self.dof;
+        // composite inertias, tip to base: I^c_{i−1} += X_iᵀ I^c_i X_i
+        let mut ic = [SpatialInertia::zero(); N];
+        for (slot, j) in ic.iter_mut().zip(joints) {
+            *slot = j.inertia;
+        }
+        for i in (1..n).rev() {
+            let moved = ic[i].to_parent(&x[i]);
+            ic[i - 1] = ic[i - 1].add(&moved);
+        }
+        let mut m = SMatrix::<T, N, N>::zeros();
+        for i in 0..n {
+            let ji = &joints[i];
+            let mut f = ic[i].mul_motion(&subspace(ji.kind, &ji.axis));
+            m[(i, i)] = project(ji.kind, &ji.axis, &f);
+            let mut k = i;
+            while k > 0 {
+                f = f.to_parent(&x[k]);
+                k -= 1;
+                let jk = &joints[k];
+                let mik = project(jk.kind, &jk.axis, &f);
+                m[(i, k)] = mik;
+                m[(k, i)] = mik;
+            }
+        }
+        m
+    }
+
+    /// Forward dynamics: `q̈ = M(q)⁻¹·(τ − C(q, q̇)·q̇ − g(q))`, by CRBA, RNEA
+    /// and a Cholesky factorisation of the leading `dof × dof` block.
+    /// `None` if `M` is not positive definite (a massless chain end, say).
+    pub fn forward_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> Option<SVector<T, N>> {
+        let m = self.mass_matrix(q);
+        let rhs = tau - self.bias(q, qd);
+        cholesky_solve(&m, &rhs, self.dof)
+    }
+
+    /// `J̇(q, q̇)·q̇` at the tip, base frame (rows as in [`jacobian`](Self::jacobian)):
+    /// the tip's classical acceleration when `q̈ = 0`.
+    pub fn jdot_qdot(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> Vector6<T> {
+        let (_, v, a) = self.forward_pass(q, qd, &SVector::zeros(), Vector3::zeros());
+        self.tip_classical(q, &v, &a)
+    }
+
+    /// The tip's twist `J·q̇` (linear velocity of the tip origin, angular
+    /// velocity), base frame.
+    pub fn tip_velocity(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> Vector6<T> {
+        self.jacobian(q) * qd
+    }
+
+    fn tip_classical(
+        &self,
+        q: &SVector<T, N>,
+        v: &[Motion<T>; N],
+        a: &[Motion<T>; N],
+    ) -> Vector6<T> {
+        let Some(last) = self.dof.checked_sub(1) else {
+            return Vector6::zeros();
+        };
+        let (vn, an) = (v[last], a[last]);
+        let p = self.tip.pos;
+        // the spatial acceleration moved to the tip point, then classical:
+        // a_p = a_v + ω̇ × p + ω × (v + ω × p)
+        let v_tip = vn.lin + vn.ang.cross(&p);
+        let a_lin = an.lin + an.ang.cross(&p) + vn.ang.cross(&v_tip);
+        let r = self.body_poses(q)[last].rot;
+        let (l, w) = (r * a_lin, r * an.ang);
+        Vector6::new(l.x, l.y, l.z, w.x, w.y, w.z)
+    }
+
+    /// Kinetic energy `½·q̇ᵀ·M(q)·q̇`, J (from the body velocities).
+    pub fn kinetic_energy(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> T {
+        let (_, v, _) = self.forward_pass(q, qd, &SVector::zeros(), Vector3::zeros());
+        let mut e = T::zero();
+        for (j, vi) in self.joints().iter().zip(v.iter()) {
+            let p = j.inertia.mul_motion(vi);
+            e += vi.ang.dot(&p.ang) + vi.lin.dot(&p.lin);
+        }
+        e * c::<T>(0.5)
+    }
+
+    /// Potential energy in gravity, `−Σ m_i·g·c_i` (zero at the base origin), J.
+    pub fn potential_energy(&self, q: &SVector<T, N>) -> T {
+        let poses = self.body_poses(q);
+        let mut first_moment = Vector3::zeros();
+        for (j, x) in self.joints().iter().zip(poses.iter()) {
+            first_moment += x.rot * j.inertia.h + x.pos * j.inertia.mass;
+        }
+        -self.gravity.dot(&first_moment)
+    }
+}
+
+/// Solves `A·x = b` for the leading `n × n` block of a symmetric positive
+/// definite `A` by Cholesky (`A = L·Lᵀ`); entries of `x` past `n` are zero.
+/// `None` if a pivot is not positive or `n > N`. Allocation-free, `O(n³)`.
+pub fn cholesky_solve<T: Real, const N: usize>(
+    a: &SMatrix<T, N, N>,
+    b: &SVector<T, N>,
+    n: usize,
+) -> Option<SVector<T, N>> {
+    if n > N {
+        return None;
+    }
+    let mut l = SMatrix::<T, N, N>::zeros();
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if !(d > T::zero()) {
+            return None;
+        }
+        let d = d.sqrt();
+        l[(j, j)] = d;
+        for i in (j + 1)..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / d;
+        }
+    }
+    let mut x = SVector::<T, N>::zeros();
+    // L y = b
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[(i, k)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
+    // Lᵀ x = y
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in (i + 1)..n {
+            s -= l[(k, i)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Joint, JointKind};
+    use super::*;
+    use nalgebra::Matrix3;
+
+    /// A 7-joint chain with mixed axes, one prismatic joint and offsets.
+    fn chain7() -> Chain<f64, 7> {
+        let mut joints = [Joint::default(); 7];
+        let axes = [
+            Vector3::z(),
+            Vector3::y(),
+            Vector3::new(0.3, 0.1, 1.0),
+            Vector3::x(),
+            Vector3::z(),
+            Vector3::new(1.0, -1.0, 0.5),
+            Vector3::y(),
+        ];
+        for (i, j) in joints.iter_mut().enumerate() {
+            let f = i as f64;
+            let inertia = SpatialInertia::from_com(
+                1.0 + 0.3 * f,
+                Vector3::new(0.05 * f, -0.02, 0.1 + 0.01 * f),
+                Matrix3::new(
+                    0.02 + 0.001 * f,
+                    0.001,
+                    0.0,
+                    0.001,
+                    0.03,
+                    0.002,
+                    0.0,
+                    0.002,
+                    0.025,
+                ),
+            )
+            .unwrap();
+            let kind = if i == 3 {
+                JointKind::Prismatic
+            } else {
+                JointKind::Revolute
+            };
+            *j = Joint::new(
+                kind,
+                Pose::from_xyz_rpy([0.1, 0.02 * f, 0.2], [0.1 * f, -0.2, 0.3]),
+                axes[i],
+                inertia,
+            )
+            .unwrap();
+        }
+        Chain::new(
+            &joints,
+            Pose::from_xyz_rpy([0.0, 0.0, 0.1], [0.2, 0.0, 0.0]),
+        )
+        .unwrap()
+    }
+
+    fn state() -> (SVector<f64, 7>, SVector<f64, 7>, SVector<f64, 7>) {
+        (
+            SVector::from_fn(|i, _| 0.3 * (i as f64 + 1.0).sin()),
+            SVector::from_fn(|i, _| 0.7 * (i as f64 * 1.3).cos()),
+            SVector::from_fn(|i, _| -0.4 + 0.2 * i as f64),
+        )
+    }
+
+    #[test]
+    fn rnea_equals_crba_plus_bias() {
+        let ch = chain7();
+        let (q, qd, qdd) = state();
+        let m = ch.mass_matrix(&q);
+        let tau = ch.rnea(&q, &qd, &qdd);
+        let expect = m * qdd + ch.bias(&q, &qd);
+        assert!((tau - expect).amax() < 1e-12, "{}", (tau - expect).amax());
+        assert!((m - m.transpose()).amax() < 1e-15);
+        let qdd2 = ch.forward_dynamics(&q, &qd, &tau).unwrap();
+        assert!((qdd2 - qdd).amax() < 1e-10);
+        let b = ch.bias(&q, &qd);
+        assert!((b - ch.coriolis(&q, &qd) - ch.gravity_torques(&q)).amax() < 1e-12);
+    }
+
+    #[test]
+    fn jacobian_and_jdot_by_finite_differences() {
+        let ch = chain7();
+        let (q, qd, _) = state();
+        let h = 1e-6;
+        let fp = ch.forward_kinematics(&(q + qd * h));
+        let fm = ch.forward_kinematics(&(q - qd * h));
+        let v = (fp.pos - fm.pos) / (2.0 * h);
+        // angular velocity from Ṙ Rᵀ
+        let r = ch.forward_kinematics(&q).rot;
+        let w = (fp.rot - fm.rot) / (2.0 * h) * r.transpose();
+        let w = Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
+        let jv = ch.jacobian(&q) * qd;
+        assert!((jv.fixed_rows::<3>(0) - v).amax() < 1e-8);
+        assert!((jv.fixed_rows::<3>(3) - w).amax() < 1e-8);
+        let jd = (ch.jacobian(&(q + qd * h)) - ch.jacobian(&(q - qd * h))) / (2.0 * h) * qd;
+        assert!((jd - ch.jdot_qdot(&q, &qd)).amax() < 1e-7);
+        // kinetic energy two ways, gravity as the gradient of potential energy
+        let ke = 0.5 * qd.dot(&(ch.mass_matrix(&q) * qd));
+        assert!((ke - ch.kinetic_energy(&q, &qd)).abs() < 1e-12);
+        let g = ch.gravity_torques(&q);
+        for i in 0..7 {
+            let mut dq = SVector::<f64, 7>::zeros();
+            dq[i] = h;
+            let num = (ch.potential_energy(&(q + dq)) - ch.potential_energy(&(q - dq))) / (2.0 * h);
+            assert!((num - g[i]).abs() < 1e-6, "{i}: {num} vs {}", g[i]);
+        }
+    }
+
+    #[test]
+    fn runtime_dof_below_capacity() {
+        let ch7 = chain7();
+        let ch: Chain<f64, 7> = Chain::new(&ch7.joints()[..4], *ch7.tip()).unwrap();
+        let (q, qd, qdd) = state();
+        let mut q4 = q;
+        for i in 4..7 {
+            q4[i] = 0.0;
+        }
+        let tau = ch.rnea(&q4, &qd, &qdd);
+        assert!(tau.iter().skip(4).all(|&t| t == 0.0));
+        let m = ch.mass_matrix(&q4);
+        assert!(m
+            .iter()
+            .enumerate()
+            .all(|(k, &v)| (k % 7 < 4 && k / 7 < 4) || v == 0.0));
+        assert!(ch.forward_dynamics(&q4, &qd, &tau).is_some());
+        assert!(Chain::<f64, 3>::new(ch7.joints(), Pose::identity()).is_err());
+    }
+
+    #[test]
+    fn cholesky_rejects_indefinite() {
+        let a = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert!(cholesky_solve(&a, &Vector3::new(1.0, 1.0, 1.0), 3).is_none());
+    }
+}

@@ -1,0 +1,363 @@
+//! Any serial chain (URDF, D-H) in contact with a workpiece.
+//!
+//! Dynamics: `M(q)·q̈ + C(q, q̇)·q̇ + g(q) + d(q̇) = τ − J_vᵀ·f_e` (seed 003
+//! eq. 7.4, with the sign of `f_e` the force the tool exerts on the
+//! environment), `d(q̇)` the joint damping and smoothed Coulomb friction read
+//! from the model's [`JointLimits`](forcectl_core::chain::JointLimits),
+//! integrated with RK4 over `substeps` equal steps per `advance`, torque
+//! held (zero-order hold). The contact acts at the chain's tip origin (the
+//! tool point): the normal law along the geometry's normal, Coulomb plus
+//! viscous friction along the sliding direction.
+//!
+//! A [`ChainWorld<N>`] is a [`Plant<f64, N>`]: `measure` gives `q`, `q̇`
+//! (entries past `dof` zero) and in `force` the sensed force the tool
+//! exerts, base frame, `[f_x, f_y, f_z, 0, 0, 0, …]` (as many of those as
+//! `N` holds); `apply` takes [`Command::Torque`] (a position command holds
+//! the joints with the world's PD servo, see [`ChainWorld::set_servo`]).
+
+use forcectl_core::chain::{Chain, Pose};
+use forcectl_core::plant::{Command, Measurement, Plant};
+use nalgebra::{SVector, Vector3, Vector6};
+
+use crate::contact::{Friction, NormalLaw};
+use crate::geometry::{Proximity, Shape};
+use crate::material::Material;
+use crate::sensor::ForceSensor;
+
+/// A workpiece with its contact behaviour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Workpiece {
+    /// The geometry.
+    pub shape: Shape,
+    /// The normal-force law.
+    pub law: NormalLaw,
+    /// Stiffness `k_e`, N/m (N/mⁿ for Hunt-Crossley).
+    pub stiffness: f64,
+    /// Friction along the surface.
+    pub friction: Friction,
+}
+
+impl Workpiece {
+    /// `shape` made of a preset `material`.
+    pub fn of_material(shape: Shape, material: &Material) -> Self {
+        Self {
+            shape,
+            law: material.law(),
+            stiffness: material.stiffness,
+            friction: material.friction(),
+        }
+    }
+
+    /// The contact at tool point `p` moving with `v` (base frame).
+    pub fn contact(&self, p: &Vector3<f64>, v: &Vector3<f64>) -> Contact {
+        let prox = self.shape.query(p);
+        let depth_rate = v.dot(&prox.normal);
+        let f_n = self.law.force(self.stiffness, prox.depth, depth_rate);
+        let slide = prox.sliding_direction(v);
+        let speed = (v - prox.normal * depth_rate).norm();
+        let f_t = self.friction.force(f_n, speed);
+        Contact {
+            proximity: prox,
+            depth_rate,
+            normal_force: f_n,
+            friction_force: f_t,
+            sliding: slide,
+            sliding_speed: speed,
+            force: prox.normal * f_n + slide * f_t,
+            elastic_energy: elastic_energy(&self.law, self.stiffness, prox.depth),
+        }
+    }
+}
+
+/// The elastic (stored) energy of a normal law at depth `δ`, J: the integral
+/// of its spring part, `k·δ²/2` (or `k·δⁿ⁺¹/(n+1)` for Hunt-Crossley).
+pub fn elastic_energy(law: &NormalLaw, k: f64, depth: f64) -> f64 {
+    if !(depth > 0.0) {
+        return 0.0;
+    }
+    match *law {
+        NormalLaw::HuntCrossley { exponent, .. } => {
+            k * depth.powf(exponent + 1.0) / (exponent + 1.0)
+        }
+        NormalLaw::MarhefkaOrin { .. } | NormalLaw::Linear { .. } => 0.5 * k * depth * depth,
+    }
+}
+
+/// The contact at one instant (all zero-force without contact).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Depth, normal (into the material) and nearest surface point.
+    pub proximity: Proximity,
+    /// Penetration rate `δ̇`, m/s.
+    pub depth_rate: f64,
+    /// Normal force `f_n >= 0`, N.
+    pub normal_force: f64,
+    /// Friction force along [`sliding`](Self::sliding), N.
+    pub friction_force: f64,
+    /// Unit sliding direction (zero when not sliding).
+    pub sliding: Vector3<f64>,
+    /// Sliding speed, m/s.
+    pub sliding_speed: f64,
+    /// Force the tool exerts on the workpiece, base frame, N.
+    pub force: Vector3<f64>,
+    /// Elastic energy stored in the contact, J.
+    pub elastic_energy: f64,
+}
+
+/// What the simulator knows and the controller does not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainTruth<const N: usize> {
+    /// Time, s.
+    pub time: f64,
+    /// Tool (tip) pose in the base frame.
+    pub tool: Pose<f64>,
+    /// Tool twist `[v; ω]`, base frame.
+    pub twist: Vector6<f64>,
+    /// The contact, if there is a workpiece.
+    pub contact: Option<Contact>,
+    /// Torque applied over the last period, N·m.
+    pub torque: SVector<f64, N>,
+}
+
+/// A chain, an optional workpiece and a force sensor.
+#[derive(Debug, Clone)]
+pub struct ChainWorld<const N: usize> {
+    chain: Chain<f64, N>,
+    workpiece: Option<Workpiece>,
+    sensor: ForceSensor<N>,
+    joint_losses: bool,
+    substeps: usize,
+    servo: (f64, f64),
+    time: f64,
+    q: SVector<f64, N>,
+    qd: SVector<f64, N>,
+    command: Command<f64, N>,
+    torque: SVector<f64, N>,
+    measured: SVector<f64, N>,
+}
+
+/// The simulator never fails.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("simulation fault")]
+pub enum Never {}
+
+impl<const N: usize> ChainWorld<N> {
+    /// The chain at rest at `q0`, no workpiece, an ideal sensor, joint
+    /// losses on, `substeps = 1`.
+    pub fn new(chain: Chain<f64, N>, q0: SVector<f64, N>) -> Self {
+        let mut q = q0;
+        for (i, x) in q.iter_mut().enumerate() {
+            if i >= chain.dof() {
+                *x = 0.0;
+            }
+        }
+        let mut w = Self {
+            chain,
+            workpiece: None,
+            sensor: ForceSensor::ideal(),
+            joint_losses: true,
+            substeps: 1,
+            servo: (0.0, 0.0),
+            time: 0.0,
+            q,
+            qd: SVector::zeros(),
+            command: Command::Torque(SVector::zeros()),
+            torque: SVector::zeros(),
+            measured: SVector::zeros(),
+        };
+        w.resample();
+        w
+    }
+
+    /// With a workpiece.
+    pub fn with_workpiece(mut self, w: Workpiece) -> Self {
+        self.workpiece = Some(w);
+        self.resample();
+        self
+    }
+
+    /// With a force sensor model.
+    pub fn with_sensor(mut self, s: ForceSensor<N>) -> Self {
+        self.sensor = s;
+        self.resample();
+        self
+    }
+
+    /// RK4 steps per `advance` (at least 1).
+    pub fn with_substeps(mut self, n: usize) -> Self {
+        self.substeps = n.max(1);
+        self
+    }
+
+    /// Joint damping and Coulomb friction from the model on or off.
+    pub fn with_joint_losses(mut self, on: bool) -> Self {
+        self.joint_losses = on;
+        self
+    }
+
+    /// Gains of the joint PD servo that tracks [`Command::Position`]:
+    /// `τ = kp·(q_d − q) − kd·q̇ + g(q)`, N·m/rad and N·m·s/rad.
+    pub fn set_servo(&mut self, kp: f64, kd: f64) {
+        self.servo = (kp, kd);
+    }
+
+    /// Sets the joint velocities (entries past `dof` ignored).
+    pub fn set_velocity(&mut self, qd: SVector<f64, N>) {
+        let dof = self.chain.dof();
+        self.qd = SVector::from_fn(|i, _| if i < dof { qd[i] } else { 0.0 });
+    }
+
+    /// The model.
+    pub fn chain(&self) -> &Chain<f64, N> {
+        &self.chain
+    }
+
+    /// Joint positions.
+    pub fn q(&self) -> SVector<f64, N> {
+        self.q
+    }
+
+    /// Joint velocities.
+    pub fn qd(&self) -> SVector<f64, N> {
+        self.qd
+    }
+
+    /// Simulation time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    fn contact_at(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Option<Contact> {
+        let w = self.workpiece.as_ref()?;
+        let p = self.chain.forward_kinematics(q).pos;
+        let v = self.chain.tip_velocity(q, qd);
+        Some(w.contact(&p, &Vector3::new(v[0], v[1], v[2])))
+    }
+
+    fn joint_loss(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut d = SVector::zeros();
+        if self.joint_losses {
+            for (i, j) in self.chain.joints().iter().enumerate() {
+                d[i] = j.limits.damping * qd[i]
+                    + j.limits.friction * forcectl_core::real::smooth_sign(qd[i], 1e-2);
+            }
+        }
+        d
+    }
+
+    fn command_torque(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
+        match &self.command {
+            Command::Torque(t) => *t,
+            Command::Position(qd_ref) => {
+                let (kp, kd) = self.servo;
+                let mut t = self.chain.gravity_torques(q);
+                for i in 0..self.chain.dof() {
+                    t[i] += kp * (qd_ref[i] - q[i]) - kd * qd[i];
+                }
+                t
+            }
+        }
+    }
+
+    /// `(q̇, q̈)` at `(q, q̇)` under torque `tau` (forward dynamics with
+    /// contact and joint losses). `q̈ = 0` if `M` is singular.
+    pub fn derivative(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> (SVector<f64, N>, SVector<f64, N>) {
+        let mut t = tau - self.joint_loss(qd);
+        if let Some(c) = self.contact_at(q, qd) {
+            if c.normal_force > 0.0 {
+                let j = self.chain.jacobian(q);
+                t -= j.fixed_rows::<3>(0).transpose() * c.force;
+            }
+        }
+        let qdd = self
+            .chain
+            .forward_dynamics(q, qd, &t)
+            .unwrap_or_else(SVector::zeros);
+        (*qd, qdd)
+    }
+
+    /// Integrates over `dt` with the current command (RK4, `substeps` steps).
+    pub fn step(&mut self, dt: f64) {
+        let h = dt / self.substeps as f64;
+        let (mut q, mut qd) = (self.q, self.qd);
+        let mut tau_sum = SVector::<f64, N>::zeros();
+        for _ in 0..self.substeps {
+            let tau = self.command_torque(&q, &qd);
+            tau_sum += tau;
+            let (k1q, k1v) = self.derivative(&q, &qd, &tau);
+            let (k2q, k2v) = self.derivative(&(q + k1q * (0.5 * h)), &(qd + k1v * (0.5 * h)), &tau);
+            let (k3q, k3v) = self.derivative(&(q + k2q * (0.5 * h)), &(qd + k2v * (0.5 * h)), &tau);
+            let (k4q, k4v) = self.derivative(&(q + k3q * h), &(qd + k3v * h), &tau);
+            q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (h / 6.0);
+            qd += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
+        }
+        self.q = q;
+        self.qd = qd;
+        self.torque = tau_sum / self.substeps as f64;
+        self.time += dt;
+        self.resample();
+    }
+
+    fn resample(&mut self) {
+        let f = self
+            .contact_at(&self.q, &self.qd)
+            .map(|c| c.force)
+            .unwrap_or_else(Vector3::zeros);
+        let mut wrench = SVector::<f64, N>::zeros();
+        for (i, x) in wrench.iter_mut().take(3).enumerate() {
+            *x = f[i];
+        }
+        self.measured = self.sensor.sample(&wrench);
+    }
+
+    /// Ground truth now.
+    pub fn truth(&self) -> ChainTruth<N> {
+        ChainTruth {
+            time: self.time,
+            tool: self.chain.forward_kinematics(&self.q),
+            twist: self.chain.tip_velocity(&self.q, &self.qd),
+            contact: self.contact_at(&self.q, &self.qd),
+            torque: self.torque,
+        }
+    }
+
+    /// Total energy: kinetic + gravitational + elastic energy of the
+    /// contact, J.
+    pub fn energy(&self) -> f64 {
+        let elastic = self
+            .contact_at(&self.q, &self.qd)
+            .map(|c| c.elastic_energy)
+            .unwrap_or(0.0);
+        self.chain.kinetic_energy(&self.q, &self.qd)
+            + self.chain.potential_energy(&self.q)
+            + elastic
+    }
+}
+
+impl<const N: usize> Plant<f64, N> for ChainWorld<N> {
+    type Error = Never;
+
+    fn measure(&mut self) -> Result<Measurement<f64, N>, Never> {
+        Ok(Measurement {
+            time: self.time,
+            q: self.q,
+            qd: self.qd,
+            force: self.measured,
+        })
+    }
+
+    fn apply(&mut self, command: &Command<f64, N>) -> Result<(), Never> {
+        self.command = *command;
+        Ok(())
+    }
+
+    fn advance(&mut self, dt: f64) -> Result<(), Never> {
+        self.step(dt);
+        Ok(())
+    }
+}

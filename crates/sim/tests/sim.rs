@@ -1,0 +1,292 @@
+//! Integration tests of forcectl-sim's serial chains: URDF against D-H for
+//! seed 003's PA10, bad URDF input, energy conservation and contact passivity.
+
+use forcectl_core::chain::Chain;
+use forcectl_core::plant::{Command, Plant};
+use forcectl_sim::chain_world::{ChainWorld, Workpiece};
+use forcectl_sim::dh;
+use forcectl_sim::geometry::Shape;
+use forcectl_sim::material::material;
+use forcectl_sim::urdf::{self, UrdfError};
+use nalgebra::{SVector, Vector3};
+
+const PA10_URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/pa10.urdf");
+
+fn pa10_urdf() -> urdf::UrdfChain<7> {
+    urdf::load_file::<7>(PA10_URDF, "base_link", "flange").unwrap()
+}
+
+/// Deterministic pseudo-random states (a small LCG; no dependency).
+fn states(n: usize) -> Vec<[SVector<f64, 7>; 3]> {
+    let mut s: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    (0..n)
+        .map(|_| {
+            let mut v = [SVector::<f64, 7>::zeros(); 3];
+            for x in v.iter_mut() {
+                for i in 0..6 {
+                    x[i] = 3.0 * next();
+                }
+            }
+            v
+        })
+        .collect()
+}
+
+fn rel(a: &[f64], b: &[f64]) -> f64 {
+    let scale = a
+        .iter()
+        .chain(b)
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(1e-300);
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+#[test]
+fn pa10_dh_and_urdf_agree() {
+    let u = pa10_urdf();
+    assert_eq!(u.joints, ["j1", "j2", "j3", "j4", "j5", "j6"]);
+    assert!(u.locked.is_empty());
+    let d: Chain<f64, 7> = dh::pa10().unwrap();
+    assert_eq!((u.chain.dof(), d.dof()), (6, 6));
+    assert_eq!(u.chain.joints()[0].limits.damping, 0.5);
+    assert_eq!(u.chain.joints()[1].limits.upper, 1.76);
+    let mut worst = [0.0f64; 5];
+    for [q, qd, qdd] in states(50) {
+        let (fu, fd) = (u.chain.forward_kinematics(&q), d.forward_kinematics(&q));
+        let checks = [
+            rel(
+                fu.to_homogeneous().as_slice(),
+                fd.to_homogeneous().as_slice(),
+            ),
+            rel(u.chain.jacobian(&q).as_slice(), d.jacobian(&q).as_slice()),
+            rel(
+                u.chain.mass_matrix(&q).as_slice(),
+                d.mass_matrix(&q).as_slice(),
+            ),
+            rel(
+                u.chain.rnea(&q, &qd, &qdd).as_slice(),
+                d.rnea(&q, &qd, &qdd).as_slice(),
+            ),
+            rel(
+                u.chain.gravity_torques(&q).as_slice(),
+                d.gravity_torques(&q).as_slice(),
+            ),
+        ];
+        for (w, c) in worst.iter_mut().zip(checks) {
+            *w = w.max(c);
+        }
+    }
+    assert!(
+        worst.iter().all(|&w| w < 1e-12),
+        "fk, J, M, rnea, g: {worst:?}"
+    );
+}
+
+#[test]
+fn pa10_dh_standard_convention_equivalent() {
+    // The same arm rewritten in standard D-H (a_i, α_i shifted one row down):
+    // with a_0 = α_0 = 0 the products regroup exactly, so the whole tip pose agrees.
+    let m = dh::pa10_rows();
+    let mut std_rows: Vec<Vec<f64>> = Vec::new();
+    for i in 0..6 {
+        let (a, alpha) = if i + 1 < 6 {
+            (m[i + 1][0], m[i + 1][1])
+        } else {
+            (0.0, 0.0)
+        };
+        std_rows.push(vec![a, alpha, m[i][2], m[i][3]]);
+    }
+    let s: Chain<f64, 7> = dh::chain_from_rows(&std_rows, dh::DhConvention::Standard).unwrap();
+    let c: Chain<f64, 7> = dh::pa10().unwrap();
+    for [q, _, _] in states(20) {
+        let (a, b) = (s.forward_kinematics(&q), c.forward_kinematics(&q));
+        assert!((a.pos - b.pos).amax() < 1e-12);
+        assert!((a.rot - b.rot).amax() < 1e-12);
+    }
+}
+
+/// A three-link URDF to break in different ways.
+fn small_urdf(mass2: &str, inertia2: &str, extra: &str) -> String {
+    format!(
+        r#"<robot name="small">
+  <link name="base"/>
+  <link name="l1"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><mass value="{mass2}"/><inertia {inertia2}/></inertial>
+    <visual><geometry><mesh filename="package://nowhere/l2.dae"/></geometry></visual></link>
+  <link name="tool"/>
+  <joint name="a" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="b" type="continuous"><parent link="l1"/><child link="l2"/><origin xyz="0.3 0 0"/><axis xyz="0 1 0"/></joint>
+  <joint name="t" type="fixed"><parent link="l2"/><child link="tool"/><origin xyz="0.2 0 0"/></joint>
+  {extra}
+</robot>"#
+    )
+}
+
+const GOOD_I: &str = r#"ixx="0.02" iyy="0.03" izz="0.04" ixy="0" ixz="0" iyz="0""#;
+
+#[test]
+fn small_urdf_loads_and_meshes_are_ignored() {
+    let u = urdf::load_str::<7>(&small_urdf("2", GOOD_I, ""), "base", "tool").unwrap();
+    assert_eq!(u.joints, ["a", "b"]);
+    assert_eq!(u.chain.dof(), 2);
+    assert!(u.chain.joints()[1].limits.upper.is_infinite());
+    let p = u.chain.forward_kinematics(&SVector::zeros()).pos;
+    assert!((p - Vector3::new(0.5, 0.0, 0.0)).norm() < 1e-15);
+}
+
+fn err(text: &str, base: &str, tip: &str) -> UrdfError {
+    urdf::load_str::<7>(text, base, tip).unwrap_err()
+}
+
+#[test]
+fn bad_urdf_errors_name_the_element() {
+    let missing = small_urdf(
+        "2",
+        GOOD_I,
+        r#"<joint name="c" type="fixed"><parent link="l2"/><child link="ghost"/></joint>"#,
+    );
+    let e = err(&missing, "base", "tool");
+    assert!(
+        matches!(&e, UrdfError::MissingLink { joint, link, .. } if joint == "c" && link == "ghost"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("`ghost`"));
+
+    let looped = small_urdf(
+        "2",
+        GOOD_I,
+        r#"<joint name="back" type="fixed"><parent link="tool"/><child link="l1"/></joint>"#,
+    );
+    let e = err(&looped, "base", "tool");
+    assert!(
+        matches!(&e, UrdfError::Loop { link, .. } if link == "l1"),
+        "{e}"
+    );
+    assert!(
+        e.to_string().contains("`back`") && e.to_string().contains("`a`"),
+        "{e}"
+    );
+
+    let e = err(&small_urdf("2", GOOD_I, ""), "base", "gripper");
+    assert!(
+        matches!(&e, UrdfError::UnknownLink { role: "tip", name } if name == "gripper"),
+        "{e}"
+    );
+    let e = err(&small_urdf("2", GOOD_I, ""), "tool", "base");
+    assert!(matches!(e, UrdfError::NotAChain { .. }), "{e}");
+
+    let e = err(&small_urdf("-2", GOOD_I, ""), "base", "tool");
+    assert!(
+        matches!(&e, UrdfError::BadMass { link, .. } if link == "l2"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("`l2`") && e.to_string().contains("-2"));
+
+    let not_pd = r#"ixx="0.02" iyy="-0.03" izz="0.04" ixy="0" ixz="0" iyz="0""#;
+    let e = err(&small_urdf("2", not_pd, ""), "base", "tool");
+    assert!(
+        matches!(&e, UrdfError::BadInertia { link, .. } if link == "l2"),
+        "{e}"
+    );
+    let indefinite = r#"ixx="0.02" iyy="0.02" izz="0.02" ixy="0.05" ixz="0" iyz="0""#;
+    assert!(matches!(
+        err(&small_urdf("2", indefinite, ""), "base", "tool"),
+        UrdfError::BadInertia { .. }
+    ));
+
+    let e = err("<robot name='x'><link name='a'/><link", "a", "a");
+    assert!(matches!(e, UrdfError::Parse(_)), "{e}");
+    let e = urdf::load_file::<7>("/nonexistent/robot.urdf", "a", "b").unwrap_err();
+    assert!(e.to_string().contains("/nonexistent/robot.urdf"));
+    let e = urdf::load_str::<1>(&small_urdf("2", GOOD_I, ""), "base", "tool").unwrap_err();
+    assert!(
+        matches!(
+            e,
+            UrdfError::TooManyJoints {
+                dof: 2,
+                capacity: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn free_6dof_chain_conserves_energy_rk4_1khz() {
+    // No damping, contact or input: RK4 at 1 kHz over 2 s.
+    let chain = pa10_urdf().chain;
+    let q0 = SVector::<f64, 7>::from_column_slice(&[0.3, 0.9, -0.6, 0.4, 1.0, -0.2, 0.0]);
+    let mut w = ChainWorld::new(chain, q0).with_joint_losses(false);
+    let e0 = w.energy();
+    let (mut drift, mut ke_max) = (0.0f64, 0.0f64);
+    let t0 = std::time::Instant::now();
+    for _ in 0..2000 {
+        w.apply(&Command::Torque(SVector::zeros())).unwrap();
+        w.advance(1e-3).unwrap();
+        drift = drift.max((w.energy() - e0).abs());
+        ke_max = ke_max.max(w.chain().kinetic_energy(&w.q(), &w.qd()));
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "6-DOF free swing: 2 s simulated in {wall:.3} s wall (ratio {:.0})",
+        2.0 / wall
+    );
+    assert!(w.qd().norm() > 1.0, "the arm really swings: {}", w.qd());
+    // relative to the energy actually exchanged (the largest kinetic energy)
+    let relative = drift / ke_max;
+    eprintln!("relative energy drift {relative:e} over 2 s, max KE {ke_max:.3} J");
+    assert!(
+        relative < 1e-6,
+        "relative energy drift {relative:e} (max KE {ke_max} J)"
+    );
+}
+
+#[test]
+fn contact_with_damping_dissipates_monotonically() {
+    // The PA10 falls under gravity onto a polystyrene floor under its tool:
+    // total energy (kinetic + potential + elastic) never increases.
+    let chain = pa10_urdf().chain;
+    let q0 = SVector::<f64, 7>::from_column_slice(&[0.0, 0.6, 1.2, 0.0, 0.9, 0.0, 0.0]);
+    let tool_z = chain.forward_kinematics(&q0).pos.z;
+    let eps = material("polystyrene").unwrap();
+    let work = Workpiece::of_material(Shape::floor(tool_z - 0.02), &eps);
+    let mut w = ChainWorld::new(chain, q0)
+        .with_joint_losses(false)
+        .with_workpiece(work)
+        .with_substeps(5);
+    let mut e_prev = w.energy();
+    let scale = e_prev.abs().max(1.0);
+    let (mut contact_steps, mut max_force) = (0, 0.0f64);
+    for _ in 0..400 {
+        w.advance(1e-3).unwrap();
+        let e = w.energy();
+        assert!(
+            e <= e_prev + 1e-9 * scale,
+            "energy rose by {:e} J at t = {}",
+            e - e_prev,
+            w.time()
+        );
+        e_prev = e;
+        let c = w.truth().contact.unwrap();
+        if c.normal_force > 0.0 {
+            contact_steps += 1;
+            max_force = max_force.max(c.normal_force);
+        }
+        let m = w.measure().unwrap();
+        assert!((m.force[2] - c.force.z).abs() < 1e-9);
+    }
+    assert!(
+        contact_steps > 50 && max_force > 10.0,
+        "{contact_steps} {max_force}"
+    );
+}
