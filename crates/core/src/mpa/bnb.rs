@@ -267,6 +267,24 @@ fn expand<T: Real>(p: &Problem<T>, f_ref: &[T], parent: &Node<T>, j: usize, delt
     }
 }
 
+/// Whether the interval bound below a node of level `j` is worth its cost:
+/// it costs about three model steps per remaining prediction step and can
+/// save the whole subtree (`M + M² + …` nodes). A pure speed choice: the
+/// zero bound it falls back to is also valid.
+#[inline(always)]
+fn bound_pays<T: Real>(p: &Problem<T>, j: usize, m: usize) -> bool {
+    if j >= p.h_c {
+        return false;
+    }
+    let mut subtree = 0usize;
+    let mut level = 1usize;
+    for _ in j..p.h_c {
+        level = level.saturating_mul(m);
+        subtree = subtree.saturating_add(level);
+    }
+    subtree > 3 * (p.h_p - j)
+}
+
 /// The interval lower bound on the cost of steps `j+1..=H_p` below `node`.
 #[inline]
 fn interval_bound<T: Real>(
@@ -545,7 +563,7 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
                 stats.infeasible += 1;
                 continue;
             }
-            if use_bound {
+            if use_bound && bound_pays(p, j, self.n_alts) {
                 child.bound = interval_bound(p, inp.f_ref, &child, j, dmin, dmax);
             }
             if bnb && child.cost + child.bound >= j_u {

@@ -51,6 +51,7 @@ pub enum ModelContact {
 pub struct ForceModel<T: Real> {
     contact: ModelContact,
     m_d: T,
+    inv_m: T,
     b_d: T,
     k_d: T,
     k_e: T,
@@ -166,6 +167,7 @@ impl<T: Real> ForceModel<T> {
         Ok(Self {
             contact: ModelContact::Unilateral,
             m_d,
+            inv_m: T::one() / m_d,
             b_d,
             k_d,
             k_e,
@@ -213,7 +215,7 @@ impl<T: Real> ForceModel<T> {
     pub fn step(&self, mut x: T, mut v: T, x_v: T) -> (T, T) {
         for _ in 0..self.substeps {
             // seed 000, eq. (17): m_d ẍ = k_d (x_v − x) − b_d ẋ − f_m
-            let a = (self.k_d * (x_v - x) - self.b_d * v - self.force(x, v)) / self.m_d;
+            let a = (self.k_d * (x_v - x) - self.b_d * v - self.force(x, v)) * self.inv_m;
             v += self.h * a;
             x += self.h * v;
         }
@@ -242,7 +244,7 @@ impl<T: Real> ForceModel<T> {
         mut v: Interval<T>,
         x_v: Interval<T>,
     ) -> (Interval<T>, Interval<T>) {
-        let inv_m = T::one() / self.m_d;
+        let inv_m = self.inv_m;
         for _ in 0..self.substeps {
             let f = self.force_interval(x, v);
             let a = x_v
