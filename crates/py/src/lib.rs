@@ -13,6 +13,8 @@ use serde_json::Value;
 use forcectl::experiment::{load_file, load_str, Loaded};
 use forcectl::runner::{self, RunOptions};
 
+mod dynamics;
+
 /// The outcome of a run: `.metrics` (dict), `.series` (dict of numpy arrays),
 /// `.log` (the MCAP path or None).
 #[pyclass(module = "forcectl", name = "Result", frozen)]
@@ -205,5 +207,6 @@ fn _forcectl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_toml, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    dynamics::register(m)?;
     Ok(())
 }
