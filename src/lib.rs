@@ -24,6 +24,7 @@ pub mod fuzzy;
 pub mod locate;
 pub mod log;
 pub mod metrics;
+pub mod mpa;
 pub mod reference;
 pub mod runner;
 pub mod scenario;

@@ -2,6 +2,8 @@
 //! The Python package (python/forcectl) re-exports these under their public
 //! names (INTERFACE.md, "Python").
 
+mod fuzzy;
+
 use std::path::PathBuf;
 
 use numpy::PyArray1;
@@ -12,6 +14,8 @@ use serde_json::Value;
 
 use forcectl::experiment::{load_file, load_str, Loaded};
 use forcectl::runner::{self, RunOptions};
+
+mod mpa;
 
 mod dynamics;
 
@@ -97,7 +101,7 @@ fn overrides(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String)>> {
     Ok(out)
 }
 
-fn json_to_py(py: Python<'_>, v: &Value) -> PyResult<Py<PyAny>> {
+pub(crate) fn json_to_py(py: Python<'_>, v: &Value) -> PyResult<Py<PyAny>> {
     Ok(match v {
         Value::Null => py.None(),
         Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any().unbind(),
@@ -206,7 +210,9 @@ fn _forcectl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(run_toml, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
+    fuzzy::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    mpa::register(m)?;
     dynamics::register(m)?;
     Ok(())
 }
