@@ -134,12 +134,24 @@ impl<T: Real> Pose<T> {
     }
 }
 
-/// Rodrigues' formula `R = I + sin θ·[k]× + (1 − cos θ)·[k]×²` for a unit `k`.
+/// Rodrigues' formula `R = I + sin θ·[k]× + (1 − cos θ)·[k]×²` for a unit
+/// `k`, written as `cos θ·I + sin θ·[k]× + (1 − cos θ)·k·kᵀ` (no matrix product).
 #[inline]
 pub fn rodrigues<T: Real>(k: &Vector3<T>, angle: T) -> Matrix3<T> {
     let (s, co) = angle.sin_cos();
-    let kx = skew(k);
-    Matrix3::identity() + kx * s + kx * kx * (T::one() - co)
+    let v = T::one() - co;
+    let (x, y, z) = (k.x, k.y, k.z);
+    Matrix3::new(
+        co + v * x * x,
+        v * x * y - s * z,
+        v * x * z + s * y,
+        v * x * y + s * z,
+        co + v * y * y,
+        v * y * z - s * x,
+        v * x * z - s * y,
+        v * y * z + s * x,
+        co + v * z * z,
+    )
 }
 
 /// The cross-product matrix `[a]×`, with `[a]×·b = a × b`.
