@@ -2,7 +2,6 @@
 //! The Python package (python/forcectl) re-exports these under their public
 //! names (INTERFACE.md, "Python").
 
-
 use std::path::PathBuf;
 
 use numpy::PyArray1;
