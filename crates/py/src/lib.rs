@@ -2,6 +2,8 @@
 //! The Python package (python/forcectl) re-exports these under their public
 //! names (INTERFACE.md, "Python").
 
+mod fuzzy;
+
 use std::path::PathBuf;
 
 use numpy::PyArray1;
@@ -208,6 +210,7 @@ fn _forcectl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(run_toml, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
+    fuzzy::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     mpa::register(m)?;
     dynamics::register(m)?;

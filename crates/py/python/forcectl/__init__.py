@@ -13,5 +13,6 @@ ValueError with the message the CLI prints.
 """
 
 from ._forcectl import Result, __version__, check, run, run_toml
+from . import fuzzy  # noqa: E402  forcectl.fuzzy.System
 
-__all__ = ["Result", "check", "run", "run_toml", "__version__"]
+__all__ = ["Result", "check", "fuzzy", "run", "run_toml", "__version__"]

@@ -1,0 +1,19 @@
+"""forcectl.fuzzy: Mamdani and zero-order Sugeno fuzzy systems.
+
+    >>> from forcectl.fuzzy import System
+    >>> fis = System.from_file("tests/fuzzy/seed002_fuzzy_pi.toml")  # .toml, .fll or .fis
+    >>> fis.eval([0.1, -0.2])            # one value per input -> the first output
+    >>> fis.eval_many(x)                 # ndarray (n, k) -> ndarray (n,), GIL released
+    >>> fis.fired()                      # [(rule index, strength)] of the last evaluation
+    >>> fis.rule_text(0), fis.inputs, fis.outputs
+
+`System.from_dict(spec)` and `System.from_toml(text)` take the schema of
+INTERFACE.md ("Fuzzy systems"); `from_fll(text)` and `from_fis(text)` import
+fuzzylite and MATLAB texts. Also `eval_outputs(list)` (every output) and
+`shift_output_set(output, set, delta)`. Invalid input raises ValueError with
+the message the CLI prints.
+"""
+
+from ._forcectl import FuzzySystem as System
+
+__all__ = ["System"]
