@@ -26,6 +26,7 @@ if [ ! -x .venv/bin/python ]; then
 fi
 PY=.venv/bin/python
 "$PY" -m pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
+"$PY" -m pip install --quiet --disable-pip-version-check --no-deps "pyfuzzylite>=8,<9"
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
