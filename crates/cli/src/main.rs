@@ -1,5 +1,7 @@
 //! The `forcectl` command-line tool (see INTERFACE.md).
 
+mod fuzzy;
+
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -48,6 +50,41 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Evaluate or plot a fuzzy system (.toml, fuzzylite .fll or MATLAB .fis).
+    Fuzzy {
+        #[command(subcommand)]
+        command: FuzzyCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum FuzzyCommand {
+    /// Print the output(s) of a fuzzy system for one value per input, one line per output.
+    Eval {
+        /// The fuzzy system: .toml (forcectl's schema), .fll (fuzzylite) or .fis (MATLAB).
+        file: PathBuf,
+        /// One value per input, in the order of the file.
+        #[arg(value_name = "X", allow_negative_numbers = true)]
+        inputs: Vec<String>,
+        /// Print `name = value` instead of the bare values.
+        #[arg(long)]
+        names: bool,
+        /// Also print the rules that fired and their strengths.
+        #[arg(long)]
+        fired: bool,
+    },
+    /// Draw the membership functions of every variable and, for two inputs,
+    /// the control surface (one input: the control curve). PNG, or SVG by extension.
+    Plot {
+        /// The fuzzy system: .toml, .fll or .fis.
+        file: PathBuf,
+        /// The image to write (.png or .svg).
+        #[arg(short, long, default_value = "surface.png")]
+        output: PathBuf,
+        /// Grid points per input axis of the control surface.
+        #[arg(long, default_value_t = 101)]
+        grid: usize,
+    },
 }
 
 fn main() -> ExitCode {
@@ -69,6 +106,21 @@ fn overrides(set: &[String]) -> Result<Vec<(String, String)>, forcectl::Error> {
 
 fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
     match cli.command {
+        Command::Fuzzy { command } => {
+            match command {
+                FuzzyCommand::Eval {
+                    file,
+                    inputs,
+                    names,
+                    fired,
+                } => fuzzy::eval(&file, &inputs, names, fired)?,
+                FuzzyCommand::Plot { file, output, grid } => {
+                    fuzzy::plot(&file, &output, grid)?;
+                    println!("{}", output.display());
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Check { experiment, set } => {
             let loaded = load_file(&experiment, &overrides(&set)?)?;
             let name = loaded.experiment.name.as_deref().unwrap_or("experiment");

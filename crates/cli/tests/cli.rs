@@ -167,3 +167,153 @@ fn check_validates_without_running() {
         stderr(&o)
     );
 }
+
+fn fuzzy_fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/fuzzy")
+        .join(name)
+        .canonicalize()
+        .unwrap()
+}
+
+#[test]
+fn fuzzy_eval_prints_what_the_facade_computes() {
+    let dir = workdir("fuzzy-eval");
+    let file = fuzzy_fixture("seed002_fuzzy_pi.toml");
+    let mut sys = forcectl::fuzzy::System::from_file(&file).unwrap();
+    for (e, de) in [(0.3, -0.2), (-12.5, 1.75), (0.0, 0.0), (100.0, -100.0)] {
+        let (a, b) = (e.to_string(), de.to_string());
+        let o = forcectl(&["fuzzy", "eval", file.to_str().unwrap(), &a, &b], &dir);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let printed: f64 = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
+        let want = sys.eval(&[e, de]).unwrap();
+        assert_eq!(printed.to_bits(), want.to_bits(), "at ({e}, {de})");
+    }
+    // --names and --fired
+    let o = forcectl(
+        &[
+            "fuzzy",
+            "eval",
+            file.to_str().unwrap(),
+            "0.3",
+            "-0.2",
+            "--names",
+            "--fired",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.starts_with("u = "), "{out}");
+    assert!(
+        out.contains("rule ") && out.contains(" then u is "),
+        "{out}"
+    );
+    // the MATLAB .fis loads by extension
+    let fis = fuzzy_fixture("seed001_direct.fis");
+    let o = forcectl(
+        &["fuzzy", "eval", fis.to_str().unwrap(), "0.1", "0.2"],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let printed: f64 = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
+    let want = forcectl::fuzzy::System::from_file(&fis)
+        .unwrap()
+        .eval(&[0.1, 0.2])
+        .unwrap();
+    assert_eq!(printed.to_bits(), want.to_bits());
+}
+
+#[test]
+fn fuzzy_eval_bad_input_exits_2() {
+    let dir = workdir("fuzzy-eval-bad");
+    let file = fuzzy_fixture("seed002_fuzzy_pi.toml");
+    let f = file.to_str().unwrap();
+    // wrong number of inputs
+    let o = forcectl(&["fuzzy", "eval", f, "0.3"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("expected 2 input value(s) (e, de), got 1"),
+        "{}",
+        stderr(&o)
+    );
+    // not a number
+    let o = forcectl(&["fuzzy", "eval", f, "0.3", "abc"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`abc` is not a number"),
+        "{}",
+        stderr(&o)
+    );
+    // a bad file: error with FILE:LINE:COL
+    let text = std::fs::read_to_string(&file).unwrap();
+    let broken = text.replacen("\"triangle\"", "\"triangel\"", 1);
+    assert_ne!(broken, text);
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, &broken).unwrap();
+    let o = forcectl(&["fuzzy", "eval", "bad.toml", "0", "0"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    let line = broken.lines().position(|l| l.contains("triangel")).unwrap() + 1;
+    assert!(
+        err.starts_with(&format!("error: bad.toml:{line}:")),
+        "{err}"
+    );
+    // a rule naming an unknown set, in a .fll
+    let fll = std::fs::read_to_string(fuzzy_fixture("seed002_fuzzy_pi.fll")).unwrap();
+    let i = fll.find("rule:").unwrap();
+    let broken = format!(
+        "{}rule: if e is Nowhere and de is Zero then u is Zero\n{}",
+        &fll[..i],
+        &fll[i..]
+    );
+    std::fs::write(dir.join("bad.fll"), broken).unwrap();
+    let o = forcectl(&["fuzzy", "eval", "bad.fll", "0", "0"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).starts_with("error: bad.fll:"), "{}", stderr(&o));
+    // a missing file
+    let o = forcectl(&["fuzzy", "eval", "missing.toml", "0", "0"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("missing.toml"), "{}", stderr(&o));
+}
+
+#[test]
+fn fuzzy_plot_writes_png_and_svg() {
+    let dir = workdir("fuzzy-plot");
+    let file = fuzzy_fixture("seed002_fuzzy_pi.toml");
+    let f = file.to_str().unwrap();
+    let o = forcectl(
+        &["fuzzy", "plot", f, "-o", "surface.png", "--grid", "41"],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let png = std::fs::read(dir.join("surface.png")).unwrap();
+    assert!(png.len() > 10_000, "{} bytes", png.len());
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    // one-input and sugeno systems, and SVG by extension
+    let o = forcectl(
+        &[
+            "fuzzy",
+            "plot",
+            fuzzy_fixture("seed001_direct.fis").to_str().unwrap(),
+            "-o",
+            "direct.svg",
+            "--grid",
+            "21",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(dir.join("direct.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("control surface"));
+    // a bad file: exit 2 with the place, no image
+    std::fs::write(dir.join("bad.toml"), "kind = \"mamdani\"\nbogus = 1\n").unwrap();
+    let o = forcectl(&["fuzzy", "plot", "bad.toml", "-o", "bad.png"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).starts_with("error: bad.toml:2:1: "),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("bad.png").exists());
+}
