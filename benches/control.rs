@@ -65,5 +65,58 @@ fn seed000_run(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, icft_step, seed000_run);
+/// One supervised control period's checks: the measurement (NaN guard,
+/// watchdog, force per axis, norm and rate, workspace, joint position and
+/// velocity, contact loss) and the command (NaN, torque), every limit on.
+fn supervisor_step(c: &mut Criterion) {
+    use forcectl::core::plant::Command;
+    use forcectl::core::safety::{Limits, Reaction, Supervisor, SupervisorState};
+    let mut l = Limits::<f64, 2>::none();
+    l.force = Vector2::new(100.0, 100.0);
+    l.force_norm = 100.0;
+    l.force_rate = 20000.0;
+    l.workspace_min = Vector2::new(0.0, -1.0);
+    l.workspace_max = Vector2::new(1.0, 1.0);
+    l.joint_min = Vector2::new(-3.0, -3.0);
+    l.joint_max = Vector2::new(3.0, 3.0);
+    l.joint_velocity = Vector2::new(5.0, 5.0);
+    l.torque = Vector2::new(500.0, 500.0);
+    l.measurement_timeout = 0.005;
+    l.contact_force = 0.2;
+    l.contact_loss_time = 0.2;
+    let sup = Supervisor::new(
+        l,
+        Reaction::Retract {
+            direction: Vector2::new(-1.0, 0.0),
+            distance: 0.02,
+            speed: 0.05,
+            stiffness: 2000.0,
+            damping: 200.0,
+        },
+        0,
+    )
+    .expect("supervisor");
+    let mut st = SupervisorState::default();
+    let mut meas = Measurement {
+        time: 0.0,
+        q: Vector2::new(-0.9, 1.2),
+        qd: Vector2::new(0.1, -0.2),
+        force: Vector2::new(10.0, 2.0),
+    };
+    let x = Vector2::new(0.5, -0.3);
+    let cmd = Command::Torque(Vector2::new(40.0, 12.0));
+    let mut k = 0u64;
+    c.bench_function("supervisor_step", |b| {
+        b.iter(|| {
+            k += 1;
+            meas.time = k as f64 * 1e-3;
+            meas.force[0] = 10.0 + 0.001 * (k % 7) as f64;
+            let a = sup.check_measurement(&mut st, meas.time, black_box(&meas), &x, true);
+            let b2 = sup.check_command(&mut st, meas.time, black_box(&cmd), &x);
+            (a, b2)
+        })
+    });
+}
+
+criterion_group!(benches, icft_step, seed000_run, supervisor_step);
 criterion_main!(benches);

@@ -92,6 +92,244 @@ pub struct Experiment {
     /// How the metrics are computed.
     #[serde(default)]
     pub metrics: MetricsSpec,
+    /// The safety supervisor (on by default, with conservative limits).
+    #[serde(default)]
+    pub safety: SafetySpec,
+    /// Faults injected into the simulation (`[[faults]]`).
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
+}
+
+/// The supervisor's reaction to a fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ReactionKind {
+    /// Hold the task position of the moment of the fault.
+    Hold,
+    /// Retract along the surface normal (away from the surface) by
+    /// `distance` at `speed`, then hold.
+    #[default]
+    Retract,
+    /// Joint damping with gravity compensation.
+    DampedStop,
+}
+
+/// `safety.reaction`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReactionSpec {
+    /// The reaction.
+    #[serde(default)]
+    pub kind: ReactionKind,
+    /// `retract`: distance, m (default 0.02).
+    #[serde(default = "default_retract_distance")]
+    pub distance: f64,
+    /// `retract`: speed, m/s (default 0.05).
+    #[serde(default = "default_retract_speed")]
+    pub speed: f64,
+    /// `hold`, `retract`: task stiffness, N/m (default 2000).
+    #[serde(default = "default_reaction_stiffness")]
+    pub stiffness: f64,
+    /// `hold`, `retract`: task damping, N·s/m (default 200); `damped_stop`:
+    /// joint damping, N·m·s/rad.
+    #[serde(default = "default_reaction_damping")]
+    pub damping: f64,
+}
+
+fn default_retract_distance() -> f64 {
+    0.02
+}
+fn default_retract_speed() -> f64 {
+    0.05
+}
+fn default_reaction_stiffness() -> f64 {
+    2000.0
+}
+fn default_reaction_damping() -> f64 {
+    200.0
+}
+
+impl Default for ReactionSpec {
+    fn default() -> Self {
+        Self {
+            kind: ReactionKind::default(),
+            distance: default_retract_distance(),
+            speed: default_retract_speed(),
+            stiffness: default_reaction_stiffness(),
+            damping: default_reaction_damping(),
+        }
+    }
+}
+
+/// A box `{ min = [..], max = [..] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Lower corner.
+    pub min: [f64; 2],
+    /// Upper corner.
+    pub max: [f64; 2],
+}
+
+/// `safety.contact_loss`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactLossSpec {
+    /// Below this normal force there is no contact, N (default 0.2).
+    #[serde(default = "default_contact_force")]
+    pub force: f64,
+    /// How long a loss may last, s (default 0.2).
+    #[serde(default = "default_contact_loss_time")]
+    pub duration: f64,
+}
+
+fn default_contact_force() -> f64 {
+    0.2
+}
+fn default_contact_loss_time() -> f64 {
+    0.2
+}
+
+impl Default for ContactLossSpec {
+    fn default() -> Self {
+        Self {
+            force: default_contact_force(),
+            duration: default_contact_loss_time(),
+        }
+    }
+}
+
+/// The `[safety]` table. Every limit has a conservative default; set a
+/// limit to `inf` to disable it, or `enabled = false` for no supervisor.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafetySpec {
+    /// Supervise the loop (default true).
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// `|f_i|` per task axis, N (default 100).
+    #[serde(default = "default_force_max")]
+    pub force_max: Axes,
+    /// `‖f‖`, N (default 100).
+    #[serde(default = "default_force_norm_max")]
+    pub force_norm_max: f64,
+    /// `‖Δf‖/Δt`, N/s (default 20000).
+    #[serde(default = "default_force_rate_max")]
+    pub force_rate_max: f64,
+    /// Workspace box of the tool, m (default: none).
+    #[serde(default)]
+    pub workspace: Option<BoxSpec>,
+    /// Joint position limits, rad (default: none).
+    #[serde(default)]
+    pub joint_position: Option<BoxSpec>,
+    /// `|q̇_i|`, rad/s (default 5).
+    #[serde(default = "default_joint_velocity_max")]
+    pub joint_velocity_max: Axes,
+    /// `|τ_i|`, N·m (default 500).
+    #[serde(default = "default_torque_max")]
+    pub torque_max: Axes,
+    /// Position-command step per period, rad (default 0.05).
+    #[serde(default = "default_command_step_max")]
+    pub command_step_max: Axes,
+    /// Watchdog on the measurement's age, s (default: 5 control periods).
+    #[serde(default)]
+    pub measurement_timeout: Option<f64>,
+    /// Contact-loss detection (default on: 0.2 N, 0.2 s).
+    #[serde(default)]
+    pub contact_loss: ContactLossSpec,
+    /// The reaction (default: retract 2 cm at 5 cm/s).
+    #[serde(default)]
+    pub reaction: ReactionSpec,
+    /// How long the reaction runs before the run stops, s (default 0.5).
+    #[serde(default = "default_stop_after")]
+    pub stop_after: f64,
+}
+
+fn yes() -> bool {
+    true
+}
+fn default_force_max() -> Axes {
+    Axes::splat(100.0)
+}
+fn default_force_norm_max() -> f64 {
+    100.0
+}
+fn default_force_rate_max() -> f64 {
+    20000.0
+}
+fn default_joint_velocity_max() -> Axes {
+    Axes::splat(5.0)
+}
+fn default_torque_max() -> Axes {
+    Axes::splat(500.0)
+}
+fn default_command_step_max() -> Axes {
+    Axes::splat(0.05)
+}
+fn default_stop_after() -> f64 {
+    0.5
+}
+
+impl Default for SafetySpec {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            force_max: default_force_max(),
+            force_norm_max: default_force_norm_max(),
+            force_rate_max: default_force_rate_max(),
+            workspace: None,
+            joint_position: None,
+            joint_velocity_max: default_joint_velocity_max(),
+            torque_max: default_torque_max(),
+            command_step_max: default_command_step_max(),
+            measurement_timeout: None,
+            contact_loss: ContactLossSpec::default(),
+            reaction: ReactionSpec::default(),
+            stop_after: default_stop_after(),
+        }
+    }
+}
+
+/// Kinds of injected fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultKindSpec {
+    /// The measurement stops updating.
+    SensorDropout,
+    /// `value` (N, per axis) added to the force.
+    Spike,
+    /// Force samples read NaN.
+    Nan,
+    /// `value` (N, per axis) added to the force from `start` on.
+    BiasJump,
+    /// Stiffness multiplied by `factor`.
+    StiffnessJump,
+    /// The surface disappears.
+    WallDisappears,
+    /// Measurements `delay` seconds late.
+    DelaySpike,
+}
+
+/// One `[[faults]]` entry.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// What goes wrong.
+    pub kind: FaultKindSpec,
+    /// When, s.
+    pub start: f64,
+    /// For how long, s (default: to the end).
+    #[serde(default)]
+    pub duration: Option<f64>,
+    /// `spike`, `bias_jump`: force added, N.
+    #[serde(default)]
+    pub value: Option<Axes>,
+    /// `stiffness_jump`: factor on k_e.
+    #[serde(default)]
+    pub factor: Option<f64>,
+    /// `delay_spike`: delay, s.
+    #[serde(default)]
+    pub delay: Option<f64>,
 }
 
 /// The `[run]` table.

@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use forcectl_core::model::Manipulator;
 use forcectl_core::plant::Plant;
+use forcectl_core::safety::SupervisorState;
 use serde::Serialize;
 use serde_json::{json, Map, Value};
 
@@ -52,6 +54,8 @@ pub struct RunResult {
     pub log: Option<PathBuf>,
     /// The run was cancelled before its end.
     pub cancelled: bool,
+    /// The safety supervisor stopped the run (the CLI exits with 3).
+    pub stopped_by_safety: bool,
 }
 
 /// Loads an experiment file and runs it.
@@ -80,12 +84,19 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
     let mut cancelled = false;
     let progress_every = (sc.steps / 200).max(1);
 
+    let mut sup_state = SupervisorState::<f64, 2>::default();
+    let mut stopped: Option<String> = None;
+    let mut stop_at = f64::INFINITY;
+
     for k in 0..sc.steps {
         if opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             cancelled = true;
             break;
         }
         let t = k as f64 * sc.dt;
+        if t >= stop_at - 1e-12 {
+            break;
+        }
         if sc.realtime {
             let due = wall_start + Duration::from_secs_f64(t);
             let now = Instant::now();
@@ -93,17 +104,65 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
                 std::thread::sleep(due - now);
             }
         }
-        let meas = match sc.world.measure() {
+        let env = sc.faults.environment(t);
+        sc.world
+            .set_environment_faults(env.stiffness_factor, env.surface_present);
+        let raw = match sc.world.measure() {
             Ok(m) => m,
             Err(never) => match never {},
         };
+        let meas = sc.faults.measurement(t, raw);
         let r = sc.reference.sample(t);
-        let step = sc.controller.update(&meas, t, sc.dt, &sc.reference);
-        if let Err(never) = sc.world.apply(&step.command) {
+        let x_task = sc.safety_model.position(&meas.q);
+        // supervisor before the controller, then on its command
+        let mut fault = None;
+        if let Some(sup) = &sc.supervisor {
+            fault = sup.check_measurement(
+                &mut sup_state,
+                t,
+                &meas,
+                &x_task,
+                r.f_d > sc.contact_threshold,
+            );
+        }
+        let (command, x_v, record) = if sup_state.latched().is_some() {
+            (None, f64::NAN, None)
+        } else {
+            let step = sc.controller.update(&meas, t, sc.dt, &sc.reference);
+            if let Some(sup) = &sc.supervisor {
+                fault = sup.check_command(&mut sup_state, t, &step.command, &x_task);
+            }
+            (Some(step.command), step.x_v, Some(step.record))
+        };
+        let command = match (sup_state.latched(), &sc.supervisor, command) {
+            (Some(_), Some(sup), _) => sup.reaction(&sup_state, &sc.safety_model, &meas, t),
+            (_, _, Some(c)) => c,
+            // unreachable in practice: latched implies a supervisor
+            (_, _, None) => forcectl_core::plant::Command::Torque(nalgebra::Vector2::zeros()),
+        };
+        if let Some(f) = fault {
+            let reason = format!("{f} at t = {t:.3} s");
+            stop_at = t + sc.stop_after;
+            if let Some(log) = &mut log {
+                let ns = (t * 1e9).round() as u64;
+                log.write(
+                    log.safety,
+                    ns,
+                    &json!({
+                        "t": t,
+                        "fault": f.to_string(),
+                        "reason": reason,
+                        "reaction": "latched",
+                    }),
+                )?;
+            }
+            stopped = Some(reason);
+        }
+        if let Err(never) = sc.world.apply(&command) {
             match never {}
         }
         let truth = sc.world.truth();
-        let tau = match step.command {
+        let tau = match command {
             forcectl_core::plant::Command::Torque(t) => t,
             forcectl_core::plant::Command::Position(_) => nalgebra::Vector2::zeros(),
         };
@@ -122,10 +181,18 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
         series.push("position", truth.position[pa]);
         series.push("position_ref", r.x_d[pa]);
         series.push("x", truth.position[fa]);
-        series.push("x_v", step.x_v);
+        series.push("x_v", x_v);
         series.push("tau1", tau[0]);
         series.push("tau2", tau[1]);
         series.push("penetration", truth.contact.penetration);
+        series.push(
+            "supervised",
+            if sup_state.latched().is_some() {
+                1.0
+            } else {
+                0.0
+            },
+        );
         if let Some(log) = &mut log {
             let ns = (t * 1e9).round() as u64;
             log.write(
@@ -168,8 +235,12 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
                     "velocity": [r.xd_d[0], r.xd_d[1]],
                 }),
             )?;
-            let mut state: Map<String, Value> = step.record.clone();
+            let mut state: Map<String, Value> = record.unwrap_or_default();
             state.insert("t".into(), json!(t));
+            state.insert(
+                "supervisor_reaction".into(),
+                json!(sup_state.latched().is_some()),
+            );
             log.write(log.controller, ns, &Value::Object(state))?;
             log.write(
                 log.contact,
@@ -193,7 +264,10 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
         }
     }
 
-    let mut metrics = acc.finish(None);
+    if cancelled && stopped.is_none() {
+        stopped = Some("interrupted".to_string());
+    }
+    let mut metrics = acc.finish(stopped.clone());
     metrics.extra = sc.controller.summary();
     let log_path = match log {
         Some(mut log) => {
@@ -209,6 +283,7 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
         series,
         log: log_path,
         cancelled,
+        stopped_by_safety: stopped.is_some() && !cancelled,
     })
 }
 
@@ -221,6 +296,7 @@ struct Log {
     reference: TopicId,
     controller: TopicId,
     contact: TopicId,
+    safety: TopicId,
     metrics: TopicId,
 }
 
@@ -278,6 +354,11 @@ impl Log {
             "forcectl.Contact",
             &schema("Simulated ground truth: N, m, N/m", json!({"t": num(), "normal_force": num(), "tangential_force": num(), "penetration": num(), "stiffness": num()})),
         )?;
+        let safety = w.add_topic(
+            "/safety",
+            "forcectl.SafetyEvent",
+            &schema("A fault latched by the safety supervisor", json!({"t": num(), "fault": {"type": "string"}, "reason": {"type": "string"}, "reaction": {"type": "string"}})),
+        )?;
         let metrics = w.add_topic(
             "/metrics",
             "forcectl.Metrics",
@@ -305,6 +386,7 @@ impl Log {
             reference,
             controller,
             contact,
+            safety,
             metrics,
         })
     }

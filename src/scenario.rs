@@ -12,9 +12,11 @@ use forcectl_core::mpa::{
     ModelContact, MpaReference, Problem, Status,
 };
 use forcectl_core::plant::{Command, Measurement};
+use forcectl_core::safety::{Limits, Reaction, Supervisor};
 use forcectl_core::virtual_trajectory::{Stiffness, VirtualTrajectory};
 use forcectl_core::ParamError;
 use forcectl_sim::contact::{Friction, NormalLaw};
+use forcectl_sim::faults::{FaultInjector, FaultKind, ScheduledFault};
 use forcectl_sim::planar::{JointFriction, PlanarArmWorld};
 use forcectl_sim::profile::{Piece, Profile, Segment};
 use forcectl_sim::sensor::ForceSensor;
@@ -239,6 +241,14 @@ pub struct Scenario {
     pub window: (f64, f64),
     /// Below this desired force (N), contact is not required (`contact_lost_s`).
     pub contact_threshold: f64,
+    /// The safety supervisor, with the model its reactions use.
+    pub supervisor: Option<Supervisor<f64, 2>>,
+    /// The controller's model of the arm, for the supervisor (workspace, reactions).
+    pub safety_model: Estimated<Planar2Link<f64>>,
+    /// How long the reaction runs before the run stops, s.
+    pub stop_after: f64,
+    /// Injected faults.
+    pub faults: FaultInjector<2>,
 }
 
 struct Ctx<'a> {
@@ -380,6 +390,14 @@ impl Scenario {
         );
 
         let controller = build_controller(&cx, &exp.controller, arm, dt)?;
+        let safety_model = Estimated {
+            model: arm,
+            inertia_scale: exp.controller.model.inertia_scale,
+            gravity_scale: exp.controller.model.gravity_scale,
+            coriolis_scale: exp.controller.model.coriolis_scale,
+        };
+        let supervisor = build_supervisor(&cx, &exp.safety, exp, dt)?;
+        let faults = build_faults(&cx, &exp.faults, duration)?;
 
         let window = match exp.metrics.window {
             Some([a, b]) => {
@@ -405,6 +423,10 @@ impl Scenario {
             force_axis: exp.controller.force_axis.index(),
             window,
             contact_threshold: exp.controller.min_force.max(1e-9),
+            supervisor,
+            safety_model,
+            stop_after: cx.non_negative("safety.stop_after", exp.safety.stop_after)?,
+            faults,
         })
     }
 }
@@ -900,4 +922,179 @@ fn build_mpa(
         imc_filter,
         exhaustive: spec.solver == SolverKind::Exhaustive,
     })
+}
+
+/// A limit: finite and >= 0, or infinity (disabled).
+fn limit(cx: &Ctx, path: &str, v: f64) -> Result<f64, ConfigError> {
+    if v == f64::INFINITY || (v.is_finite() && v >= 0.0) {
+        Ok(v)
+    } else {
+        Err(cx.err(
+            path,
+            format!("must be a limit >= 0 (or inf to disable), got {v}"),
+        ))
+    }
+}
+
+fn limit_axes(cx: &Ctx, path: &str, a: &Axes) -> Result<Vector2<f64>, ConfigError> {
+    Ok(Vector2::new(
+        limit(cx, &format!("{path}[0]"), a.0[0])?,
+        limit(cx, &format!("{path}[1]"), a.0[1])?,
+    ))
+}
+
+fn build_box(
+    cx: &Ctx,
+    path: &str,
+    b: &Option<BoxSpec>,
+) -> Result<(Vector2<f64>, Vector2<f64>), ConfigError> {
+    match b {
+        None => Ok((
+            Vector2::repeat(f64::NEG_INFINITY),
+            Vector2::repeat(f64::INFINITY),
+        )),
+        Some(b) => {
+            for i in 0..2 {
+                cx.finite(&format!("{path}.min[{i}]"), b.min[i])?;
+                cx.finite(&format!("{path}.max[{i}]"), b.max[i])?;
+                if !(b.min[i] < b.max[i]) {
+                    return Err(cx.err(
+                        &format!("{path}.max[{i}]"),
+                        format!("must exceed min[{i}] = {}", b.min[i]),
+                    ));
+                }
+            }
+            Ok((Vector2::from(b.min), Vector2::from(b.max)))
+        }
+    }
+}
+
+fn build_supervisor(
+    cx: &Ctx,
+    s: &SafetySpec,
+    exp: &Experiment,
+    dt: f64,
+) -> Result<Option<Supervisor<f64, 2>>, ConfigError> {
+    if !s.enabled {
+        return Ok(None);
+    }
+    let (workspace_min, workspace_max) = build_box(cx, "safety.workspace", &s.workspace)?;
+    let (joint_min, joint_max) = build_box(cx, "safety.joint_position", &s.joint_position)?;
+    let timeout = match s.measurement_timeout {
+        Some(t) => limit(cx, "safety.measurement_timeout", t)?,
+        None => 5.0 * dt,
+    };
+    if timeout < dt && timeout.is_finite() {
+        return Err(cx.err(
+            "safety.measurement_timeout",
+            format!("must be at least one control period ({dt} s), got {timeout}"),
+        ));
+    }
+    let limits = Limits {
+        force: limit_axes(cx, "safety.force_max", &s.force_max)?,
+        force_norm: limit(cx, "safety.force_norm_max", s.force_norm_max)?,
+        force_rate: limit(cx, "safety.force_rate_max", s.force_rate_max)?,
+        workspace_min,
+        workspace_max,
+        joint_min,
+        joint_max,
+        joint_velocity: limit_axes(cx, "safety.joint_velocity_max", &s.joint_velocity_max)?,
+        torque: limit_axes(cx, "safety.torque_max", &s.torque_max)?,
+        command_step: limit_axes(cx, "safety.command_step_max", &s.command_step_max)?,
+        measurement_timeout: timeout,
+        contact_force: cx.non_negative("safety.contact_loss.force", s.contact_loss.force)?,
+        contact_loss_time: limit(cx, "safety.contact_loss.duration", s.contact_loss.duration)?,
+    };
+    let axis = exp.controller.force_axis.index();
+    let r = &s.reaction;
+    let reaction = match r.kind {
+        ReactionKind::Hold => Reaction::Hold {
+            stiffness: cx.non_negative("safety.reaction.stiffness", r.stiffness)?,
+            damping: cx.non_negative("safety.reaction.damping", r.damping)?,
+        },
+        ReactionKind::Retract => {
+            // away from the surface: minus its inward normal, or minus the force axis
+            let mut dir = Vector2::zeros();
+            dir[axis] = -1.0;
+            if let Some(env) = &exp.environment {
+                let inward = Vector2::from(env.surface.inward);
+                if inward.norm() > 0.0 {
+                    dir = -inward / inward.norm();
+                }
+            }
+            Reaction::Retract {
+                direction: dir,
+                distance: cx.non_negative("safety.reaction.distance", r.distance)?,
+                speed: cx.positive("safety.reaction.speed", r.speed)?,
+                stiffness: cx.non_negative("safety.reaction.stiffness", r.stiffness)?,
+                damping: cx.non_negative("safety.reaction.damping", r.damping)?,
+            }
+        }
+        ReactionKind::DampedStop => Reaction::DampedStop {
+            damping: cx.non_negative("safety.reaction.damping", r.damping)?,
+        },
+    };
+    Supervisor::new(limits, reaction, axis)
+        .map(Some)
+        .map_err(|e| cx.param("safety", e))
+}
+
+fn build_faults(
+    cx: &Ctx,
+    faults: &[FaultSpec],
+    duration: f64,
+) -> Result<FaultInjector<2>, ConfigError> {
+    let mut out = Vec::with_capacity(faults.len());
+    for (i, f) in faults.iter().enumerate() {
+        let at = format!("faults[{i}]");
+        let start = cx.non_negative(&format!("{at}.start"), f.start)?;
+        if start > duration {
+            return Err(cx.err(
+                &format!("{at}.start"),
+                format!("is after the end of the run ({duration} s)"),
+            ));
+        }
+        let length = match f.duration {
+            Some(d) => cx.positive(&format!("{at}.duration"), d)?,
+            None => f64::INFINITY,
+        };
+        let value = |what: &str| -> Result<Vector2<f64>, ConfigError> {
+            let v = f
+                .value
+                .ok_or_else(|| cx.err(&at, format!("a `{what}` fault needs `value` (N)")))?;
+            cx.each(&format!("{at}.value"), &v.0, Ctx::finite)?;
+            Ok(Vector2::from(v.0))
+        };
+        let kind = match f.kind {
+            FaultKindSpec::SensorDropout => FaultKind::SensorDropout,
+            FaultKindSpec::Spike => FaultKind::Spike {
+                magnitude: value("spike")?,
+            },
+            FaultKindSpec::Nan => FaultKind::NanSamples,
+            FaultKindSpec::BiasJump => FaultKind::BiasJump {
+                bias: value("bias_jump")?,
+            },
+            FaultKindSpec::StiffnessJump => FaultKind::StiffnessJump {
+                factor: cx.non_negative(
+                    &format!("{at}.factor"),
+                    f.factor
+                        .ok_or_else(|| cx.err(&at, "a `stiffness_jump` fault needs `factor`"))?,
+                )?,
+            },
+            FaultKindSpec::WallDisappears => FaultKind::WallDisappears,
+            FaultKindSpec::DelaySpike => FaultKind::DelaySpike {
+                delay: cx.positive(
+                    &format!("{at}.delay"),
+                    f.delay
+                        .ok_or_else(|| cx.err(&at, "a `delay_spike` fault needs `delay` (s)"))?,
+                )?,
+            },
+        };
+        out.push(ScheduledFault {
+            kind,
+            start,
+            duration: length,
+        });
+    }
+    Ok(FaultInjector::new(out))
 }

@@ -3,6 +3,7 @@
 mod alloc;
 mod experiments;
 mod fuzzy;
+mod safety;
 
 /// A global allocator that counts allocations made on the current thread, so
 /// a test can show that a control step allocates nothing.

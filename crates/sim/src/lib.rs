@@ -27,6 +27,7 @@
 pub mod chain_world;
 pub mod contact;
 pub mod dh;
+pub mod faults;
 pub mod geometry;
 pub mod integrate;
 pub mod material;

@@ -82,6 +82,8 @@ pub struct PlanarArmWorld {
     state: Vector4<f64>,
     torque: Vector2<f64>,
     measured: Vector2<f64>,
+    stiffness_factor: f64,
+    surface_present: bool,
 }
 
 impl PlanarArmWorld {
@@ -104,6 +106,8 @@ impl PlanarArmWorld {
             state: Vector4::new(q0[0], q0[1], 0.0, 0.0),
             torque: Vector2::zeros(),
             measured: Vector2::zeros(),
+            stiffness_factor: 1.0,
+            surface_present: true,
         };
         let f = w.contact_at(0.0, &w.state).force;
         w.measured = w.sensor.sample(&f);
@@ -130,16 +134,23 @@ impl PlanarArmWorld {
         self.time
     }
 
+    /// Injected environment faults: a factor on the stiffness, and whether
+    /// the surface exists (see [`crate::faults`]).
+    pub fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) {
+        self.stiffness_factor = stiffness_factor;
+        self.surface_present = surface_present;
+    }
+
     fn contact_at(&self, t: f64, s: &Vector4<f64>) -> ContactState {
         match &self.env {
-            None => ContactState::default(),
-            Some(env) => {
+            Some(env) if self.surface_present => {
                 let q = Vector2::new(s[0], s[1]);
                 let qd = Vector2::new(s[2], s[3]);
                 let p = self.arm.position(&q);
                 let v = self.arm.jacobian(&q) * qd;
-                env.contact(t, &p, &v)
+                env.contact_scaled(t, &p, &v, self.stiffness_factor)
             }
+            _ => ContactState::default(),
         }
     }
 

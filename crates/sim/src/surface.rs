@@ -90,13 +90,25 @@ pub struct ContactState {
 impl Environment {
     /// The contact at tool position `p` and velocity `v`, time `t`.
     pub fn contact(&self, t: f64, p: &Vector2<f64>, v: &Vector2<f64>) -> ContactState {
+        self.contact_scaled(t, p, v, 1.0)
+    }
+
+    /// [`contact`](Self::contact) with the stiffness multiplied by `factor`
+    /// (an injected stiffness jump).
+    pub fn contact_scaled(
+        &self,
+        t: f64,
+        p: &Vector2<f64>,
+        v: &Vector2<f64>,
+        factor: f64,
+    ) -> ContactState {
         let n = self.line.normal;
         let offset = self.offset.eval(t);
         let h = 1e-6;
         let offset_rate = (self.offset.eval(t + h) - self.offset.eval(t - h)) / (2.0 * h);
         let penetration = (p - self.line.origin).dot(&n) - offset;
         let penetration_rate = v.dot(&n) - offset_rate;
-        let k_e = self.contact.stiffness.eval(t).max(0.0);
+        let k_e = (self.contact.stiffness.eval(t) * factor).max(0.0);
         let f_n = self.contact.law.force(k_e, penetration, penetration_rate);
         let sliding = v.dot(&self.line.tangent);
         let f_t = self.contact.friction.force(f_n, sliding);
