@@ -502,6 +502,7 @@ fn draw_curve<DB: DrawingBackend>(
         .build_cartesian_2d(c.x.0..c.x.1, (lo - pad)..(hi + pad))?;
     chart
         .configure_mesh()
+        .light_line_style(WHITE.mix(0.0))
         .x_desc(&c.x_name)
         .y_desc(&c.y_name)
         .label_style(("sans-serif", 14))
