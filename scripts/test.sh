@@ -35,7 +35,7 @@ step "cargo clippy (warnings denied)"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 step "cargo test"
-cargo test --workspace --quiet 2>&1 | tee target/cargo-test.log
+FORCECTL_PYTHON="$PWD/$PY" cargo test --workspace --quiet 2>&1 | tee target/cargo-test.log
 # doc tests of the no_std core are covered by the run above
 
 step "no_std build of forcectl-core for thumbv7em-none-eabihf"

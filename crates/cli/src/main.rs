@@ -5,7 +5,7 @@ mod fuzzy;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 use forcectl::experiment::{load_file, parse_override};
@@ -141,7 +141,11 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
                     .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned());
                 PathBuf::from(format!("{stem}.mcap"))
             });
+            // Ctrl-C stops the loop at the next period; the log is finished cleanly.
             let cancel: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));
+            if let Err(e) = ctrlc::set_handler(move || cancel.store(true, Ordering::SeqCst)) {
+                eprintln!("warning: cannot install the Ctrl-C handler: {e}");
+            }
             let show_bar =
                 !quiet && std::io::stdout().is_terminal() && std::io::stderr().is_terminal();
             let bar = show_bar.then(|| {
@@ -180,6 +184,17 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
             } else {
                 print_table(&result.metrics);
                 println!("log: {}", out.display());
+            }
+            if result.stopped_by_safety {
+                eprintln!(
+                    "stopped: {}",
+                    result.metrics.stopped.as_deref().unwrap_or("safety limit")
+                );
+                return Ok(ExitCode::from(3));
+            }
+            if result.cancelled {
+                eprintln!("interrupted: the log holds the run up to the interruption");
+                return Ok(ExitCode::from(130));
             }
             Ok(ExitCode::SUCCESS)
         }

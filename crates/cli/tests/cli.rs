@@ -317,3 +317,181 @@ fn fuzzy_plot_writes_png_and_svg() {
     );
     assert!(!dir.join("bad.png").exists());
 }
+
+/// Runs `forcectl` in the background.
+fn spawn(args: &[&str], cwd: &std::path::Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_forcectl"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn forcectl")
+}
+
+/// Waits until the log file has grown past `bytes` (the run is under way).
+fn wait_for_log(path: &std::path::Path, bytes: u64) {
+    for _ in 0..600 {
+        if std::fs::metadata(path)
+            .map(|m| m.len() > bytes)
+            .unwrap_or(false)
+        {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("{} never grew past {bytes} bytes", path.display());
+}
+
+fn signal(child: &std::process::Child, sig: &str) {
+    let ok = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .expect("kill")
+        .success();
+    assert!(ok, "kill {sig}");
+}
+
+#[test]
+fn safety_stop_exits_3_with_reason_and_a_readable_log() {
+    let dir = workdir("safety");
+    let o = forcectl(
+        &[
+            "run",
+            &experiment(),
+            "--json",
+            "-o",
+            "s.mcap",
+            "--set",
+            "faults=[{ kind = \"spike\", start = 1.0, duration = 0.001, value = [150.0, 0.0] }]",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let reason = m["stopped"].as_str().expect("a reason");
+    assert!(
+        reason.starts_with("contact force limit on axis 0 at t = 1.000 s"),
+        "{reason}"
+    );
+    assert!(
+        stderr(&o).contains("stopped: contact force limit"),
+        "{}",
+        stderr(&o)
+    );
+    // the reaction ran for safety.stop_after = 0.5 s, then the run ended
+    assert_eq!(m["steps"], 1500);
+    let log = forcectl::log::read_log(&dir.join("s.mcap")).unwrap();
+    assert!(!log.truncated);
+    assert_eq!(log.messages["/safety"].len(), 1);
+    assert_eq!(log.messages["/metrics"][0].1["stopped"], reason);
+}
+
+#[test]
+fn ctrl_c_finishes_the_log_cleanly() {
+    let dir = workdir("sigint");
+    let child = spawn(
+        &[
+            "run",
+            &experiment(),
+            "-o",
+            "i.mcap",
+            "--set",
+            "run.realtime=true",
+            "--set",
+            "run.duration=20",
+        ],
+        &dir,
+    );
+    wait_for_log(&dir.join("i.mcap"), 300_000);
+    signal(&child, "-INT");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let log = forcectl::log::read_log(&dir.join("i.mcap")).unwrap();
+    assert!(!log.truncated, "the log must be finished");
+    let n = log.messages["/robot/joint_state"].len();
+    assert!(n > 100 && n < 20_000, "{n}");
+    assert_eq!(log.messages["/metrics"][0].1["stopped"], "interrupted");
+    assert_eq!(log.messages["/metrics"][0].1["steps"], n as u64);
+}
+
+#[test]
+fn sigkill_leaves_every_complete_chunk_readable() {
+    let dir = workdir("sigkill");
+    let mut child = spawn(
+        &[
+            "run",
+            &experiment(),
+            "-o",
+            "k.mcap",
+            "--set",
+            "run.realtime=true",
+            "--set",
+            "run.duration=20",
+        ],
+        &dir,
+    );
+    let path = dir.join("k.mcap");
+    // a few chunks (256 KiB each) written, then killed mid-run
+    wait_for_log(&path, 900_000);
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let log = forcectl::log::read_log(&path).unwrap();
+    assert!(log.truncated, "a killed writer leaves no footer");
+    // every message of the complete chunks: one per step from t = 0, no gap
+    let js = &log.messages["/robot/joint_state"];
+    assert!(js.len() > 500, "{}", js.len());
+    for (k, (t, _)) in js.iter().enumerate() {
+        assert_eq!(*t, k as u64 * 1_000_000, "gap at message {k}");
+    }
+    assert!(log.metadata["experiment"]["toml"].contains("seed000_icft"));
+    // Python's official reader recovers the same messages (non-seekable
+    // stream, no time ordering: the documented recovery path)
+    let python = std::env::var("FORCECTL_PYTHON").unwrap_or_else(|_| "python3".into());
+    let script = r#"
+import io, sys
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+
+class Stream(io.RawIOBase):
+    """The file as a non-seekable stream: the reader then reads linearly."""
+    def __init__(self, data):
+        self.b = io.BytesIO(data)
+    def readable(self):
+        return True
+    def seekable(self):
+        return False
+    def readinto(self, buf):
+        chunk = self.b.read(len(buf))
+        buf[: len(chunk)] = chunk
+        return len(chunk)
+
+n = 0
+try:
+    stream = Stream(open(sys.argv[1], "rb").read())
+    for schema, channel, message in make_reader(stream).iter_messages(log_time_order=False):
+        if channel.topic == "/robot/joint_state":
+            n += 1
+except McapError:
+    pass  # the truncated end
+print(n)
+"#;
+    match Command::new(&python)
+        .args(["-c", script, path.to_str().unwrap()])
+        .output()
+    {
+        Ok(o) if o.status.success() => {
+            let n: usize = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
+            assert_eq!(n, js.len(), "Python's mcap reader");
+        }
+        Ok(o) => {
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(
+                err.contains("No module named 'mcap'"),
+                "python failed: {err}"
+            );
+            eprintln!("SKIPPED: the Python mcap reader is not installed for {python}");
+        }
+        Err(_) => eprintln!("SKIPPED: no {python}"),
+    }
+}

@@ -13,6 +13,6 @@ ValueError with the message the CLI prints.
 """
 
 from ._forcectl import Result, __version__, check, run, run_toml
-from . import fuzzy  # noqa: E402  forcectl.fuzzy.System
+from . import dynamics, fuzzy, mpa  # noqa: E402  forcectl.dynamics.Robot, forcectl.fuzzy.System, forcectl.mpa.ForceMpa
 
-__all__ = ["Result", "check", "fuzzy", "run", "run_toml", "__version__"]
+__all__ = ["Result", "check", "dynamics", "fuzzy", "mpa", "run", "run_toml", "__version__"]
