@@ -4,36 +4,17 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
-use forcectl::core::icft::{Icft, IcftReference, IcftState, ImpedanceLoop};
-use forcectl::core::impedance::Impedance;
-use forcectl::core::model::{Estimated, Planar2Link};
+use forcectl::core::icft::{IcftReference, IcftState};
 use forcectl::core::plant::Measurement;
-use forcectl::core::virtual_trajectory::{Stiffness, VirtualTrajectory};
+use forcectl::core::presets::seed000;
 use forcectl::experiment::load_file;
 use forcectl::runner::{run, RunOptions};
 use nalgebra::Vector2;
 
 fn icft_step(c: &mut Criterion) {
-    let arm = Planar2Link::<f64>::puma_560_links_2_3();
-    let model = Estimated {
-        model: arm,
-        inertia_scale: 0.8,
-        gravity_scale: 0.8,
-        coriolis_scale: 0.0,
-    };
-    let imp = Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(250.0, 2500.0))
-        .expect("impedance");
-    let icft = Icft {
-        inner: ImpedanceLoop::new(
-            imp,
-            0,
-            Vector2::new(5000.0, 5000.0),
-            Vector2::new(500.0, 500.0),
-            1e-3,
-        )
-        .expect("inner loop"),
-        trajectory: VirtualTrajectory::new(250.0, 0.5, Stiffness::Unknown, 1e-3).expect("vt"),
-    };
+    let arm = seed000::arm();
+    let model = seed000::inner_model();
+    let icft = seed000::icft().expect("seed 000 ICFT");
     let q = arm
         .inverse_kinematics(&Vector2::new(0.505, -0.3), true)
         .expect("ik");

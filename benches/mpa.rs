@@ -11,13 +11,9 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
-use forcectl::core::filter::LowPass1;
-use forcectl::core::fuzzy::Mf;
-use forcectl::core::icft::ImpedanceLoop;
-use forcectl::core::impedance::Impedance;
-use forcectl::core::model::{Estimated, Planar2Link};
 use forcectl::core::mpa::*;
 use forcectl::core::plant::Measurement;
+use forcectl::core::presets::seed000;
 use nalgebra::Vector2;
 
 struct Case<const H: usize> {
@@ -28,9 +24,7 @@ struct Case<const H: usize> {
 }
 
 fn model() -> ForceModel<f64> {
-    ForceModel::new(2.5, 50.0, 250.0, 1000.0, 45.0, 0.5, 1e-3, 1)
-        .expect("model")
-        .with_contact(ModelContact::Bilateral)
+    seed000::force_model().expect("model")
 }
 
 /// Deterministic seed-000 states (a small LCG, no RNG dependency).
@@ -144,44 +138,9 @@ fn solves(c: &mut Criterion) {
 }
 
 fn mpa_step(c: &mut Criterion) {
-    let arm = Planar2Link::<f64>::puma_560_links_2_3();
-    let model_arm = Estimated {
-        model: arm,
-        inertia_scale: 0.8,
-        gravity_scale: 0.8,
-        coriolis_scale: 0.0,
-    };
-    let imp = Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(250.0, 2500.0))
-        .expect("impedance");
-    let inner = ImpedanceLoop::new(
-        imp,
-        0,
-        Vector2::new(5000.0, 5000.0),
-        Vector2::new(500.0, 500.0),
-        1e-3,
-    )
-    .expect("inner");
-    let mpa = ForceMpa::<f64, 2, 3> {
-        inner,
-        problem: Problem::new(
-            model(),
-            2,
-            2,
-            0.4,
-            0.7,
-            f64::INFINITY,
-            0,
-            LowerBound::Interval,
-        )
-        .expect("problem"),
-        alternatives: Alternatives::fixed(&[-0.05, 0.0, 0.05]).expect("alternatives"),
-        scaling: Some(FuzzyScalingMachine {
-            small_error: Mf::trapezoid(-0.05, -0.005, 0.005, 0.05).expect("mf"),
-            small_change: Mf::trapezoid(-0.01, -0.001, 0.001, 0.01).expect("mf"),
-        }),
-        imc_filter: Some(LowPass1::new(20.0, 1000.0).expect("filter")),
-        exhaustive: false,
-    };
+    let arm = seed000::arm();
+    let model_arm = seed000::inner_model();
+    let mpa = seed000::mpa().expect("seed 000 MPA");
     let mut state = ForceMpaState::<f64, 2, 3>::new(0.55);
     let q = arm
         .inverse_kinematics(&Vector2::new(0.509, -0.4), true)

@@ -4,7 +4,7 @@
 
 use forcectl_core::filter::{Butterworth2, Filter, LowPass1};
 use forcectl_core::fuzzy::{Mf, MfKind};
-use forcectl_core::icft::{Icft, IcftReference, IcftState, ImpedanceLoop};
+use forcectl_core::icft::{Icft, IcftReference, IcftState, ImpedanceLoop, LoopOutput};
 use forcectl_core::impedance::Impedance;
 use forcectl_core::model::{Estimated, Planar2Link};
 use forcectl_core::mpa::{
@@ -61,6 +61,25 @@ pub struct ControlStep {
     pub record: Map<String, Value>,
 }
 
+/// The step of a controller whose command comes from the impedance inner
+/// loop: its torque, and `x_v` plus the loop's figures added to `record`.
+fn inner_loop_step(
+    out: &LoopOutput<f64, 2>,
+    x_v: f64,
+    mut record: Map<String, Value>,
+) -> ControlStep {
+    record.insert("x_v".into(), json!(x_v));
+    record.insert("u_c".into(), json!([out.u_c[0], out.u_c[1]]));
+    record.insert("u_q".into(), json!([out.u_q[0], out.u_q[1]]));
+    record.insert("singular".into(), json!(out.singular));
+    record.insert("invalid_input".into(), json!(out.invalid_input));
+    ControlStep {
+        command: Command::Torque(out.tau),
+        x_v,
+        record,
+    }
+}
+
 /// Impedance control with force tracking over the planar arm.
 pub struct IcftController {
     /// Parameters.
@@ -90,17 +109,7 @@ impl LoopController for IcftController {
                 xd_d: r.xd_d,
             },
         );
-        let mut record = Map::new();
-        record.insert("x_v".into(), json!(self.state.x_v));
-        record.insert("u_c".into(), json!([out.u_c[0], out.u_c[1]]));
-        record.insert("u_q".into(), json!([out.u_q[0], out.u_q[1]]));
-        record.insert("singular".into(), json!(out.singular));
-        record.insert("invalid_input".into(), json!(out.invalid_input));
-        ControlStep {
-            command: Command::Torque(out.tau),
-            x_v: self.state.x_v,
-            record,
-        }
+        inner_loop_step(&out, self.state.x_v, Map::new())
     }
 }
 
@@ -174,7 +183,6 @@ impl LoopController for MpaController {
         tot.budget_exhausted += (fig.status == Status::BudgetExhausted) as u64;
         tot.gamma += fig.gamma;
         let mut record = Map::new();
-        record.insert("x_v".into(), json!(self.state.x_v));
         record.insert("gamma".into(), json!(fig.gamma));
         record.insert("e_m".into(), json!(fig.e_m));
         record.insert("e_mf".into(), json!(fig.e_mf));
@@ -185,14 +193,7 @@ impl LoopController for MpaController {
         record.insert("pruned".into(), json!(fig.stats.pruned));
         record.insert("status".into(), json!(format!("{:?}", fig.status)));
         record.insert("transition".into(), json!(transition));
-        record.insert("u_c".into(), json!([out.u_c[0], out.u_c[1]]));
-        record.insert("singular".into(), json!(out.singular));
-        record.insert("invalid_input".into(), json!(out.invalid_input));
-        ControlStep {
-            command: Command::Torque(out.tau),
-            x_v: self.state.x_v,
-            record,
-        }
+        inner_loop_step(&out, self.state.x_v, record)
     }
 
     fn summary(&self) -> BTreeMap<String, f64> {

@@ -1,36 +1,17 @@
 //! A whole ICFT control step allocates nothing.
 
-use forcectl::core::icft::{Icft, IcftReference, IcftState, ImpedanceLoop};
-use forcectl::core::impedance::Impedance;
-use forcectl::core::model::{Estimated, Planar2Link};
+use forcectl::core::icft::{IcftReference, IcftState};
 use forcectl::core::plant::Measurement;
-use forcectl::core::virtual_trajectory::{Stiffness, VirtualTrajectory};
+use forcectl::core::presets::seed000;
 use nalgebra::Vector2;
 
 use crate::counting::allocations;
 
 #[test]
 fn icft_step_allocates_nothing() {
-    let arm = Planar2Link::<f64>::puma_560_links_2_3();
-    let model = Estimated {
-        model: arm,
-        inertia_scale: 0.8,
-        gravity_scale: 0.8,
-        coriolis_scale: 0.0,
-    };
-    let imp =
-        Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(250.0, 2500.0)).unwrap();
-    let icft = Icft {
-        inner: ImpedanceLoop::new(
-            imp,
-            0,
-            Vector2::new(5000.0, 5000.0),
-            Vector2::new(500.0, 500.0),
-            1e-3,
-        )
-        .unwrap(),
-        trajectory: VirtualTrajectory::new(250.0, 0.5, Stiffness::Unknown, 1e-3).unwrap(),
-    };
+    let arm = seed000::arm();
+    let model = seed000::inner_model();
+    let icft = seed000::icft().unwrap();
     let mut state = IcftState { x_v: 0.5 };
     let q = arm
         .inverse_kinematics(&Vector2::new(0.505, -0.3), true)
@@ -74,39 +55,10 @@ fn the_counter_counts() {
 
 #[test]
 fn mpa_step_allocates_nothing() {
-    use forcectl::core::fuzzy::Mf;
-    use forcectl::core::mpa::*;
-    let arm = Planar2Link::<f64>::puma_560_links_2_3();
-    let model = Estimated {
-        model: arm,
-        inertia_scale: 0.8,
-        gravity_scale: 0.8,
-        coriolis_scale: 0.0,
-    };
-    let imp =
-        Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(250.0, 2500.0)).unwrap();
-    let inner = ImpedanceLoop::new(
-        imp,
-        0,
-        Vector2::new(5000.0, 5000.0),
-        Vector2::new(500.0, 500.0),
-        1e-3,
-    )
-    .unwrap();
-    let fm = ForceModel::new(2.5, 50.0, 250.0, 1000.0, 45.0, 0.5, 1e-3, 1)
-        .unwrap()
-        .with_contact(ModelContact::Bilateral);
-    let mpa = ForceMpa::<f64, 2, 3> {
-        inner,
-        problem: Problem::new(fm, 2, 2, 0.4, 0.7, f64::INFINITY, 0, LowerBound::Interval).unwrap(),
-        alternatives: Alternatives::fixed(&[-0.05, 0.0, 0.05]).unwrap(),
-        scaling: Some(FuzzyScalingMachine {
-            small_error: Mf::trapezoid(-0.05, -0.005, 0.005, 0.05).unwrap(),
-            small_change: Mf::trapezoid(-0.01, -0.001, 0.001, 0.01).unwrap(),
-        }),
-        imc_filter: Some(forcectl::core::filter::LowPass1::new(20.0, 1000.0).unwrap()),
-        exhaustive: false,
-    };
+    use forcectl::core::mpa::{ForceMpaState, MpaReference};
+    let arm = seed000::arm();
+    let model = seed000::inner_model();
+    let mpa = seed000::mpa().unwrap();
     let mut state = ForceMpaState::<f64, 2, 3>::new(0.5);
     let q = arm
         .inverse_kinematics(&Vector2::new(0.505, -0.3), true)

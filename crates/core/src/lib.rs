@@ -17,6 +17,7 @@
 //! - [`chain`]: serial chains up to a const capacity: kinematics, Jacobian, RNEA, CRBA,
 //!   forward dynamics, allocation-free.
 //! - [`safety`]: the safety supervisor: limits, NaN guard, watchdog, contact loss, latched reactions.
+//! - [`presets`]: the papers' controllers with their published parameters (seed 000).
 //! - [`filter`]: first-order and second-order Butterworth low-pass filters.
 //! - [`fuzzy`]: Mamdani and zero-order Sugeno fuzzy inference (seeds 001-003), const-generic capacities.
 //! - [`plant`]: the [`Measurement`](plant::Measurement) a controller reads, the
@@ -42,6 +43,7 @@ pub mod linalg;
 pub mod model;
 pub mod mpa;
 pub mod plant;
+pub mod presets;
 pub mod real;
 pub mod safety;
 pub mod virtual_trajectory;

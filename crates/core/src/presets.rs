@@ -1,0 +1,126 @@
+//! The papers' controllers with their published parameters, ready made.
+//!
+//! Seed 000, section 5: the PUMA 560 links 2-3 arm, `M_d = diag(2.5, 2.5)`,
+//! `K_d = diag(250, 2500)`, `B_d` critically damped, `K_P = diag(5000, 5000)`,
+//! `K_D = diag(500, 500)`, the inner model with inertia and gravity 20 % low
+//! and no Coriolis term, the wall estimated at `x_e = 0.5 m`, `k_e` unknown
+//! to ICFT (eq. 13) and 1000 N/m, `ρ_e = 45` in the MPA's model,
+//! `H_p = H_c = 2`, `Ω* = [−0.05, 0, 0.05]`, 1 ms. Where the paper gives no
+//! value the choices of `experiments/seed000_mpa.toml` are used (marked
+//! ASSUMED there): the domain `[0.40, 0.70]` m of `x_v`, a 20 Hz IMC filter
+//! and the scaling criteria's trapezoids.
+//!
+//! ```
+//! use forcectl_core::presets::seed000;
+//! let icft = seed000::icft()?;
+//! let mpa = seed000::mpa()?;
+//! let model = seed000::inner_model();
+//! # let _ = (icft, mpa, model);
+//! # Ok::<(), forcectl_core::ParamError>(())
+//! ```
+
+/// Seed 000 (Baptista, Sousa, Sá da Costa), section 5.
+pub mod seed000 {
+    use nalgebra::Vector2;
+
+    use crate::filter::LowPass1;
+    use crate::fuzzy::Mf;
+    use crate::icft::{Icft, ImpedanceLoop};
+    use crate::impedance::Impedance;
+    use crate::model::{Estimated, Planar2Link};
+    use crate::mpa::{
+        Alternatives, ForceModel, ForceMpa, FuzzyScalingMachine, LowerBound, ModelContact, Problem,
+    };
+    use crate::virtual_trajectory::{Stiffness, VirtualTrajectory};
+    use crate::ParamError;
+
+    /// Control period, s.
+    pub const PERIOD: f64 = 1e-3;
+
+    /// The arm: PUMA 560 links 2 and 3 (uniform rods assumed).
+    pub fn arm() -> Planar2Link<f64> {
+        Planar2Link::puma_560_links_2_3()
+    }
+
+    /// The controller's model of the arm: inertia and gravity 20 % low, no
+    /// Coriolis term (eq. 16).
+    pub fn inner_model() -> Estimated<Planar2Link<f64>> {
+        Estimated {
+            model: arm(),
+            inertia_scale: 0.8,
+            gravity_scale: 0.8,
+            coriolis_scale: 0.0,
+        }
+    }
+
+    /// The target impedance (eqs 5-7): `M_d = diag(2.5, 2.5)`, `K_d =
+    /// diag(250, 2500)`, `B_d` critically damped.
+    pub fn impedance() -> Result<Impedance<f64, 2>, ParamError> {
+        Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(250.0, 2500.0))
+    }
+
+    /// The inner loop (eqs 7, 14-16): force along x, `K_P`, `K_D` on y.
+    pub fn impedance_loop() -> Result<ImpedanceLoop<f64, 2>, ParamError> {
+        ImpedanceLoop::new(
+            impedance()?,
+            0,
+            Vector2::new(5000.0, 5000.0),
+            Vector2::new(500.0, 500.0),
+            1e-3,
+        )
+    }
+
+    /// ICFT with the virtual trajectory of eq. (13) (k_e unknown), `x_e = 0.5 m`.
+    pub fn icft() -> Result<Icft<f64, 2>, ParamError> {
+        Ok(Icft {
+            inner: impedance_loop()?,
+            trajectory: VirtualTrajectory::new(250.0, 0.5, Stiffness::Unknown, 1e-3)?,
+        })
+    }
+
+    /// The MPA's prediction model: eq. (17) with eq. (3), `k_e = 1000 N/m`,
+    /// `ρ_e = 45`, 1 ms, bilateral contact.
+    pub fn force_model() -> Result<ForceModel<f64>, ParamError> {
+        let imp = impedance()?;
+        Ok(ForceModel::new(
+            imp.m_d()[0],
+            imp.b_d()[0],
+            imp.k_d()[0],
+            1000.0,
+            45.0,
+            0.5,
+            PERIOD,
+            1,
+        )?
+        .with_contact(ModelContact::Bilateral))
+    }
+
+    /// The MPA with the fuzzy scaling machine: `H_p = H_c = 2`, `Ω* = [−0.05, 0, 0.05]`.
+    pub fn mpa() -> Result<ForceMpa<f64, 2, 3>, ParamError> {
+        let problem = Problem::new(
+            force_model()?,
+            2,
+            2,
+            0.4,
+            0.7,
+            f64::INFINITY,
+            0,
+            LowerBound::Interval,
+        )?;
+        let fuzzy = |e: crate::fuzzy::FuzzyError| match e {
+            crate::fuzzy::FuzzyError::Param(p) => p,
+            _ => ParamError::OutOfRange("scaling"),
+        };
+        Ok(ForceMpa {
+            inner: impedance_loop()?,
+            problem,
+            alternatives: Alternatives::fixed(&[-0.05, 0.0, 0.05])?,
+            scaling: Some(FuzzyScalingMachine {
+                small_error: Mf::trapezoid(-0.05, -0.005, 0.005, 0.05).map_err(fuzzy)?,
+                small_change: Mf::trapezoid(-0.01, -0.001, 0.001, 0.01).map_err(fuzzy)?,
+            }),
+            imc_filter: Some(LowPass1::new(20.0, 1.0 / PERIOD)?),
+            exhaustive: false,
+        })
+    }
+}
