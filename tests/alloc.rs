@@ -91,3 +91,31 @@ fn mpa_step_allocates_nothing() {
         after - before
     );
 }
+
+#[test]
+fn chain_dynamics_allocate_nothing() {
+    use nalgebra::SVector;
+    // the 6-DOF PA10 of seed 003 in a 7-joint capacity
+    let chain = forcectl::sim::dh::pa10::<7>().unwrap();
+    let mut q = SVector::<f64, 7>::zeros();
+    let qd = SVector::<f64, 7>::from_fn(|i, _| 0.1 * i as f64);
+    let qdd = SVector::<f64, 7>::from_fn(|i, _| -0.2 * i as f64);
+    let mut sink = 0.0;
+    let before = allocations();
+    for k in 0..200 {
+        q[0] = 0.01 * k as f64;
+        sink += chain.rnea(&q, &qd, &qdd)[1];
+        sink += chain.mass_matrix(&q)[(1, 1)];
+        sink += chain.jacobian(&q)[(0, 0)];
+        sink += chain.forward_kinematics(&q).pos[2];
+        sink += chain.forward_dynamics(&q, &qd, &qdd).map_or(0.0, |a| a[0]);
+    }
+    let after = allocations();
+    assert!(sink.is_finite());
+    assert_eq!(
+        after - before,
+        0,
+        "chain algorithms allocated {} times",
+        after - before
+    );
+}
