@@ -26,6 +26,7 @@ pub mod log;
 pub mod metrics;
 pub mod mpa;
 pub mod reference;
+pub mod report;
 pub mod runner;
 pub mod scenario;
 

@@ -12,7 +12,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// The text font, embedded so that plots need no system fonts
 /// (assets/DejaVuSans-LICENSE.txt).
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");
+pub(crate) static FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");
 
 /// Set colours (Tableau 10: dark enough for labels on white).
 const SET_COLOURS: [RGBColor; 10] = [

@@ -1,6 +1,7 @@
 //! The `forcectl` command-line tool (see INTERFACE.md).
 
 mod fuzzy;
+mod report;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -55,6 +56,18 @@ enum Command {
         #[command(subcommand)]
         command: FuzzyCommand,
     },
+    /// Recompute the metrics from a log written by `run`, and plot force and
+    /// position against their references.
+    Report {
+        /// The log (MCAP).
+        log: PathBuf,
+        /// Draw the plot here (PNG, or SVG when the name ends in .svg).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Print the metrics as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -106,6 +119,30 @@ fn overrides(set: &[String]) -> Result<Vec<(String, String)>, forcectl::Error> {
 
 fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
     match cli.command {
+        Command::Report { log, output, json } => {
+            let r = forcectl::report::report(&log)?;
+            if r.truncated {
+                eprintln!(
+                    "warning: {} was cut short (a killed run); these are its complete chunks",
+                    log.display()
+                );
+            }
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&r.metrics).unwrap_or_else(|_| "{}".into())
+                );
+            } else {
+                print_table(&r.metrics);
+            }
+            if let Some(out) = output {
+                report::plot(&r, &log, &out)?;
+                if !json {
+                    println!("plot: {}", out.display());
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Fuzzy { command } => {
             match command {
                 FuzzyCommand::Eval {

@@ -495,3 +495,42 @@ print(n)
         Err(_) => eprintln!("SKIPPED: no {python}"),
     }
 }
+
+#[test]
+fn report_recomputes_the_metrics_and_plots() {
+    let dir = workdir("report");
+    let o = forcectl(
+        &[
+            "run",
+            &experiment(),
+            "--json",
+            "-o",
+            "r.mcap",
+            "--set",
+            "run.duration=1.0",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let ran: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = forcectl(&["report", "r.mcap", "--json", "-o", "r.png"], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rep: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // the same samples, the same arithmetic: the same metrics to the bit
+    assert_eq!(ran, rep);
+    let png = std::fs::read(dir.join("r.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000);
+    let o = forcectl(&["report", "r.mcap", "-o", "r.svg"], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("force_error_norm"));
+    assert!(std::fs::read_to_string(dir.join("r.svg"))
+        .unwrap()
+        .contains("<svg"));
+    let o = forcectl(&["report", "missing.mcap"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).starts_with("error: missing.mcap: cannot read log"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -1,0 +1,137 @@
+//! `forcectl report`: the metrics recomputed from a log, and the series to
+//! plot, from nothing but the MCAP file (the experiment is in its metadata).
+
+use std::path::Path;
+
+use crate::error::{ConfigError, Error};
+use crate::experiment::load_str;
+use crate::log::{read_log, ReadLog};
+use crate::metrics::{Metrics, MetricsAccumulator, Sample};
+
+/// What a log says about its run.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The metrics recomputed from the logged samples.
+    pub metrics: Metrics,
+    /// The metrics the run itself wrote (`/metrics`), if the log has them.
+    pub logged: Option<Metrics>,
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// Normal force (true force in simulation, else the measured one), N.
+    pub force: Vec<f64>,
+    /// Desired force, N.
+    pub force_ref: Vec<f64>,
+    /// Position along the position-controlled axis, m.
+    pub position: Vec<f64>,
+    /// Its reference, m.
+    pub position_ref: Vec<f64>,
+    /// The log was cut short (a killed run): these are its complete chunks.
+    pub truncated: bool,
+}
+
+fn num(v: &serde_json::Value, key: &str) -> Option<f64> {
+    v.get(key).and_then(|x| x.as_f64())
+}
+
+fn idx(v: &serde_json::Value, key: &str, i: usize) -> Option<f64> {
+    v.get(key).and_then(|x| x.get(i)).and_then(|x| x.as_f64())
+}
+
+/// Reads a log written by `forcectl run` and recomputes its metrics.
+pub fn report(path: &Path) -> Result<Report, Error> {
+    if let Err(e) = std::fs::metadata(path) {
+        return Err(ConfigError {
+            place: None,
+            file: Some(path.to_path_buf()),
+            message: format!("cannot read log: {e}"),
+        }
+        .into());
+    }
+    let log = read_log(path)?;
+    from_log(path, &log)
+}
+
+/// [`report`] on a log already read.
+pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
+    let bad = |m: &str| -> Error {
+        ConfigError {
+            place: None,
+            file: Some(path.to_path_buf()),
+            message: m.to_string(),
+        }
+        .into()
+    };
+    let toml = log
+        .metadata
+        .get("experiment")
+        .and_then(|m| m.get("toml"))
+        .ok_or_else(|| bad("not a forcectl log: no `experiment` metadata record"))?;
+    let exp = load_str(toml, None, &[])
+        .map_err(|e| bad(&format!("the experiment stored in the log is invalid: {e}")))?
+        .experiment;
+    let fa = exp.controller.force_axis.index();
+    let pa = 1 - fa;
+    let dt = exp.run.control_period;
+    let window = exp
+        .metrics
+        .window
+        .map_or((0.0, f64::INFINITY), |w| (w[0], w[1]));
+    let empty = Vec::new();
+    let get = |topic: &str| log.messages.get(topic).unwrap_or(&empty);
+    let refs = get("/reference");
+    let pose = get("/robot/ee_pose");
+    let contact = get("/sim/contact");
+    let wrench = get("/sensor/wrench");
+    let (forces, force_key): (&Vec<(u64, serde_json::Value)>, &str) = if contact.is_empty() {
+        (wrench, "normal")
+    } else {
+        (contact, "normal_force")
+    };
+    let n = refs.len().min(pose.len()).min(forces.len());
+    if n == 0 {
+        return Err(bad(
+            "the log holds no samples (/reference, /robot/ee_pose and a force topic)",
+        ));
+    }
+    let logged: Option<Metrics> = get("/metrics")
+        .last()
+        .and_then(|(_, m)| serde_json::from_value(m.clone()).ok());
+    let mut acc = MetricsAccumulator::new(window, dt, exp.controller.min_force.max(1e-9));
+    let mut r = Report {
+        metrics: acc.finish(None),
+        logged: logged.clone(),
+        t: Vec::with_capacity(n),
+        force: Vec::with_capacity(n),
+        force_ref: Vec::with_capacity(n),
+        position: Vec::with_capacity(n),
+        position_ref: Vec::with_capacity(n),
+        truncated: log.truncated,
+    };
+    for i in 0..n {
+        let (rf, ps, fc) = (&refs[i].1, &pose[i].1, &forces[i].1);
+        let t = num(rf, "t").unwrap_or(refs[i].0 as f64 * 1e-9);
+        let s = Sample {
+            t,
+            f_d: num(rf, "force").unwrap_or(f64::NAN),
+            f_n: num(fc, force_key).unwrap_or(f64::NAN),
+            p_d: idx(rf, "position", pa).unwrap_or(f64::NAN),
+            p: idx(ps, "position", pa).unwrap_or(f64::NAN),
+        };
+        acc.push(&s);
+        r.t.push(t);
+        r.force.push(s.f_n);
+        r.force_ref.push(s.f_d);
+        r.position.push(s.p);
+        r.position_ref.push(s.p_d);
+    }
+    let stopped = logged.as_ref().and_then(|m| m.stopped.clone()).or_else(|| {
+        get("/safety")
+            .first()
+            .and_then(|(_, m)| m.get("reason").and_then(|x| x.as_str()).map(String::from))
+    });
+    r.metrics = acc.finish(stopped);
+    if let Some(l) = &logged {
+        r.metrics.extra = l.extra.clone();
+    }
+    Ok(r)
+}
