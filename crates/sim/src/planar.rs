@@ -271,6 +271,7 @@ mod tests {
         // the arm really moved
         assert!(w.qd().norm() > 1.0, "{}", w.qd());
         let rel = max_drift / scale;
+        eprintln!("planar arm, 1 s free swing at 1 kHz RK4: relative energy drift {rel:e}");
         assert!(rel < 1e-6, "relative energy drift {rel:e}");
     }
 
