@@ -390,13 +390,15 @@ impl Scenario {
             q0,
         );
 
-        let controller = build_controller(&cx, &exp.controller, arm, dt)?;
+        // the controller's model of the arm (eq. 16), shared with the supervisor
+        let m = &exp.controller.model;
         let safety_model = Estimated {
             model: arm,
-            inertia_scale: exp.controller.model.inertia_scale,
-            gravity_scale: exp.controller.model.gravity_scale,
-            coriolis_scale: exp.controller.model.coriolis_scale,
+            inertia_scale: cx.positive("controller.model.inertia_scale", m.inertia_scale)?,
+            gravity_scale: cx.non_negative("controller.model.gravity_scale", m.gravity_scale)?,
+            coriolis_scale: cx.non_negative("controller.model.coriolis_scale", m.coriolis_scale)?,
         };
+        let controller = build_controller(&cx, &exp.controller, safety_model, dt)?;
         let supervisor = build_supervisor(&cx, &exp.safety, exp, dt)?;
         let faults = build_faults(&cx, &exp.faults, duration)?;
 
@@ -685,7 +687,7 @@ fn build_reference(cx: &Ctx, exp: &Experiment, _duration: f64) -> Result<Referen
 fn build_controller(
     cx: &Ctx,
     c: &ControllerSpec,
-    arm: Planar2Link<f64>,
+    model: Estimated<Planar2Link<f64>>,
     dt: f64,
 ) -> Result<Box<dyn LoopController>, ConfigError> {
     let imp = &c.impedance;
@@ -737,13 +739,6 @@ fn build_controller(
         cx.non_negative("controller.min_force", c.min_force)?,
     )
     .map_err(|e| cx.param("controller", e))?;
-    let model = Estimated {
-        model: arm,
-        inertia_scale: cx.positive("controller.model.inertia_scale", c.model.inertia_scale)?,
-        gravity_scale: cx.non_negative("controller.model.gravity_scale", c.model.gravity_scale)?,
-        coriolis_scale: cx
-            .non_negative("controller.model.coriolis_scale", c.model.coriolis_scale)?,
-    };
     if c.kind != ControllerKind::Mpa && c.mpa.is_some() {
         return Err(cx.err("controller.mpa", "is only for kind = \"mpa\""));
     }
