@@ -14,20 +14,36 @@ use serde::Deserialize;
 use crate::error::ConfigError;
 use crate::locate::Locator;
 
-/// A value per task axis (`[x, y]`); one number sets both.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Axes(pub [f64; 2]);
+/// A value per axis (task axes `[x, y]` of a planar arm, `[x, y, z, rx,
+/// ry, rz]` of a 6-joint chain, or one per joint); one number sets all.
+/// The count is checked against the robot when the run is built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axes(pub Vec<f64>);
 
 impl Axes {
-    /// Both axes set to `v`.
-    pub const fn splat(v: f64) -> Self {
-        Axes([v, v])
+    /// Every axis set to `v`.
+    pub fn splat(v: f64) -> Self {
+        Axes(vec![v])
+    }
+
+    /// One value given for all axes.
+    pub fn is_splat(&self) -> bool {
+        self.0.len() == 1
+    }
+
+    /// The values for `n` axes, or `None` if neither one nor `n` were given.
+    pub fn values(&self, n: usize) -> Option<Vec<f64>> {
+        match self.0.len() {
+            1 => Some(vec![self.0[0]; n]),
+            k if k == n => Some(self.0.clone()),
+            _ => None,
+        }
     }
 }
 
 impl Default for Axes {
     fn default() -> Self {
-        Axes([0.0; 2])
+        Axes::splat(0.0)
     }
 }
 
@@ -37,7 +53,7 @@ impl<'de> Deserialize<'de> for Axes {
         impl<'de> Visitor<'de> for V {
             type Value = Axes;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a number or an array of 2 numbers")
+                f.write_str("a number or an array of numbers (one per axis)")
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Axes, E> {
                 Ok(Axes::splat(v))
@@ -49,16 +65,14 @@ impl<'de> Deserialize<'de> for Axes {
                 Ok(Axes::splat(v as f64))
             }
             fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Axes, A::Error> {
-                let a: f64 = seq
-                    .next_element()?
-                    .ok_or_else(|| de::Error::invalid_length(0, &self))?;
-                let b: f64 = seq
-                    .next_element()?
-                    .ok_or_else(|| de::Error::invalid_length(1, &self))?;
-                if seq.next_element::<de::IgnoredAny>()?.is_some() {
-                    return Err(de::Error::invalid_length(3, &self));
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
                 }
-                Ok(Axes([a, b]))
+                if v.is_empty() {
+                    return Err(de::Error::invalid_length(0, &self));
+                }
+                Ok(Axes(v))
             }
         }
         d.deserialize_any(V)
@@ -161,14 +175,14 @@ impl Default for ReactionSpec {
     }
 }
 
-/// A box `{ min = [..], max = [..] }`.
+/// A box `{ min = [..], max = [..] }` (one entry per coordinate).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
     /// Lower corner.
-    pub min: [f64; 2],
+    pub min: Vec<f64>,
     /// Upper corner.
-    pub max: [f64; 2],
+    pub max: Vec<f64>,
 }
 
 /// `safety.contact_loss`.
@@ -216,10 +230,12 @@ pub struct SafetySpec {
     /// `‖Δf‖/Δt`, N/s (default 20000).
     #[serde(default = "default_force_rate_max")]
     pub force_rate_max: f64,
-    /// Workspace box of the tool, m (default: none).
+    /// Workspace box of the tool in task coordinates (`[x, y]` of a planar
+    /// arm, `[x, y, z]` in the task frame of a chain), m (default: none).
     #[serde(default)]
     pub workspace: Option<BoxSpec>,
-    /// Joint position limits, rad (default: none).
+    /// Joint position limits, rad (default: none for planar arms, the
+    /// URDF's limits for URDF robots).
     #[serde(default)]
     pub joint_position: Option<BoxSpec>,
     /// `|q̇_i|`, rad/s (default 5).
@@ -359,6 +375,10 @@ pub enum RobotModel {
     /// Two revolute joints in a vertical plane, gravity along −y.
     #[serde(rename = "planar_2link")]
     Planar2Link,
+    /// A serial chain from a URDF file (`urdf`, `base`, `tip`).
+    Urdf,
+    /// A serial chain from Denavit-Hartenberg rows (`dh`, `convention`).
+    Dh,
 }
 
 /// Named robot parameter sets.
@@ -369,6 +389,9 @@ pub enum RobotPreset {
     /// 0.432 m; uniform rods assumed.
     #[serde(rename = "puma560_links_2_3")]
     Puma560Links23,
+    /// The 6-DOF Mitsubishi PA10 of seed 003, Table 7.2 (Craig D-H;
+    /// inertial parameters assumed, see `forcectl_sim::dh::pa10_rows`).
+    Pa10,
 }
 
 /// Elbow configuration of the initial pose.
@@ -382,19 +405,45 @@ pub enum Elbow {
     Down,
 }
 
-/// The `[robot]` table.
+/// The `[robot]` table: a planar arm (`model = "planar_2link"`), a URDF
+/// robot (`urdf = "..."`, `base`, `tip`) or D-H rows (`dh = [[...]]`); the
+/// model is inferred from the keys when `model` is omitted.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
-    /// The kinematic structure.
-    pub model: RobotModel,
+    /// The kinematic structure (default: from the keys given).
+    #[serde(default)]
+    pub model: Option<RobotModel>,
     /// A named parameter set; explicit keys below override it.
     #[serde(default)]
     pub preset: Option<RobotPreset>,
-    /// Link lengths, m.
+    /// URDF file, relative to the experiment file.
+    #[serde(default)]
+    pub urdf: Option<String>,
+    /// URDF: the base link (default: the tree's root).
+    #[serde(default)]
+    pub base: Option<String>,
+    /// URDF: the tip link.
+    #[serde(default)]
+    pub tip: Option<String>,
+    /// D-H rows of 4, 5, 14 or 15 values: `a, α, d, θ`, optionally `σ`
+    /// (0 revolute, 1 prismatic), optionally `m, cx, cy, cz, Ixx, Iyy, Izz,
+    /// Ixy, Iyz, Ixz` (see `forcectl_sim::dh`).
+    #[serde(default)]
+    pub dh: Option<Vec<Vec<f64>>>,
+    /// D-H convention: `"standard"` or `"modified"` (Craig; default).
+    #[serde(default)]
+    pub convention: Option<String>,
+    /// Chains: the tool point in the tip frame, m (default: its origin).
+    #[serde(default)]
+    pub tool: Option<[f64; 3]>,
+    /// Chains: joint positions at the start, rad or m (one per joint).
+    #[serde(default)]
+    pub q0: Option<Vec<f64>>,
+    /// Link lengths, m (planar arm).
     #[serde(default)]
     pub length: Option<[f64; 2]>,
-    /// Link masses, kg.
+    /// Link masses, kg (planar arm).
     #[serde(default)]
     pub mass: Option<[f64; 2]>,
     /// Centre-of-mass distance from each proximal joint, m (default: mid-link).
@@ -403,13 +452,15 @@ pub struct RobotSpec {
     /// Link inertia about the centre of mass, kg·m² (default: uniform rod).
     #[serde(default)]
     pub inertia: Option<[f64; 2]>,
-    /// Gravitational acceleration along −y, m/s² (default 9.81).
+    /// Gravitational acceleration, m/s² (default 9.81): along −y for the
+    /// planar arm, along the base's −z for chains.
     #[serde(default)]
     pub gravity: Option<f64>,
-    /// Elbow configuration at the start.
+    /// Elbow configuration at the start (planar arm).
     #[serde(default)]
     pub elbow: Elbow,
-    /// Start position of the tool, m (default: the position reference at t = 0).
+    /// Start position of the tool, m (planar arm; default: the position
+    /// reference at t = 0).
     #[serde(default)]
     pub start: Option<[f64; 2]>,
     /// Joint friction (simulated, never modelled by the controller).
@@ -421,12 +472,13 @@ pub struct RobotSpec {
 #[derive(Debug, Clone, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct JointFrictionSpec {
-    /// Viscous coefficient per joint, N·m·s/rad.
+    /// Viscous coefficient per joint, N·m·s/rad (default: 0, or the URDF's
+    /// `damping`).
     #[serde(default)]
-    pub viscous: Axes,
-    /// Coulomb torque per joint, N·m.
+    pub viscous: Option<Axes>,
+    /// Coulomb torque per joint, N·m (default: 0, or the URDF's `friction`).
     #[serde(default)]
-    pub coulomb: Axes,
+    pub coulomb: Option<Axes>,
     /// Joint speed below which the Coulomb sign is smoothed, rad/s.
     #[serde(default)]
     pub smoothing: Option<f64>,
@@ -448,10 +500,16 @@ pub enum LawKind {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentSpec {
-    /// The surface: a line through two points, material on the `inward` side.
+    /// The surface: for the planar arm a line through two points, material
+    /// on the `inward` side; for chains a shape (`kind`).
     pub surface: SurfaceSpec,
-    /// The normal-force law.
-    pub law: LawKind,
+    /// A material preset (`forcectl_sim::material`): law, stiffness,
+    /// damping and friction; the keys below override it.
+    #[serde(default)]
+    pub material: Option<String>,
+    /// The normal-force law (required without `material`).
+    #[serde(default)]
+    pub law: Option<LawKind>,
     /// `ρ_e` of the Marhefka-Orin law, N·s/m².
     #[serde(default)]
     pub rho: Option<f64>,
@@ -464,26 +522,65 @@ pub struct EnvironmentSpec {
     /// `b` of the linear law, N·s/m.
     #[serde(default)]
     pub damping: Option<f64>,
-    /// Stiffness `k_e(t)`: a number or a list of pieces.
-    pub stiffness: ProfileSpec,
+    /// Stiffness `k_e(t)`: a number or a list of pieces (required without `material`).
+    #[serde(default)]
+    pub stiffness: Option<ProfileSpec>,
     /// Motion of the surface along its normal over time, m.
     #[serde(default)]
     pub offset: Option<ProfileSpec>,
-    /// Friction along the surface.
+    /// Friction along the surface (default: none, or the material's).
     #[serde(default)]
-    pub friction: FrictionSpec,
+    pub friction: Option<FrictionSpec>,
 }
 
 /// `environment.surface`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceSpec {
-    /// A point on the surface, m.
-    pub from: [f64; 2],
-    /// A second point on the surface, m.
-    pub to: [f64; 2],
-    /// A direction pointing into the material.
-    pub inward: [f64; 2],
+    /// Planar arm: a point on the surface line, m.
+    #[serde(default)]
+    pub from: Option<[f64; 2]>,
+    /// Planar arm: a second point on the line, m.
+    #[serde(default)]
+    pub to: Option<[f64; 2]>,
+    /// Planar arm: a direction pointing into the material.
+    #[serde(default)]
+    pub inward: Option<[f64; 2]>,
+    /// Chains: `"plane"` (`point`, `normal`), `"inclined_plane"` (`point`,
+    /// `angle`: the floor tilted about the base y axis, seed 002) or `"box"`
+    /// (`center`, `half_extents`, `rpy`).
+    #[serde(default)]
+    pub kind: Option<ShapeKind>,
+    /// `plane`, `inclined_plane`: a point on the surface, m (base frame).
+    #[serde(default)]
+    pub point: Option<[f64; 3]>,
+    /// `plane`: the normal pointing into the material.
+    #[serde(default)]
+    pub normal: Option<[f64; 3]>,
+    /// `inclined_plane`: tilt, rad.
+    #[serde(default)]
+    pub angle: Option<f64>,
+    /// `box`: centre, m.
+    #[serde(default)]
+    pub center: Option<[f64; 3]>,
+    /// `box`: half the side lengths, m.
+    #[serde(default)]
+    pub half_extents: Option<[f64; 3]>,
+    /// `box`: orientation (roll, pitch, yaw), rad (default 0).
+    #[serde(default)]
+    pub rpy: Option<[f64; 3]>,
+}
+
+/// Workpiece shapes for chains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShapeKind {
+    /// A half-space.
+    Plane,
+    /// The floor tilted about the base y axis.
+    InclinedPlane,
+    /// A solid box.
+    Box,
 }
 
 /// `environment.friction`.
@@ -702,11 +799,14 @@ pub enum PositionRefKind {
 pub struct PositionRefSpec {
     /// The kind.
     pub kind: PositionRefKind,
-    /// Start (or constant) position, m.
-    pub from: [f64; 2],
+    /// Start (or constant) position, m: `[x, y]` for the planar arm,
+    /// `[x, y, z]` (base frame) for chains, where it defaults to the tool
+    /// at `robot.q0`.
+    #[serde(default)]
+    pub from: Option<Vec<f64>>,
     /// `quintic`: end position, m.
     #[serde(default)]
-    pub to: Option<[f64; 2]>,
+    pub to: Option<Vec<f64>>,
     /// `quintic`: start time, s (default 0).
     #[serde(default)]
     pub start: Option<f64>,
@@ -735,6 +835,8 @@ pub enum Axis {
     X,
     /// y (index 1).
     Y,
+    /// z (index 2; chains).
+    Z,
 }
 
 impl Axis {
@@ -743,12 +845,13 @@ impl Axis {
         match self {
             Axis::X => 0,
             Axis::Y => 1,
+            Axis::Z => 2,
         }
     }
 }
 
 /// Target damping: `"critical"`, or values per axis.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub enum DampingSpec {
     /// `b_d = 2·sqrt(m_d·k_d)`.
     #[default]
@@ -763,7 +866,7 @@ impl<'de> Deserialize<'de> for DampingSpec {
         impl<'de> Visitor<'de> for V {
             type Value = DampingSpec;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("\"critical\", a number or an array of 2 numbers")
+                f.write_str("\"critical\", a number or an array of numbers (one per axis)")
             }
             fn visit_str<E: de::Error>(self, v: &str) -> Result<DampingSpec, E> {
                 if v == "critical" {
@@ -850,15 +953,23 @@ impl Default for InnerModelSpec {
 pub struct ControllerSpec {
     /// The control law.
     pub kind: ControllerKind,
-    /// The force-controlled task axis (the surface normal).
+    /// The force-controlled task axis (the surface normal, positive into
+    /// the material).
     #[serde(default)]
     pub force_axis: Axis,
+    /// Chains: the task frame's orientation in the base frame (roll, pitch,
+    /// yaw), rad (default 0: the base axes). Task coordinates, gains,
+    /// forces and the workspace box are in this frame: e.g. `[3.14159265, 0,
+    /// 0]` points task z down, into a table.
+    #[serde(default)]
+    pub task_frame: Option<[f64; 3]>,
     /// Target impedance.
     pub impedance: ImpedanceSpec,
     /// PD compensation of eq. (14).
     #[serde(default)]
     pub pd: PdSpec,
-    /// The controller's estimate `x_e` of the surface location along the force axis, m.
+    /// The controller's estimate `x_e` of the surface location along the
+    /// force axis (task coordinates), m.
     pub surface_estimate: f64,
     /// Known stiffness `k_e` (N/m) for eq. (12); omit for eq. (13).
     #[serde(default)]
@@ -1073,6 +1184,15 @@ pub fn apply_overrides(text: &str, overrides: &[(String, String)]) -> Result<Str
     Ok(doc.to_string())
 }
 
+/// Deserialises an experiment without building it (no file is read, no
+/// value past the schema checked).
+pub fn parse_str(text: &str) -> Result<Experiment, ConfigError> {
+    toml::from_str(text).map_err(|e| match e.span() {
+        Some(span) => ConfigError::at(text, None, span.start, e.message().trim().to_string()),
+        None => ConfigError::new(e.message().trim().to_string()),
+    })
+}
+
 /// Overrides, deserialises and validates an experiment given as text.
 pub fn load_str(
     text: &str,
@@ -1104,7 +1224,7 @@ pub fn load_str(
             },
         }
     })?;
-    crate::scenario::Scenario::build(&experiment, &locator)
+    crate::scenario::Built::build(&experiment, &locator)
         .map(|_| ())
         .map_err(|mut e| {
             if let Some(place) = &e.place {

@@ -38,10 +38,38 @@ pub struct Sample {
     pub f_d: f64,
     /// Actual normal force, N.
     pub f_n: f64,
-    /// Desired position on the position axis, m.
-    pub p_d: f64,
-    /// Actual position on the position axis, m.
-    pub p: f64,
+    /// Position error on the position-controlled axes, m (see
+    /// [`position_error`]).
+    pub e_p: f64,
+}
+
+/// The position error the metrics count: `R_fᵀ·(x_d − x)` (reference
+/// minus tool, both base frame, turned into the task frame `R_f`) over the
+/// translational task axes other than the force axis; the absolute value
+/// when that is one axis (the planar arm), else the Euclidean length.
+/// `x_d` and `x` hold 2 (planar) or 3 coordinates.
+pub fn position_error(
+    frame: &nalgebra::Matrix3<f64>,
+    force_axis: usize,
+    x_d: &[f64],
+    x: &[f64],
+) -> f64 {
+    let n = x_d.len().min(x.len()).min(3);
+    if n == 2 {
+        // the planar arm: the base frame is the task frame
+        let pa = 1 - force_axis.min(1);
+        return (x_d[pa] - x[pa]).abs();
+    }
+    let mut d = nalgebra::Vector3::zeros();
+    for i in 0..n {
+        d[i] = x_d[i] - x[i];
+    }
+    let e = frame.transpose() * d;
+    let mut sq = 0.0;
+    for i in (0..n).filter(|&i| i != force_axis) {
+        sq += e[i] * e[i];
+    }
+    sq.sqrt()
 }
 
 /// Accumulates metrics sample by sample.
@@ -84,7 +112,7 @@ impl MetricsAccumulator {
             return;
         }
         let ef = s.f_d - s.f_n;
-        let ep = s.p_d - s.p;
+        let ep = s.e_p;
         self.f_sse += ef * ef;
         self.f_max = self.f_max.max(ef.abs());
         self.p_sse += ep * ep;
@@ -126,8 +154,7 @@ mod tests {
                 t,
                 f_d,
                 f_n,
-                p_d,
-                p,
+                e_p: position_error(&nalgebra::Matrix3::identity(), 0, &[0.0, p_d], &[0.0, p]),
             });
         }
         let r = m.finish(None);
@@ -142,6 +169,19 @@ mod tests {
     }
 
     #[test]
+    fn position_error_in_the_task_frame() {
+        // task frame flipped about x: task z is base −z; force along task z
+        let flip = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, -1.0, -1.0));
+        let e = position_error(&flip, 2, &[0.3, 0.4, 9.0], &[0.0, 0.0, 0.0]);
+        assert!((e - 0.5).abs() < 1e-15);
+        // force along x: y and z count
+        let e = position_error(&flip, 0, &[7.0, 3.0, 4.0], &[0.0, 0.0, 0.0]);
+        assert!((e - 5.0).abs() < 1e-15);
+        // planar: the other axis, absolute
+        assert_eq!(position_error(&flip, 0, &[1.0, -0.25], &[5.0, 0.0]), 0.25);
+    }
+
+    #[test]
     fn window_excludes_samples() {
         let mut m = MetricsAccumulator::new((0.15, 1.0), 0.1, 1e-3);
         for (i, e) in [5.0, 5.0, 1.0].iter().enumerate() {
@@ -149,8 +189,7 @@ mod tests {
                 t: i as f64 * 0.1,
                 f_d: *e,
                 f_n: 0.0,
-                p_d: 0.0,
-                p: 0.0,
+                e_p: 0.0,
             });
         }
         // only t = 0.2 is inside [0.15, 1.0]

@@ -1,16 +1,16 @@
 //! Reference trajectories: desired force and desired position over time.
 
-use nalgebra::Vector2;
+use nalgebra::{Matrix3, SVector, Vector3};
 
 /// The desired force and motion at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefSample {
     /// Desired normal force `f_d`, N.
     pub f_d: f64,
-    /// Desired tool position `x_d`, m.
-    pub x_d: Vector2<f64>,
-    /// Desired tool velocity `ẋ_d`, m/s.
-    pub xd_d: Vector2<f64>,
+    /// Desired tool position `x_d`, m, base frame (`z = 0` for planar arms).
+    pub x_d: Vector3<f64>,
+    /// Desired tool velocity `ẋ_d`, m/s, base frame.
+    pub xd_d: Vector3<f64>,
     /// The force reference is changing (a transition), not constant.
     pub force_transition: bool,
 }
@@ -61,17 +61,17 @@ impl ForceRef {
     }
 }
 
-/// Desired position profiles.
+/// Desired position profiles (base frame; planar arms leave `z = 0`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PositionRef {
     /// Hold a point, m.
-    Constant(Vector2<f64>),
+    Constant(Vector3<f64>),
     /// Straight line from `from` to `to` with a quintic time law.
     Quintic {
         /// Start point, m.
-        from: Vector2<f64>,
+        from: Vector3<f64>,
         /// End point, m.
-        to: Vector2<f64>,
+        to: Vector3<f64>,
         /// Start time, s.
         start: f64,
         /// Duration, s (> 0).
@@ -81,9 +81,9 @@ pub enum PositionRef {
 
 impl PositionRef {
     /// `(x_d(t), ẋ_d(t))`.
-    pub fn sample(&self, t: f64) -> (Vector2<f64>, Vector2<f64>) {
+    pub fn sample(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         match *self {
-            PositionRef::Constant(p) => (p, Vector2::zeros()),
+            PositionRef::Constant(p) => (p, Vector3::zeros()),
             PositionRef::Quintic {
                 from,
                 to,
@@ -98,7 +98,7 @@ impl PositionRef {
     }
 
     /// Points along the path (for reachability checks).
-    pub fn path_points(&self, n: usize) -> Vec<Vector2<f64>> {
+    pub fn path_points(&self, n: usize) -> Vec<Vector3<f64>> {
         match *self {
             PositionRef::Constant(p) => vec![p],
             PositionRef::Quintic { from, to, .. } => (0..=n)
@@ -108,16 +108,33 @@ impl PositionRef {
     }
 }
 
-/// Force and position references together.
+/// Force and position references together, with the task frame the
+/// controller works in.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {
     /// `f_d(t)`.
     pub force: ForceRef,
-    /// `x_d(t)`.
+    /// `x_d(t)`, base frame.
     pub position: PositionRef,
+    /// Coordinates of the position (2: planar arm, 3: chain).
+    pub dims: usize,
+    /// The task frame in the base frame (identity for planar arms).
+    pub frame: Matrix3<f64>,
 }
 
 impl Reference {
+    /// A base-frame point or velocity in the `N` task coordinates: the
+    /// first `dims` are `R_fᵀ·p` (translation), the rest (orientation) zero.
+    pub fn task<const N: usize>(&self, p: &Vector3<f64>) -> SVector<f64, N> {
+        let t = self.frame.transpose() * p;
+        SVector::from_fn(|i, _| if i < self.dims.min(3) { t[i] } else { 0.0 })
+    }
+
+    /// `(x_d, ẋ_d)` in task coordinates.
+    pub fn task_sample<const N: usize>(&self, s: &RefSample) -> (SVector<f64, N>, SVector<f64, N>) {
+        (self.task(&s.x_d), self.task(&s.xd_d))
+    }
+
     /// The reference at time `t`.
     pub fn sample(&self, t: f64) -> RefSample {
         let (f_d, force_transition) = self.force.sample(t);
@@ -146,8 +163,8 @@ mod tests {
     #[test]
     fn quintic_velocity_is_derivative() {
         let p = PositionRef::Quintic {
-            from: Vector2::new(0.5, -0.2),
-            to: Vector2::new(0.5, -0.6),
+            from: Vector3::new(0.5, -0.2, 0.0),
+            to: Vector3::new(0.5, -0.6, 0.0),
             start: 0.0,
             duration: 3.0,
         };
@@ -155,6 +172,6 @@ mod tests {
         let t = 1.1;
         let num = (p.sample(t + h).0 - p.sample(t - h).0) / (2.0 * h);
         assert!((num - p.sample(t).1).norm() < 1e-8);
-        assert_eq!(p.sample(5.0).0, Vector2::new(0.5, -0.6));
+        assert_eq!(p.sample(5.0).0, Vector3::new(0.5, -0.6, 0.0));
     }
 }

@@ -4,9 +4,10 @@
 use std::path::Path;
 
 use crate::error::{ConfigError, Error};
-use crate::experiment::load_str;
+use crate::experiment::parse_str;
 use crate::log::{read_log, ReadLog};
-use crate::metrics::{Metrics, MetricsAccumulator, Sample};
+use crate::metrics::{position_error, Metrics, MetricsAccumulator, Sample};
+use crate::scenario::{position_dims, task_frame};
 
 /// What a log says about its run.
 #[derive(Debug, Clone)]
@@ -21,10 +22,12 @@ pub struct Report {
     pub force: Vec<f64>,
     /// Desired force, N.
     pub force_ref: Vec<f64>,
-    /// Position along the position-controlled axis, m.
+    /// Position along the (first) position-controlled task axis, m.
     pub position: Vec<f64>,
     /// Its reference, m.
     pub position_ref: Vec<f64>,
+    /// The position error the metrics count, m.
+    pub position_error: Vec<f64>,
     /// The log was cut short (a killed run): these are its complete chunks.
     pub truncated: bool,
 }
@@ -33,8 +36,15 @@ fn num(v: &serde_json::Value, key: &str) -> Option<f64> {
     v.get(key).and_then(|x| x.as_f64())
 }
 
-fn idx(v: &serde_json::Value, key: &str, i: usize) -> Option<f64> {
-    v.get(key).and_then(|x| x.get(i)).and_then(|x| x.as_f64())
+fn point(v: &serde_json::Value, key: &str, dims: usize) -> Vec<f64> {
+    (0..dims)
+        .map(|i| {
+            v.get(key)
+                .and_then(|x| x.get(i))
+                .and_then(|x| x.as_f64())
+                .unwrap_or(f64::NAN)
+        })
+        .collect()
 }
 
 /// Reads a log written by `forcectl run` and recomputes its metrics.
@@ -66,11 +76,14 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         .get("experiment")
         .and_then(|m| m.get("toml"))
         .ok_or_else(|| bad("not a forcectl log: no `experiment` metadata record"))?;
-    let exp = load_str(toml, None, &[])
-        .map_err(|e| bad(&format!("the experiment stored in the log is invalid: {e}")))?
-        .experiment;
+    // deserialised only: the run validated it, and a URDF it names need
+    // not be at hand where the log is read
+    let exp = parse_str(toml)
+        .map_err(|e| bad(&format!("the experiment stored in the log is invalid: {e}")))?;
     let fa = exp.controller.force_axis.index();
-    let pa = 1 - fa;
+    let pa = if fa == 0 { 1 } else { 0 };
+    let dims = position_dims(&exp);
+    let frame = task_frame(&exp);
     let dt = exp.run.control_period;
     let window = exp
         .metrics
@@ -105,24 +118,33 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         force_ref: Vec::with_capacity(n),
         position: Vec::with_capacity(n),
         position_ref: Vec::with_capacity(n),
+        position_error: Vec::with_capacity(n),
         truncated: log.truncated,
     };
     for i in 0..n {
         let (rf, ps, fc) = (&refs[i].1, &pose[i].1, &forces[i].1);
         let t = num(rf, "t").unwrap_or(refs[i].0 as f64 * 1e-9);
+        let (x_d, x) = (point(rf, "position", dims), point(ps, "position", dims));
         let s = Sample {
             t,
             f_d: num(rf, "force").unwrap_or(f64::NAN),
             f_n: num(fc, force_key).unwrap_or(f64::NAN),
-            p_d: idx(rf, "position", pa).unwrap_or(f64::NAN),
-            p: idx(ps, "position", pa).unwrap_or(f64::NAN),
+            e_p: position_error(&frame, fa, &x_d, &x),
         };
         acc.push(&s);
+        let task = |p: &[f64]| {
+            let mut v = nalgebra::Vector3::zeros();
+            for (i, x) in p.iter().enumerate() {
+                v[i] = *x;
+            }
+            (frame.transpose() * v)[pa]
+        };
         r.t.push(t);
         r.force.push(s.f_n);
         r.force_ref.push(s.f_d);
-        r.position.push(s.p);
-        r.position_ref.push(s.p_d);
+        r.position.push(task(&x));
+        r.position_ref.push(task(&x_d));
+        r.position_error.push(s.e_p);
     }
     let stopped = logged.as_ref().and_then(|m| m.stopped.clone()).or_else(|| {
         get("/safety")

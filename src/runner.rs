@@ -6,8 +6,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use forcectl_core::model::Manipulator;
-use forcectl_core::plant::Plant;
+use forcectl_core::plant::Command;
 use forcectl_core::safety::SupervisorState;
+use nalgebra::SVector;
 use serde::Serialize;
 use serde_json::{json, Map, Value};
 
@@ -15,8 +16,8 @@ use crate::error::Error;
 use crate::experiment::{self, Loaded};
 use crate::locate::Locator;
 use crate::log::{LogWriter, TopicId};
-use crate::metrics::{Metrics, MetricsAccumulator, Sample};
-use crate::scenario::Scenario;
+use crate::metrics::{position_error, Metrics, MetricsAccumulator, Sample};
+use crate::scenario::{Built, Scenario};
 
 /// Options of one run.
 #[derive(Default)]
@@ -48,7 +49,9 @@ pub struct RunResult {
     /// The metrics.
     pub metrics: Metrics,
     /// The series (see [`Series`]): `t`, `force`, `force_ref`, `force_measured`,
-    /// `position`, `position_ref`, `x`, `x_v`, `tau1`, `tau2`, `penetration`.
+    /// `friction`, `position`, `position_ref` (the first position-controlled
+    /// task axis), `position_error`, `x` (the force axis), `x_v`, `tau1` …
+    /// `tauN` (one per joint), `penetration`, `supervised`.
     pub series: Series,
     /// The log written, if any.
     pub log: Option<PathBuf>,
@@ -69,22 +72,48 @@ pub fn run_file(
 }
 
 /// Runs a loaded experiment.
-pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
+pub fn run(loaded: &Loaded, opts: RunOptions) -> Result<RunResult, Error> {
     let locator = Locator::new(&loaded.resolved, loaded.file.clone());
-    let mut sc = Scenario::build(&loaded.experiment, &locator)?;
+    match Built::build(&loaded.experiment, &locator)? {
+        Built::Planar(sc) => run_scenario(*sc, loaded, opts),
+        Built::Chain(sc) => run_scenario(*sc, loaded, opts),
+    }
+}
+
+const TAU: [&str; 8] = [
+    "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8",
+];
+
+/// The first task axis that is position-controlled (not the force axis).
+fn position_axis(force_axis: usize) -> usize {
+    if force_axis == 0 {
+        1
+    } else {
+        0
+    }
+}
+
+/// Runs a built scenario (any robot).
+pub fn run_scenario<const N: usize, M: Manipulator<f64, N>>(
+    mut sc: Scenario<N, M>,
+    loaded: &Loaded,
+    mut opts: RunOptions,
+) -> Result<RunResult, Error> {
     let mut log = match &opts.log {
-        Some(p) => Some(Log::create(p, loaded)?),
+        Some(p) => Some(Log::create(p, loaded, sc.reference.dims, &sc.joint_names)?),
         None => None,
     };
     let mut acc = MetricsAccumulator::new(sc.window, sc.dt, sc.contact_threshold);
     let mut series = Series::default();
     let fa = sc.force_axis;
-    let pa = 1 - fa;
+    let pa = position_axis(fa);
+    let dims = sc.reference.dims;
+    let frame = sc.reference.frame;
     let wall_start = Instant::now();
     let mut cancelled = false;
     let progress_every = (sc.steps / 200).max(1);
 
-    let mut sup_state = SupervisorState::<f64, 2>::default();
+    let mut sup_state = SupervisorState::<f64, N>::default();
     let mut stopped: Option<String> = None;
     let mut stop_at = f64::INFINITY;
 
@@ -107,10 +136,7 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
         let env = sc.faults.environment(t);
         sc.world
             .set_environment_faults(env.stiffness_factor, env.surface_present);
-        let raw = match sc.world.measure() {
-            Ok(m) => m,
-            Err(never) => match never {},
-        };
+        let raw = sc.world.measure();
         let meas = sc.faults.measurement(t, raw);
         let r = sc.reference.sample(t);
         let x_task = sc.safety_model.position(&meas.q);
@@ -138,7 +164,7 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
             (Some(_), Some(sup), _) => sup.reaction(&sup_state, &sc.safety_model, &meas, t),
             (_, _, Some(c)) => c,
             // unreachable in practice: latched implies a supervisor
-            (_, _, None) => forcectl_core::plant::Command::Torque(nalgebra::Vector2::zeros()),
+            (_, _, None) => Command::Torque(SVector::zeros()),
         };
         if let Some(f) = fault {
             let reason = format!("{f} at t = {t:.3} s");
@@ -158,33 +184,37 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
             }
             stopped = Some(reason);
         }
-        if let Err(never) = sc.world.apply(&command) {
-            match never {}
-        }
-        let truth = sc.world.truth();
+        sc.world.apply(&command);
+        let truth = sc.world.observe();
         let tau = match command {
-            forcectl_core::plant::Command::Torque(t) => t,
-            forcectl_core::plant::Command::Position(_) => nalgebra::Vector2::zeros(),
+            Command::Torque(t) => t,
+            Command::Position(_) => SVector::zeros(),
         };
+        let x_base = &truth.position.as_slice()[..dims];
+        let xd_base = &r.x_d.as_slice()[..dims];
+        let e_p = position_error(&frame, fa, xd_base, x_base);
         acc.push(&Sample {
             t,
             f_d: r.f_d,
-            f_n: truth.contact.normal_force,
-            p_d: r.x_d[pa],
-            p: truth.position[pa],
+            f_n: truth.normal_force,
+            e_p,
         });
+        let x_task = sc.reference.task::<3>(&truth.position);
+        let xd_task = sc.reference.task::<3>(&r.x_d);
         series.push("t", t);
-        series.push("force", truth.contact.normal_force);
+        series.push("force", truth.normal_force);
         series.push("force_ref", r.f_d);
         series.push("force_measured", meas.force[fa]);
-        series.push("friction", truth.contact.tangential_force);
-        series.push("position", truth.position[pa]);
-        series.push("position_ref", r.x_d[pa]);
-        series.push("x", truth.position[fa]);
+        series.push("friction", truth.tangential_force);
+        series.push("position", x_task[pa]);
+        series.push("position_ref", xd_task[pa]);
+        series.push("position_error", e_p);
+        series.push("x", x_task[fa]);
         series.push("x_v", x_v);
-        series.push("tau1", tau[0]);
-        series.push("tau2", tau[1]);
-        series.push("penetration", truth.contact.penetration);
+        for (name, v) in TAU.iter().zip(tau.iter()) {
+            series.push(name, *v);
+        }
+        series.push("penetration", truth.penetration);
         series.push(
             "supervised",
             if sup_state.latched().is_some() {
@@ -200,29 +230,38 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
                 ns,
                 &json!({
                     "t": t,
-                    "position": [meas.q[0], meas.q[1]],
-                    "velocity": [meas.qd[0], meas.qd[1]],
-                    "effort": [tau[0], tau[1]],
+                    "name": &sc.joint_names,
+                    "position": meas.q.as_slice(),
+                    "velocity": meas.qd.as_slice(),
+                    "effort": tau.as_slice(),
                 }),
             )?;
-            log.write(
-                log.ee_pose,
-                ns,
-                &json!({
-                    "t": t,
-                    "position": [truth.position[0], truth.position[1]],
-                    "velocity": [truth.velocity[0], truth.velocity[1]],
-                }),
-            )?;
+            let mut pose = json!({
+                "t": t,
+                "position": x_base,
+                "velocity": &truth.velocity.as_slice()[..dims],
+            });
+            if let Some(o) = truth.orientation {
+                pose["orientation"] = json!([o.i, o.j, o.k, o.w]);
+            }
+            log.write(log.ee_pose, ns, &pose)?;
+            // the force in task coordinates: the planar arm's two axes, or a
+            // chain's force (3) and moment (3)
+            let f = meas.force.as_slice();
+            let (force, torque) = if N == 2 {
+                (json!(f), json!(0.0))
+            } else {
+                (json!(&f[..3]), json!(&f[3..]))
+            };
             log.write(
                 log.wrench,
                 ns,
                 &json!({
                     "t": t,
-                    "force": [meas.force[0], meas.force[1]],
+                    "force": force,
                     "normal": meas.force[fa],
                     "tangential": meas.force[pa],
-                    "torque": 0.0,
+                    "torque": torque,
                 }),
             )?;
             log.write(
@@ -231,8 +270,8 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
                 &json!({
                     "t": t,
                     "force": r.f_d,
-                    "position": [r.x_d[0], r.x_d[1]],
-                    "velocity": [r.xd_d[0], r.xd_d[1]],
+                    "position": xd_base,
+                    "velocity": &r.xd_d.as_slice()[..dims],
                 }),
             )?;
             let mut state: Map<String, Value> = record.unwrap_or_default();
@@ -247,16 +286,14 @@ pub fn run(loaded: &Loaded, mut opts: RunOptions) -> Result<RunResult, Error> {
                 ns,
                 &json!({
                     "t": t,
-                    "normal_force": truth.contact.normal_force,
-                    "tangential_force": truth.contact.tangential_force,
-                    "penetration": truth.contact.penetration,
-                    "stiffness": truth.contact.stiffness,
+                    "normal_force": truth.normal_force,
+                    "tangential_force": truth.tangential_force,
+                    "penetration": truth.penetration,
+                    "stiffness": truth.stiffness,
                 }),
             )?;
         }
-        if let Err(never) = sc.world.advance(sc.dt) {
-            match never {}
-        }
+        sc.world.advance(sc.dt);
         if let Some(p) = opts.progress.as_mut() {
             if k % progress_every == 0 || k + 1 == sc.steps {
                 p(k + 1, sc.steps);
@@ -313,28 +350,28 @@ fn arr() -> Value {
 }
 
 impl Log {
-    fn create(path: &Path, loaded: &Loaded) -> Result<Self, Error> {
+    fn create(path: &Path, loaded: &Loaded, dims: usize, joints: &[String]) -> Result<Self, Error> {
         let mut w = LogWriter::create(path)?;
         let joint_state = w.add_topic(
             "/robot/joint_state",
             "forcectl.JointState",
             &schema(
-                "JointState: rad, rad/s, N·m",
-                json!({"t": num(), "position": arr(), "velocity": arr(), "effort": arr()}),
+                "JointState: joint names, rad (m), rad/s (m/s), N·m (N)",
+                json!({"t": num(), "name": {"type": "array", "items": {"type": "string"}}, "position": arr(), "velocity": arr(), "effort": arr()}),
             ),
         )?;
         let ee_pose = w.add_topic(
             "/robot/ee_pose",
             "forcectl.EePose",
             &schema(
-                "Tool point in the base frame: m, m/s",
-                json!({"t": num(), "position": arr(), "velocity": arr()}),
+                "Tool point in the base frame: m, m/s; orientation (chains) as a quaternion [x, y, z, w]",
+                json!({"t": num(), "position": arr(), "velocity": arr(), "orientation": arr()}),
             ),
         )?;
         let wrench = w.add_topic(
             "/sensor/wrench",
             "forcectl.Wrench",
-            &schema("Measured force as the controller sees it: N, N·m", json!({"t": num(), "force": arr(), "normal": num(), "tangential": num(), "torque": num()})),
+            &schema("Measured force in task coordinates as the controller sees it: N; torque N·m (a number for the planar arm, [mx, my, mz] for chains)", json!({"t": num(), "force": arr(), "normal": num(), "tangential": num(), "torque": {"type": ["number", "array"], "items": { "type": "number" }}})),
         )?;
         let reference = w.add_topic(
             "/reference",
@@ -377,6 +414,8 @@ impl Log {
             "forcectl_version".to_string(),
             env!("CARGO_PKG_VERSION").to_string(),
         );
+        meta.insert("position_dims".to_string(), dims.to_string());
+        meta.insert("joints".to_string(), joints.join(","));
         w.write_metadata("experiment", &meta)?;
         Ok(Self {
             w,

@@ -1,48 +1,58 @@
 //! Turns a deserialised [`Experiment`] into the objects of a run (world,
 //! controller, reference), checking every value on the way. Every error
 //! names the key it concerns and its place in the file.
+//!
+//! Two kinds of robot: the analytic planar 2-link arm (a 2-D task `[x, y]`)
+//! and 6-joint serial chains from URDF or D-H rows (a 6-D task: position and
+//! small-angle orientation in the task frame, [`TaskChain`]). The run loop
+//! is generic over the task dimension `N`: [`Built`] holds either.
 
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use forcectl_core::chain::{Chain, Pose, TaskChain};
 use forcectl_core::filter::{Butterworth2, Filter, LowPass1};
 use forcectl_core::fuzzy::{Mf, MfKind};
 use forcectl_core::icft::{Icft, IcftReference, IcftState, ImpedanceLoop, LoopOutput};
 use forcectl_core::impedance::Impedance;
-use forcectl_core::model::{Estimated, Planar2Link};
+use forcectl_core::model::{Estimated, Manipulator, Planar2Link};
 use forcectl_core::mpa::{
     Alternatives, ForceModel, ForceMpa, ForceMpaState, FuzzyScalingMachine, LowerBound,
     ModelContact, MpaReference, Problem, Status,
 };
-use forcectl_core::plant::{Command, Measurement};
+use forcectl_core::plant::{Command, Measurement, Plant};
 use forcectl_core::safety::{Limits, Reaction, Supervisor};
 use forcectl_core::virtual_trajectory::{Stiffness, VirtualTrajectory};
 use forcectl_core::ParamError;
+use forcectl_sim::chain_world::{ChainWorld, Workpiece};
 use forcectl_sim::contact::{Friction, NormalLaw};
 use forcectl_sim::faults::{FaultInjector, FaultKind, ScheduledFault};
+use forcectl_sim::geometry::Shape;
 use forcectl_sim::planar::{JointFriction, PlanarArmWorld};
 use forcectl_sim::profile::{Piece, Profile, Segment};
 use forcectl_sim::sensor::ForceSensor;
 use forcectl_sim::surface::{ContactSpec, Environment, Line};
-use nalgebra::Vector2;
+use nalgebra::{Matrix3, SVector, UnitQuaternion, Vector2, Vector3};
 use serde_json::{json, Map, Value};
-use std::collections::BTreeMap;
-use std::time::Instant;
 
 use crate::error::ConfigError;
 use crate::experiment::*;
 use crate::locate::Locator;
 use crate::reference::{ForceRef, PositionRef, Reference};
 
-/// A control law as the run loop drives it.
-pub trait LoopController {
+/// A control law as the run loop drives it, over an `N`-D task.
+pub trait LoopController<const N: usize> {
     /// One control period at time `t` (period `dt`): read the measurement
     /// and the reference (predictive laws look ahead in it), return the
     /// command and the controller's internals for `/controller/state`.
     fn update(
         &mut self,
-        meas: &Measurement<f64, 2>,
+        meas: &Measurement<f64, N>,
         t: f64,
         dt: f64,
         reference: &Reference,
-    ) -> ControlStep;
+    ) -> ControlStep<N>;
 
     /// Figures over the whole run, added to the metrics as extra keys.
     fn summary(&self) -> BTreeMap<String, f64> {
@@ -52,9 +62,9 @@ pub trait LoopController {
 
 /// What a controller returns each period.
 #[derive(Debug, Clone)]
-pub struct ControlStep {
+pub struct ControlStep<const N: usize> {
     /// The command to apply.
-    pub command: Command<f64, 2>,
+    pub command: Command<f64, N>,
     /// The virtual position `x_v` on the force axis, m (NaN if the law has none).
     pub x_v: f64,
     /// Everything else worth logging (`/controller/state`).
@@ -63,14 +73,14 @@ pub struct ControlStep {
 
 /// The step of a controller whose command comes from the impedance inner
 /// loop: its torque, and `x_v` plus the loop's figures added to `record`.
-fn inner_loop_step(
-    out: &LoopOutput<f64, 2>,
+fn inner_loop_step<const N: usize>(
+    out: &LoopOutput<f64, N>,
     x_v: f64,
     mut record: Map<String, Value>,
-) -> ControlStep {
+) -> ControlStep<N> {
     record.insert("x_v".into(), json!(x_v));
-    record.insert("u_c".into(), json!([out.u_c[0], out.u_c[1]]));
-    record.insert("u_q".into(), json!([out.u_q[0], out.u_q[1]]));
+    record.insert("u_c".into(), json!(out.u_c.as_slice()));
+    record.insert("u_q".into(), json!(out.u_q.as_slice()));
     record.insert("singular".into(), json!(out.singular));
     record.insert("invalid_input".into(), json!(out.invalid_input));
     ControlStep {
@@ -80,33 +90,34 @@ fn inner_loop_step(
     }
 }
 
-/// Impedance control with force tracking over the planar arm.
-pub struct IcftController {
+/// Impedance control with force tracking.
+pub struct IcftController<const N: usize, M> {
     /// Parameters.
-    pub params: Icft<f64, 2>,
+    pub params: Icft<f64, N>,
     /// State.
     pub state: IcftState<f64>,
-    /// The controller's model of the arm (eq. 16).
-    pub model: Estimated<Planar2Link<f64>>,
+    /// The controller's model of the robot (eq. 16).
+    pub model: M,
 }
 
-impl LoopController for IcftController {
+impl<const N: usize, M: Manipulator<f64, N>> LoopController<N> for IcftController<N, M> {
     fn update(
         &mut self,
-        meas: &Measurement<f64, 2>,
+        meas: &Measurement<f64, N>,
         t: f64,
         _dt: f64,
         reference: &Reference,
-    ) -> ControlStep {
+    ) -> ControlStep<N> {
         let r = reference.sample(t);
+        let (x_d, xd_d) = reference.task_sample::<N>(&r);
         let out = self.params.update(
             &self.model,
             &mut self.state,
             meas,
             &IcftReference {
                 f_d: r.f_d,
-                x_d: r.x_d,
-                xd_d: r.xd_d,
+                x_d,
+                xd_d,
             },
         );
         inner_loop_step(&out, self.state.x_v, Map::new())
@@ -118,14 +129,14 @@ pub const MPA_MAX_HORIZON: usize = 8;
 /// Alternatives capacity of the MPA in experiments.
 pub const MPA_MAX_ALTERNATIVES: usize = 15;
 
-/// Seed 000's predictive force controller over the planar arm.
-pub struct MpaController {
+/// Seed 000's predictive force controller.
+pub struct MpaController<const N: usize, M> {
     /// Parameters.
-    pub params: ForceMpa<f64, 2, MPA_MAX_ALTERNATIVES>,
+    pub params: ForceMpa<f64, N, MPA_MAX_ALTERNATIVES>,
     /// State (with the branch-and-bound workspace).
     pub state: ForceMpaState<f64, MPA_MAX_HORIZON, MPA_MAX_ALTERNATIVES>,
-    /// The controller's model of the arm (eq. 16).
-    pub model: Estimated<Planar2Link<f64>>,
+    /// The controller's model of the robot (eq. 16).
+    pub model: M,
     totals: MpaTotals,
 }
 
@@ -142,15 +153,16 @@ struct MpaTotals {
     solve_ns: u128,
 }
 
-impl LoopController for MpaController {
+impl<const N: usize, M: Manipulator<f64, N>> LoopController<N> for MpaController<N, M> {
     fn update(
         &mut self,
-        meas: &Measurement<f64, 2>,
+        meas: &Measurement<f64, N>,
         t: f64,
         dt: f64,
         reference: &Reference,
-    ) -> ControlStep {
+    ) -> ControlStep<N> {
         let now = reference.sample(t);
+        let (x_d, xd_d) = reference.task_sample::<N>(&now);
         let h_p = self.params.problem.horizon();
         let mut f_d = [0.0; MPA_MAX_HORIZON];
         let mut transition = now.force_transition;
@@ -166,8 +178,8 @@ impl LoopController for MpaController {
             meas,
             &MpaReference {
                 f_d,
-                x_d: now.x_d,
-                xd_d: now.xd_d,
+                x_d,
+                xd_d,
                 transition,
             },
         );
@@ -222,13 +234,132 @@ impl LoopController for MpaController {
     }
 }
 
-/// Everything a run needs.
-pub struct Scenario {
+/// The ground truth the run loop logs and measures, whatever the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Tool point, base frame, m (`z = 0` for planar arms).
+    pub position: Vector3<f64>,
+    /// Tool velocity, base frame, m/s.
+    pub velocity: Vector3<f64>,
+    /// Tool orientation (chains), base frame.
+    pub orientation: Option<UnitQuaternion<f64>>,
+    /// Normal contact force, N.
+    pub normal_force: f64,
+    /// Friction force along the surface, N.
+    pub tangential_force: f64,
+    /// Penetration, m (negative: distance to the surface).
+    pub penetration: f64,
+    /// Contact stiffness in force, N/m.
+    pub stiffness: f64,
+}
+
+/// A simulated robot with its environment, as the run loop drives it.
+pub trait World<const N: usize> {
+    /// The measurement now.
+    fn measure(&mut self) -> Measurement<f64, N>;
+    /// Applies a command (held until the next one).
+    fn apply(&mut self, command: &Command<f64, N>);
+    /// Integrates over `dt`.
+    fn advance(&mut self, dt: f64);
+    /// Injected environment faults (see `forcectl_sim::faults`).
+    fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool);
+    /// The ground truth now.
+    fn observe(&self) -> Observation;
+}
+
+impl World<2> for PlanarArmWorld {
+    fn measure(&mut self) -> Measurement<f64, 2> {
+        match Plant::measure(self) {
+            Ok(m) => m,
+            Err(never) => match never {},
+        }
+    }
+    fn apply(&mut self, command: &Command<f64, 2>) {
+        if let Err(never) = Plant::apply(self, command) {
+            match never {}
+        }
+    }
+    fn advance(&mut self, dt: f64) {
+        if let Err(never) = Plant::advance(self, dt) {
+            match never {}
+        }
+    }
+    fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) {
+        PlanarArmWorld::set_environment_faults(self, stiffness_factor, surface_present);
+    }
+    fn observe(&self) -> Observation {
+        let t = self.truth();
+        Observation {
+            position: Vector3::new(t.position.x, t.position.y, 0.0),
+            velocity: Vector3::new(t.velocity.x, t.velocity.y, 0.0),
+            orientation: None,
+            normal_force: t.contact.normal_force,
+            tangential_force: t.contact.tangential_force,
+            penetration: t.contact.penetration,
+            stiffness: t.contact.stiffness,
+        }
+    }
+}
+
+/// A simulated chain whose force measurement is turned into the task
+/// frame, `[R_fᵀ·f; R_fᵀ·m]` (the sensor reads the base frame), as the
+/// task-space controller and the supervisor expect it.
+pub struct ChainSim {
+    /// The simulation.
+    pub world: ChainWorld<6>,
+    /// The task frame `R_f` in the base frame.
+    pub frame: Matrix3<f64>,
+}
+
+impl World<6> for ChainSim {
+    fn measure(&mut self) -> Measurement<f64, 6> {
+        let mut m = match Plant::measure(&mut self.world) {
+            Ok(m) => m,
+            Err(never) => match never {},
+        };
+        let rt = self.frame.transpose();
+        let f = rt * Vector3::new(m.force[0], m.force[1], m.force[2]);
+        let n = rt * Vector3::new(m.force[3], m.force[4], m.force[5]);
+        m.force = SVector::<f64, 6>::new(f.x, f.y, f.z, n.x, n.y, n.z);
+        m
+    }
+    fn apply(&mut self, command: &Command<f64, 6>) {
+        if let Err(never) = Plant::apply(&mut self.world, command) {
+            match never {}
+        }
+    }
+    fn advance(&mut self, dt: f64) {
+        if let Err(never) = Plant::advance(&mut self.world, dt) {
+            match never {}
+        }
+    }
+    fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) {
+        self.world
+            .set_environment_faults(stiffness_factor, surface_present);
+    }
+    fn observe(&self) -> Observation {
+        let t = self.world.truth();
+        let rot = nalgebra::Rotation3::from_matrix_unchecked(t.tool.rot);
+        let c = t.contact;
+        Observation {
+            position: t.tool.pos,
+            velocity: Vector3::new(t.twist[0], t.twist[1], t.twist[2]),
+            orientation: Some(UnitQuaternion::from_rotation_matrix(&rot)),
+            normal_force: c.map_or(0.0, |c| c.normal_force),
+            tangential_force: c.map_or(0.0, |c| c.friction_force),
+            penetration: c.map_or(f64::NEG_INFINITY, |c| c.proximity.depth),
+            stiffness: c.map_or(0.0, |c| c.stiffness),
+        }
+    }
+}
+
+/// Everything a run needs, over an `N`-D task with the controller's model `M`.
+pub struct Scenario<const N: usize, M> {
     /// The simulated plant.
-    pub world: PlanarArmWorld,
+    pub world: Box<dyn World<N>>,
     /// The control law.
-    pub controller: Box<dyn LoopController>,
-    /// Desired force and motion.
+    pub controller: Box<dyn LoopController<N>>,
+    /// Desired force and motion (with the task frame).
     pub reference: Reference,
     /// Control period, s.
     pub dt: f64,
@@ -242,15 +373,28 @@ pub struct Scenario {
     pub window: (f64, f64),
     /// Below this desired force (N), contact is not required (`contact_lost_s`).
     pub contact_threshold: f64,
-    /// The safety supervisor, with the model its reactions use.
-    pub supervisor: Option<Supervisor<f64, 2>>,
-    /// The controller's model of the arm, for the supervisor (workspace, reactions).
-    pub safety_model: Estimated<Planar2Link<f64>>,
+    /// The safety supervisor.
+    pub supervisor: Option<Supervisor<f64, N>>,
+    /// The controller's model of the robot, for the supervisor (workspace, reactions).
+    pub safety_model: M,
     /// How long the reaction runs before the run stops, s.
     pub stop_after: f64,
     /// Injected faults.
-    pub faults: FaultInjector<2>,
+    pub faults: FaultInjector<N>,
+    /// Names of the joints, base to tip.
+    pub joint_names: Vec<String>,
 }
+
+/// A scenario for one of the kinds of robot.
+pub enum Built {
+    /// The planar 2-link arm (2-D task).
+    Planar(Box<Scenario<2, Estimated<Planar2Link<f64>>>>),
+    /// A 6-joint chain (6-D task).
+    Chain(Box<Scenario<6, Estimated<TaskChain<f64>>>>),
+}
+
+/// A box: lower and upper corners.
+type Corners<const N: usize> = (SVector<f64, N>, SVector<f64, N>);
 
 struct Ctx<'a> {
     loc: &'a Locator<'a>,
@@ -288,159 +432,580 @@ impl Ctx<'_> {
         f: fn(&Self, &str, f64) -> Result<f64, ConfigError>,
     ) -> Result<(), ConfigError> {
         for (i, &x) in v.iter().enumerate() {
-            // A scalar given for both axes has no element to point at; the
+            // A scalar given for all axes has no element to point at; the
             // locator falls back to the key.
             f(self, &format!("{path}[{i}]"), x)?;
         }
         Ok(())
     }
-    fn required<T: Copy>(&self, path: &str, v: Option<T>, why: &str) -> Result<T, ConfigError> {
+    /// `a` for `N` axes named `names`, each checked by `f`.
+    fn axes<const N: usize>(
+        &self,
+        path: &str,
+        a: &Axes,
+        names: &str,
+        f: fn(&Self, &str, f64) -> Result<f64, ConfigError>,
+    ) -> Result<SVector<f64, N>, ConfigError> {
+        let v = a.values(N).ok_or_else(|| {
+            self.err(
+                path,
+                format!(
+                    "needs {N} values ({names}) or one for all, got {}",
+                    a.0.len()
+                ),
+            )
+        })?;
+        if a.is_splat() {
+            f(self, path, v[0])?;
+        } else {
+            self.each(path, &v, f)?;
+        }
+        Ok(SVector::from_column_slice(&v))
+    }
+    /// A vector of exactly `n` values.
+    fn exactly(&self, path: &str, v: &[f64], n: usize, what: &str) -> Result<(), ConfigError> {
+        if v.len() != n {
+            return Err(self.err(path, format!("needs {n} values ({what}), got {}", v.len())));
+        }
+        self.each(path, v, Ctx::finite)
+    }
+    fn required<T: Clone>(&self, path: &str, v: Option<T>, why: &str) -> Result<T, ConfigError> {
         v.ok_or_else(|| self.err(path, format!("is required {why}")))
     }
     fn param(&self, prefix: &str, e: ParamError) -> ConfigError {
         self.err(&format!("{prefix}.{}", e.field()), e)
     }
+    /// The directory relative paths in the experiment are resolved against.
+    fn base_dir(&self) -> PathBuf {
+        self.loc
+            .file()
+            .and_then(|f| f.parent())
+            .map(Path::to_path_buf)
+            .unwrap_or_default()
+    }
 }
 
-impl Scenario {
-    /// Builds and validates a run from an experiment.
-    pub fn build(exp: &Experiment, loc: &Locator) -> Result<Scenario, ConfigError> {
-        let cx = Ctx { loc };
-        // [run]
-        let duration = cx.positive("run.duration", exp.run.duration)?;
-        let dt = cx.positive("run.control_period", exp.run.control_period)?;
-        if dt > duration {
-            return Err(cx.err(
-                "run.control_period",
-                format!("must not exceed run.duration ({duration} s), got {dt} s"),
-            ));
-        }
-        let steps = (duration / dt).round() as usize;
-        if steps > 100_000_000 {
-            return Err(cx.err("run.control_period", "gives more than 10^8 control steps"));
-        }
-        if exp.run.substeps == 0 || exp.run.substeps > 10_000 {
-            return Err(cx.err("run.substeps", "must be between 1 and 10000"));
-        }
+/// Names of the task axes of an `N`-D task, for messages.
+fn task_names(n: usize) -> &'static str {
+    if n == 2 {
+        "x, y"
+    } else {
+        "x, y, z, rx, ry, rz"
+    }
+}
 
-        let reference = build_reference(&cx, exp, duration)?;
-        let arm = build_arm(&cx, &exp.robot)?;
-        let elbow_up = exp.robot.elbow == Elbow::Up;
-        for (i, p) in reference.position.path_points(50).iter().enumerate() {
-            if arm.inverse_kinematics(p, elbow_up).is_none() {
-                let path = if i == 0 {
-                    "reference.position.from"
-                } else {
-                    "reference.position.to"
-                };
+const JOINTS: &str = "one per joint";
+
+/// What every kind of robot shares: run length, period, window.
+struct Common {
+    duration: f64,
+    dt: f64,
+    steps: usize,
+    window: (f64, f64),
+}
+
+fn build_common(cx: &Ctx, exp: &Experiment) -> Result<Common, ConfigError> {
+    let duration = cx.positive("run.duration", exp.run.duration)?;
+    let dt = cx.positive("run.control_period", exp.run.control_period)?;
+    if dt > duration {
+        return Err(cx.err(
+            "run.control_period",
+            format!("must not exceed run.duration ({duration} s), got {dt} s"),
+        ));
+    }
+    let steps = (duration / dt).round() as usize;
+    if steps > 100_000_000 {
+        return Err(cx.err("run.control_period", "gives more than 10^8 control steps"));
+    }
+    if exp.run.substeps == 0 || exp.run.substeps > 10_000 {
+        return Err(cx.err("run.substeps", "must be between 1 and 10000"));
+    }
+    let window = match exp.metrics.window {
+        Some([a, b]) => {
+            cx.non_negative("metrics.window[0]", a)?;
+            cx.finite("metrics.window[1]", b)?;
+            if !(b > a) {
                 return Err(cx.err(
-                    path,
+                    "metrics.window",
+                    format!("must be [t0, t1] with t0 < t1, got [{a}, {b}]"),
+                ));
+            }
+            (a, b)
+        }
+        None => (0.0, f64::INFINITY),
+    };
+    Ok(Common {
+        duration,
+        dt,
+        steps,
+        window,
+    })
+}
+
+/// The robot model an experiment names (inferred from its keys when
+/// `model` is omitted).
+pub fn robot_model(r: &RobotSpec) -> Option<RobotModel> {
+    r.model.or(if r.urdf.is_some() {
+        Some(RobotModel::Urdf)
+    } else if r.dh.is_some() || r.preset == Some(RobotPreset::Pa10) {
+        Some(RobotModel::Dh)
+    } else if r.preset == Some(RobotPreset::Puma560Links23) {
+        Some(RobotModel::Planar2Link)
+    } else {
+        None
+    })
+}
+
+/// The task frame of an experiment (identity unless `controller.task_frame`).
+pub fn task_frame(exp: &Experiment) -> Matrix3<f64> {
+    match exp.controller.task_frame {
+        Some([r, p, y]) => Pose::from_xyz_rpy([0.0; 3], [r, p, y]).rot,
+        None => Matrix3::identity(),
+    }
+}
+
+/// Coordinates of the position reference: 2 for the planar arm, 3 for chains.
+pub fn position_dims(exp: &Experiment) -> usize {
+    match robot_model(&exp.robot) {
+        Some(RobotModel::Planar2Link) | None => 2,
+        Some(_) => 3,
+    }
+}
+
+impl Built {
+    /// Builds and validates a run from an experiment.
+    pub fn build(exp: &Experiment, loc: &Locator) -> Result<Built, ConfigError> {
+        let cx = Ctx { loc };
+        let common = build_common(&cx, exp)?;
+        match robot_model(&exp.robot) {
+            Some(RobotModel::Planar2Link) => {
+                build_planar(&cx, exp, &common).map(|s| Built::Planar(Box::new(s)))
+            }
+            Some(RobotModel::Urdf | RobotModel::Dh) => {
+                build_chain(&cx, exp, &common).map(|s| Built::Chain(Box::new(s)))
+            }
+            None => Err(cx.err(
+                "robot",
+                "needs `model = \"planar_2link\"`, `urdf = \"...\"` or `dh = [[...]]`",
+            )),
+        }
+    }
+
+    /// The task dimension (2 or 6).
+    pub fn task_dim(&self) -> usize {
+        match self {
+            Built::Planar(_) => 2,
+            Built::Chain(_) => 6,
+        }
+    }
+}
+
+/// The parts every scenario shares, once the robot-specific ones are built.
+#[allow(clippy::too_many_arguments)]
+fn assemble<const N: usize, M: Manipulator<f64, N> + Clone + 'static>(
+    cx: &Ctx,
+    exp: &Experiment,
+    common: &Common,
+    world: Box<dyn World<N>>,
+    reference: Reference,
+    safety_model: M,
+    retract: SVector<f64, N>,
+    joint_box: Corners<N>,
+    joint_names: Vec<String>,
+    q0: SVector<f64, N>,
+) -> Result<Scenario<N, M>, ConfigError> {
+    let axis = exp.controller.force_axis.index();
+    if axis >= reference.dims {
+        return Err(cx.err(
+            "controller.force_axis",
+            format!(
+                "must be one of the robot's position axes ({})",
+                if reference.dims == 2 {
+                    "x, y"
+                } else {
+                    "x, y, z"
+                }
+            ),
+        ));
+    }
+    let controller = build_controller(cx, &exp.controller, safety_model.clone(), common.dt)?;
+    // a chain's rotational axes: the reaction's gains act at a 5 cm lever arm
+    let weights = SVector::<f64, N>::from_fn(|i, _| if i < 3 || N == 2 { 1.0 } else { 0.0025 });
+    let supervisor = build_supervisor(
+        cx,
+        &exp.safety,
+        axis,
+        common.dt,
+        reference.dims,
+        retract,
+        joint_box,
+    )?
+    .map(|s| {
+        s.with_reaction_weights(weights)
+            .map_err(|e| cx.param("safety", e))
+    })
+    .transpose()?;
+    if let Some(sup) = &supervisor {
+        // the reaction holds its torque over a control period: its joint
+        // damping must not overshoot the lightest joint
+        let d = sup.reaction_damping(&safety_model, &q0);
+        let m = safety_model.mass_matrix(&q0);
+        for i in 0..N {
+            let ratio = common.dt * d[i] / m[(i, i)];
+            if ratio > 1.0 {
+                return Err(cx.err(
+                    "safety.reaction.damping",
                     format!(
-                        "the path passes through ({:.4}, {:.4}) m, out of the arm's reach",
-                        p.x, p.y
+                        "{} makes the reaction unstable at this control period: joint `{}` gets {:.3} N·m·s/rad on {:.4} kg·m² (dt·d/M = {:.2} > 1); use at most {:.3}",
+                        exp.safety.reaction.damping,
+                        joint_names[i],
+                        d[i],
+                        m[(i, i)],
+                        ratio,
+                        exp.safety.reaction.damping / ratio
                     ),
                 ));
             }
         }
-        let start = match exp.robot.start {
-            Some(s) => {
-                cx.each("robot.start", &s, Ctx::finite)?;
-                Vector2::new(s[0], s[1])
-            }
-            None => reference.sample(0.0).x_d,
-        };
-        let q0 = arm.inverse_kinematics(&start, elbow_up).ok_or_else(|| {
-            cx.err(
-                "robot.start",
-                format!("({}, {}) m is out of the arm's reach", start.x, start.y),
-            )
-        })?;
-
-        let jf = &exp.robot.joint_friction;
-        cx.each(
-            "robot.joint_friction.viscous",
-            &jf.viscous.0,
-            Ctx::non_negative,
-        )?;
-        cx.each(
-            "robot.joint_friction.coulomb",
-            &jf.coulomb.0,
-            Ctx::non_negative,
-        )?;
-        let joint_friction = JointFriction {
-            viscous: jf.viscous.0,
-            coulomb: jf.coulomb.0,
-            smoothing: match jf.smoothing {
-                Some(s) => cx.positive("robot.joint_friction.smoothing", s)?,
-                None => JointFriction::default_smoothing(),
-            },
-        };
-
-        let env = match &exp.environment {
-            Some(e) => Some(build_environment(&cx, e, duration)?),
-            None => None,
-        };
-        let sensor = build_sensor(&cx, &exp.sensor, dt)?;
-        let world = PlanarArmWorld::new(
-            arm,
-            joint_friction,
-            env,
-            sensor,
-            exp.run.substeps as usize,
-            q0,
-        );
-
-        // the controller's model of the arm (eq. 16), shared with the supervisor
-        let m = &exp.controller.model;
-        let safety_model = Estimated {
-            model: arm,
-            inertia_scale: cx.positive("controller.model.inertia_scale", m.inertia_scale)?,
-            gravity_scale: cx.non_negative("controller.model.gravity_scale", m.gravity_scale)?,
-            coriolis_scale: cx.non_negative("controller.model.coriolis_scale", m.coriolis_scale)?,
-        };
-        let controller = build_controller(&cx, &exp.controller, safety_model, dt)?;
-        let supervisor = build_supervisor(&cx, &exp.safety, exp, dt)?;
-        let faults = build_faults(&cx, &exp.faults, duration)?;
-
-        let window = match exp.metrics.window {
-            Some([a, b]) => {
-                cx.non_negative("metrics.window[0]", a)?;
-                cx.finite("metrics.window[1]", b)?;
-                if !(b > a) {
-                    return Err(cx.err(
-                        "metrics.window",
-                        format!("must be [t0, t1] with t0 < t1, got [{a}, {b}]"),
-                    ));
-                }
-                (a, b)
-            }
-            None => (0.0, f64::INFINITY),
-        };
-        Ok(Scenario {
-            world,
-            controller,
-            reference,
-            dt,
-            steps,
-            realtime: exp.run.realtime,
-            force_axis: exp.controller.force_axis.index(),
-            window,
-            contact_threshold: exp.controller.min_force.max(1e-9),
-            supervisor,
-            safety_model,
-            stop_after: cx.non_negative("safety.stop_after", exp.safety.stop_after)?,
-            faults,
-        })
     }
+    let faults = build_faults::<N>(cx, &exp.faults, common.duration)?;
+    Ok(Scenario {
+        world,
+        controller,
+        reference,
+        dt: common.dt,
+        steps: common.steps,
+        realtime: exp.run.realtime,
+        force_axis: axis,
+        window: common.window,
+        contact_threshold: exp.controller.min_force.max(1e-9),
+        supervisor,
+        safety_model,
+        stop_after: cx.non_negative("safety.stop_after", exp.safety.stop_after)?,
+        faults,
+        joint_names,
+    })
+}
+
+fn estimated<M>(cx: &Ctx, m: &InnerModelSpec, model: M) -> Result<Estimated<M>, ConfigError> {
+    Ok(Estimated {
+        model,
+        inertia_scale: cx.positive("controller.model.inertia_scale", m.inertia_scale)?,
+        gravity_scale: cx.non_negative("controller.model.gravity_scale", m.gravity_scale)?,
+        coriolis_scale: cx.non_negative("controller.model.coriolis_scale", m.coriolis_scale)?,
+    })
+}
+
+fn build_planar(
+    cx: &Ctx,
+    exp: &Experiment,
+    common: &Common,
+) -> Result<Scenario<2, Estimated<Planar2Link<f64>>>, ConfigError> {
+    let r = &exp.robot;
+    for (key, given) in [
+        ("robot.urdf", r.urdf.is_some()),
+        ("robot.base", r.base.is_some()),
+        ("robot.tip", r.tip.is_some()),
+        ("robot.dh", r.dh.is_some()),
+        ("robot.convention", r.convention.is_some()),
+        ("robot.tool", r.tool.is_some()),
+        ("robot.q0", r.q0.is_some()),
+        ("controller.task_frame", exp.controller.task_frame.is_some()),
+    ] {
+        if given {
+            return Err(cx.err(key, "is for chains (URDF, D-H), not the planar arm"));
+        }
+    }
+    let reference = build_reference(cx, exp, 2, None, Matrix3::identity())?;
+    let arm = build_arm(cx, r)?;
+    let elbow_up = r.elbow == Elbow::Up;
+    for (i, p) in reference.position.path_points(50).iter().enumerate() {
+        if arm.inverse_kinematics(&p.xy(), elbow_up).is_none() {
+            let path = if i == 0 {
+                "reference.position.from"
+            } else {
+                "reference.position.to"
+            };
+            return Err(cx.err(
+                path,
+                format!(
+                    "the path passes through ({:.4}, {:.4}) m, out of the arm's reach",
+                    p.x, p.y
+                ),
+            ));
+        }
+    }
+    let start = match r.start {
+        Some(s) => {
+            cx.each("robot.start", &s, Ctx::finite)?;
+            Vector2::new(s[0], s[1])
+        }
+        None => reference.sample(0.0).x_d.xy(),
+    };
+    let q0 = arm.inverse_kinematics(&start, elbow_up).ok_or_else(|| {
+        cx.err(
+            "robot.start",
+            format!("({}, {}) m is out of the arm's reach", start.x, start.y),
+        )
+    })?;
+
+    let jf = &r.joint_friction;
+    let zero = Axes::splat(0.0);
+    let viscous = cx.axes::<2>(
+        "robot.joint_friction.viscous",
+        jf.viscous.as_ref().unwrap_or(&zero),
+        JOINTS,
+        Ctx::non_negative,
+    )?;
+    let coulomb = cx.axes::<2>(
+        "robot.joint_friction.coulomb",
+        jf.coulomb.as_ref().unwrap_or(&zero),
+        JOINTS,
+        Ctx::non_negative,
+    )?;
+    let joint_friction = JointFriction {
+        viscous: viscous.into(),
+        coulomb: coulomb.into(),
+        smoothing: match jf.smoothing {
+            Some(s) => cx.positive("robot.joint_friction.smoothing", s)?,
+            None => JointFriction::default_smoothing(),
+        },
+    };
+
+    let mut retract = SVector::<f64, 2>::zeros();
+    retract[exp.controller.force_axis.index().min(1)] = -1.0;
+    let env = match &exp.environment {
+        Some(e) => {
+            let env = build_environment(cx, e, common.duration)?;
+            retract = -env.line.normal;
+            Some(env)
+        }
+        None => None,
+    };
+    let sensor = build_sensor::<2>(cx, &exp.sensor, common.dt)?;
+    let world = PlanarArmWorld::new(
+        arm,
+        joint_friction,
+        env,
+        sensor,
+        exp.run.substeps as usize,
+        q0,
+    );
+    let model = estimated(cx, &exp.controller.model, arm)?;
+    let inf = SVector::repeat(f64::INFINITY);
+    assemble(
+        cx,
+        exp,
+        common,
+        Box::new(world),
+        reference,
+        model,
+        retract,
+        (-inf, inf),
+        vec!["joint1".into(), "joint2".into()],
+        q0,
+    )
+}
+
+/// The chain an experiment names, with its joint names.
+fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 6>, Vec<String>), ConfigError> {
+    for (key, given) in [
+        ("robot.length", r.length.is_some()),
+        ("robot.mass", r.mass.is_some()),
+        ("robot.com", r.com.is_some()),
+        ("robot.inertia", r.inertia.is_some()),
+        ("robot.start", r.start.is_some()),
+        ("robot.elbow", r.elbow != Elbow::default()),
+    ] {
+        if given {
+            return Err(cx.err(key, "is for the planar arm; chains start at `robot.q0`"));
+        }
+    }
+    // load with room to spare, so a chain of the wrong size gets a clear message
+    let (chain, names): (Chain<f64, 8>, Vec<String>) = match robot_model(r) {
+        Some(RobotModel::Urdf) => {
+            for (key, given) in [
+                ("robot.dh", r.dh.is_some()),
+                ("robot.convention", r.convention.is_some()),
+                ("robot.preset", r.preset.is_some()),
+            ] {
+                if given {
+                    return Err(cx.err(key, "is for D-H robots, not URDF ones"));
+                }
+            }
+            let file = cx.required("robot.urdf", r.urdf.clone(), "for a URDF robot")?;
+            let base = cx.required(
+                "robot.base",
+                r.base.clone(),
+                "for a URDF robot (the base link)",
+            )?;
+            let tip = cx.required(
+                "robot.tip",
+                r.tip.clone(),
+                "for a URDF robot (the tip link)",
+            )?;
+            let path = cx.base_dir().join(&file);
+            let u = forcectl_sim::urdf::load_file::<8>(&path, &base, &tip)
+                .map_err(|e| cx.err("robot.urdf", format!("{}: {e}", path.display())))?;
+            (u.chain, u.joints)
+        }
+        _ => {
+            for (key, given) in [
+                ("robot.base", r.base.is_some()),
+                ("robot.tip", r.tip.is_some()),
+            ] {
+                if given {
+                    return Err(cx.err(key, "is for URDF robots, not D-H ones"));
+                }
+            }
+            let convention = match &r.convention {
+                Some(c) => c
+                    .parse::<forcectl_sim::dh::DhConvention>()
+                    .map_err(|e| cx.err("robot.convention", e))?,
+                None => forcectl_sim::dh::DhConvention::Modified,
+            };
+            let chain = match (&r.dh, r.preset) {
+                (Some(rows), _) => forcectl_sim::dh::chain_from_rows::<8, _>(rows, convention)
+                    .map_err(|e| cx.err("robot.dh", e))?,
+                (None, Some(RobotPreset::Pa10)) => {
+                    if r.convention.is_some() {
+                        return Err(cx.err(
+                            "robot.convention",
+                            "the PA10 preset is Craig's table; give `dh` rows to change it",
+                        ));
+                    }
+                    forcectl_sim::dh::chain_from_rows::<8, _>(
+                        &forcectl_sim::dh::pa10_rows(),
+                        convention,
+                    )
+                    .map_err(|e| cx.err("robot.preset", e))?
+                }
+                (None, _) => return Err(cx.err("robot", "needs `dh` rows or `preset = \"pa10\"`")),
+            };
+            let names = (1..=chain.dof()).map(|i| format!("joint{i}")).collect();
+            (chain, names)
+        }
+    };
+    if chain.dof() != 6 {
+        return Err(cx.err(
+            "robot",
+            format!(
+                "has {} joints; experiments run 6-joint chains (a 6-D task: position and orientation)",
+                chain.dof()
+            ),
+        ));
+    }
+    let mut joints: Vec<_> = chain.joints().to_vec();
+    let jf = &r.joint_friction;
+    if let Some(a) = &jf.viscous {
+        let v = cx.axes::<6>("robot.joint_friction.viscous", a, JOINTS, Ctx::non_negative)?;
+        for (j, x) in joints.iter_mut().zip(v.iter()) {
+            j.limits.damping = *x;
+        }
+    }
+    if let Some(a) = &jf.coulomb {
+        let v = cx.axes::<6>("robot.joint_friction.coulomb", a, JOINTS, Ctx::non_negative)?;
+        for (j, x) in joints.iter_mut().zip(v.iter()) {
+            j.limits.friction = *x;
+        }
+    }
+    if jf.smoothing.is_some() {
+        return Err(cx.err(
+            "robot.joint_friction.smoothing",
+            "is for the planar arm (chains smooth the Coulomb sign at 0.01 rad/s)",
+        ));
+    }
+    let mut tip = *chain.tip();
+    if let Some(t) = r.tool {
+        cx.each("robot.tool", &t, Ctx::finite)?;
+        tip = tip.compose(&Pose::translation(t[0], t[1], t[2]));
+    }
+    let mut out = Chain::<f64, 6>::new(&joints, tip).map_err(|e| cx.param("robot", e))?;
+    let g = cx.non_negative("robot.gravity", r.gravity.unwrap_or(9.81))?;
+    out.set_gravity(Vector3::new(0.0, 0.0, -g));
+    Ok((out, names))
+}
+
+fn build_chain(
+    cx: &Ctx,
+    exp: &Experiment,
+    common: &Common,
+) -> Result<Scenario<6, Estimated<TaskChain<f64>>>, ConfigError> {
+    let r = &exp.robot;
+    let (chain, names) = build_chain_model(cx, r)?;
+    let q0 = cx.required(
+        "robot.q0",
+        r.q0.clone(),
+        "for chains (joint positions at the start, rad)",
+    )?;
+    cx.exactly("robot.q0", &q0, 6, JOINTS)?;
+    let q0 = SVector::<f64, 6>::from_column_slice(&q0);
+    let tool0 = chain.forward_kinematics(&q0);
+    let frame = match exp.controller.task_frame {
+        Some(f) => {
+            cx.each("controller.task_frame", &f, Ctx::finite)?;
+            task_frame(exp)
+        }
+        None => Matrix3::identity(),
+    };
+    let reference = build_reference(cx, exp, 3, Some(tool0.pos), frame)?;
+    let task = TaskChain::new(chain, frame, tool0.rot).map_err(|e| cx.param("robot", e))?;
+    let model = estimated(cx, &exp.controller.model, task)?;
+
+    let axis = exp.controller.force_axis.index();
+    let mut retract = SVector::<f64, 6>::zeros();
+    if axis < 3 {
+        retract[axis] = -1.0;
+    }
+    let mut world = ChainWorld::new(chain, q0)
+        .with_substeps(exp.run.substeps as usize)
+        .with_joint_losses(true)
+        .with_sensor(build_sensor::<6>(cx, &exp.sensor, common.dt)?);
+    if let Some(e) = &exp.environment {
+        let w = build_workpiece(cx, e, common.duration)?;
+        // away from the surface at the start: minus its normal, in task coordinates
+        let n = frame.transpose() * w.shape.query(&tool0.pos).normal;
+        retract = SVector::<f64, 6>::new(-n.x, -n.y, -n.z, 0.0, 0.0, 0.0);
+        world = world.with_workpiece(w);
+    }
+    let lower = SVector::<f64, 6>::from_fn(|i, _| chain.joints()[i].limits.lower);
+    let upper = SVector::<f64, 6>::from_fn(|i, _| chain.joints()[i].limits.upper);
+    for i in 0..6 {
+        if !(lower[i] <= q0[i] && q0[i] <= upper[i]) {
+            return Err(cx.err(
+                &format!("robot.q0[{i}]"),
+                format!(
+                    "{} is outside joint `{}`'s limits [{}, {}]",
+                    q0[i], names[i], lower[i], upper[i]
+                ),
+            ));
+        }
+    }
+    assemble(
+        cx,
+        exp,
+        common,
+        Box::new(ChainSim { world, frame }),
+        reference,
+        model,
+        retract,
+        (lower, upper),
+        names,
+        q0,
+    )
 }
 
 fn build_arm(cx: &Ctx, r: &RobotSpec) -> Result<Planar2Link<f64>, ConfigError> {
-    match r.model {
-        RobotModel::Planar2Link => {}
-    }
-    let base = r.preset.map(|p| match p {
-        RobotPreset::Puma560Links23 => Planar2Link::<f64>::puma_560_links_2_3(),
-    });
+    let base = match r.preset {
+        Some(RobotPreset::Puma560Links23) => Some(Planar2Link::<f64>::puma_560_links_2_3()),
+        Some(RobotPreset::Pa10) => {
+            return Err(cx.err(
+                "robot.preset",
+                "`pa10` is a 6-joint chain, not a planar arm",
+            ))
+        }
+        None => None,
+    };
     let length = match (r.length, base) {
         (Some(l), _) => l,
         (None, Some(b)) => b.length,
@@ -534,33 +1099,41 @@ fn kind_name(k: PieceKind) -> &'static str {
     }
 }
 
-fn build_environment(
+/// The contact behaviour of `[environment]`: law, stiffness `k_e(t)`,
+/// friction and surface motion, from the material preset and the keys
+/// that override it.
+struct ContactParts {
+    law: NormalLaw,
+    stiffness: Profile,
+    friction: Friction,
+    offset: Profile,
+}
+
+fn build_contact(
     cx: &Ctx,
     e: &EnvironmentSpec,
     duration: f64,
-) -> Result<Environment, ConfigError> {
-    cx.each("environment.surface.from", &e.surface.from, Ctx::finite)?;
-    cx.each("environment.surface.to", &e.surface.to, Ctx::finite)?;
-    cx.each("environment.surface.inward", &e.surface.inward, Ctx::finite)?;
-    let line = Line::through(
-        Vector2::from(e.surface.from),
-        Vector2::from(e.surface.to),
-        Vector2::from(e.surface.inward),
-    )
-    .ok_or_else(|| {
-        cx.err(
-            "environment.surface",
-            "`from` and `to` must differ and `inward` must not be parallel to the surface",
-        )
-    })?;
-    let law = match e.law {
-        LawKind::MarhefkaOrin => NormalLaw::MarhefkaOrin {
+) -> Result<ContactParts, ConfigError> {
+    let material = match &e.material {
+        Some(name) => Some(forcectl_sim::material::material(name).ok_or_else(|| {
+            cx.err(
+                "environment.material",
+                format!(
+                    "unknown material `{name}`; the presets are {}",
+                    forcectl_sim::material::names().join(", ")
+                ),
+            )
+        })?),
+        None => None,
+    };
+    let law = match (e.law, material) {
+        (Some(LawKind::MarhefkaOrin), _) => NormalLaw::MarhefkaOrin {
             rho: cx.non_negative(
                 "environment.rho",
                 cx.required("environment.rho", e.rho, "for law = \"marhefka_orin\"")?,
             )?,
         },
-        LawKind::HuntCrossley => NormalLaw::HuntCrossley {
+        (Some(LawKind::HuntCrossley), _) => NormalLaw::HuntCrossley {
             exponent: cx.positive("environment.exponent", e.exponent.unwrap_or(1.5))?,
             lambda: cx.non_negative(
                 "environment.lambda",
@@ -571,11 +1144,24 @@ fn build_environment(
                 )?,
             )?,
         },
-        LawKind::Linear => NormalLaw::Linear {
+        (Some(LawKind::Linear), _) => NormalLaw::Linear {
             damping: cx.non_negative("environment.damping", e.damping.unwrap_or(0.0))?,
         },
+        (None, Some(m)) => match e.rho {
+            Some(rho) => NormalLaw::MarhefkaOrin {
+                rho: cx.non_negative("environment.rho", rho)?,
+            },
+            None => m.law(),
+        },
+        (None, None) => return Err(cx.err("environment", "needs `law` (or a `material` preset)")),
     };
-    let stiffness = build_profile(cx, "environment.stiffness", &e.stiffness)?;
+    let stiffness = match (&e.stiffness, material) {
+        (Some(p), _) => build_profile(cx, "environment.stiffness", p)?,
+        (None, Some(m)) => Profile::Constant(m.stiffness),
+        (None, None) => {
+            return Err(cx.err("environment", "needs `stiffness` (or a `material` preset)"))
+        }
+    };
     let k_min = stiffness.min_over(0.0, duration, 1e-3);
     if !(k_min >= 0.0) {
         return Err(cx.err(
@@ -587,28 +1173,191 @@ fn build_environment(
         Some(o) => build_profile(cx, "environment.offset", o)?,
         None => Profile::Constant(0.0),
     };
-    let friction = Friction {
-        mu: cx.non_negative("environment.friction.mu", e.friction.mu)?,
-        viscous: cx.non_negative("environment.friction.viscous", e.friction.viscous)?,
-        smoothing_speed: match e.friction.smoothing_speed {
-            Some(s) => cx.positive("environment.friction.smoothing_speed", s)?,
-            None => Friction::default_smoothing(),
+    let friction = match (&e.friction, material) {
+        (Some(f), _) => Friction {
+            mu: cx.non_negative("environment.friction.mu", f.mu)?,
+            viscous: cx.non_negative("environment.friction.viscous", f.viscous)?,
+            smoothing_speed: match f.smoothing_speed {
+                Some(s) => cx.positive("environment.friction.smoothing_speed", s)?,
+                None => Friction::default_smoothing(),
+            },
+        },
+        (None, Some(m)) => m.friction(),
+        (None, None) => Friction {
+            mu: 0.0,
+            viscous: 0.0,
+            smoothing_speed: Friction::default_smoothing(),
         },
     };
+    Ok(ContactParts {
+        law,
+        stiffness,
+        friction,
+        offset,
+    })
+}
+
+fn build_environment(
+    cx: &Ctx,
+    e: &EnvironmentSpec,
+    duration: f64,
+) -> Result<Environment, ConfigError> {
+    let s = &e.surface;
+    if s.kind.is_some() {
+        return Err(cx.err(
+            "environment.surface.kind",
+            "is for chains; the planar arm's surface is a line `{ from, to, inward }`",
+        ));
+    }
+    let why = "for the planar arm's surface line";
+    let from = cx.required("environment.surface.from", s.from, why)?;
+    let to = cx.required("environment.surface.to", s.to, why)?;
+    let inward = cx.required("environment.surface.inward", s.inward, why)?;
+    cx.each("environment.surface.from", &from, Ctx::finite)?;
+    cx.each("environment.surface.to", &to, Ctx::finite)?;
+    cx.each("environment.surface.inward", &inward, Ctx::finite)?;
+    let line = Line::through(
+        Vector2::from(from),
+        Vector2::from(to),
+        Vector2::from(inward),
+    )
+    .ok_or_else(|| {
+        cx.err(
+            "environment.surface",
+            "`from` and `to` must differ and `inward` must not be parallel to the surface",
+        )
+    })?;
+    let c = build_contact(cx, e, duration)?;
     Ok(Environment {
         line,
-        offset,
+        offset: c.offset,
         contact: ContactSpec {
-            law,
-            stiffness,
-            friction,
+            law: c.law,
+            stiffness: c.stiffness,
+            friction: c.friction,
         },
     })
 }
 
-fn build_sensor(cx: &Ctx, s: &SensorSpec, dt: f64) -> Result<ForceSensor<2>, ConfigError> {
-    cx.each("sensor.noise_std", &s.noise_std.0, Ctx::non_negative)?;
-    cx.each("sensor.bias", &s.bias.0, Ctx::finite)?;
+fn build_workpiece(cx: &Ctx, e: &EnvironmentSpec, duration: f64) -> Result<Workpiece, ConfigError> {
+    let s = &e.surface;
+    let p = "environment.surface";
+    for (key, given) in [
+        ("from", s.from.is_some()),
+        ("to", s.to.is_some()),
+        ("inward", s.inward.is_some()),
+    ] {
+        if given {
+            return Err(cx.err(
+                &format!("{p}.{key}"),
+                "is for the planar arm's surface line; chains take a shape (`kind`)",
+            ));
+        }
+    }
+    let v3 = |key: &str, v: Option<[f64; 3]>, why: &str| -> Result<Vector3<f64>, ConfigError> {
+        let path = format!("{p}.{key}");
+        let v = cx.required(&path, v, why)?;
+        cx.each(&path, &v, Ctx::finite)?;
+        Ok(Vector3::from(v))
+    };
+    let kind = cx.required(
+        &format!("{p}.kind"),
+        s.kind,
+        "for chains: \"plane\", \"inclined_plane\" or \"box\"",
+    )?;
+    let shape = match kind {
+        ShapeKind::Plane => Shape::plane(
+            v3("point", s.point, "for a plane")?,
+            v3("normal", s.normal, "for a plane (into the material)")?,
+        )
+        .map_err(|e| cx.err(&format!("{p}.normal"), e))?,
+        ShapeKind::InclinedPlane => Shape::inclined_plane(
+            v3("point", s.point, "for an inclined plane")?,
+            cx.finite(
+                &format!("{p}.angle"),
+                cx.required(
+                    &format!("{p}.angle"),
+                    s.angle,
+                    "for an inclined plane (rad)",
+                )?,
+            )?,
+        ),
+        ShapeKind::Box => {
+            let c = v3("center", s.center, "for a box")?;
+            let h = v3("half_extents", s.half_extents, "for a box")?;
+            let rpy = match s.rpy {
+                Some(r) => {
+                    cx.each(&format!("{p}.rpy"), &r, Ctx::finite)?;
+                    r
+                }
+                None => [0.0; 3],
+            };
+            Shape::cuboid(Pose::from_xyz_rpy(c.into(), rpy), h)
+                .map_err(|e| cx.err(&format!("{p}.half_extents"), e))?
+        }
+    };
+    let misplaced: &[(&str, bool)] = match kind {
+        ShapeKind::Plane => &[
+            ("angle", s.angle.is_some()),
+            ("center", s.center.is_some()),
+            ("half_extents", s.half_extents.is_some()),
+            ("rpy", s.rpy.is_some()),
+        ],
+        ShapeKind::InclinedPlane => &[
+            ("normal", s.normal.is_some()),
+            ("center", s.center.is_some()),
+            ("half_extents", s.half_extents.is_some()),
+            ("rpy", s.rpy.is_some()),
+        ],
+        ShapeKind::Box => &[
+            ("point", s.point.is_some()),
+            ("normal", s.normal.is_some()),
+            ("angle", s.angle.is_some()),
+        ],
+    };
+    if let Some((key, _)) = misplaced.iter().find(|(_, g)| *g) {
+        return Err(cx.err(
+            &format!("{p}.{key}"),
+            "does not belong to this kind of surface",
+        ));
+    }
+    let c = build_contact(cx, e, duration)?;
+    let motion = match (&e.offset, &shape) {
+        (None, _) => None,
+        (Some(_), Shape::Plane { normal, .. }) => Some((*normal, c.offset)),
+        (Some(_), _) => {
+            return Err(cx.err(
+                "environment.offset",
+                "moves planes only (along their normal)",
+            ))
+        }
+    };
+    let (stiffness, profile) = match c.stiffness {
+        Profile::Constant(k) => (k, None),
+        p => (p.eval(0.0), Some(p)),
+    };
+    Ok(Workpiece {
+        shape,
+        law: c.law,
+        stiffness,
+        friction: c.friction,
+        stiffness_profile: profile,
+        motion,
+    })
+}
+
+fn build_sensor<const N: usize>(
+    cx: &Ctx,
+    s: &SensorSpec,
+    dt: f64,
+) -> Result<ForceSensor<N>, ConfigError> {
+    let noise = cx.axes::<N>(
+        "sensor.noise_std",
+        &s.noise_std,
+        task_names(N),
+        Ctx::non_negative,
+    )?;
+    let bias = cx.axes::<N>("sensor.bias", &s.bias, task_names(N), Ctx::finite)?;
     let fs = 1.0 / dt;
     let cutoff = |why: &str| -> Result<f64, ConfigError> {
         let c = cx.required("sensor.filter.cutoff", s.filter.cutoff, why)?;
@@ -635,11 +1384,16 @@ fn build_sensor(cx: &Ctx, s: &SensorSpec, dt: f64) -> Result<ForceSensor<2>, Con
                 .map_err(|e| cx.param("sensor.filter", e))?,
         ),
     };
-    ForceSensor::new(s.noise_std.0.into(), s.bias.0.into(), filter, s.seed)
-        .map_err(|e| cx.err("sensor.noise_std", e))
+    ForceSensor::new(noise, bias, filter, s.seed).map_err(|e| cx.err("sensor.noise_std", e))
 }
 
-fn build_reference(cx: &Ctx, exp: &Experiment, _duration: f64) -> Result<Reference, ConfigError> {
+fn build_reference(
+    cx: &Ctx,
+    exp: &Experiment,
+    dims: usize,
+    default_from: Option<Vector3<f64>>,
+    frame: Matrix3<f64>,
+) -> Result<Reference, ConfigError> {
     let f = &exp.reference.force;
     let force = match f.kind {
         ForceRefKind::Constant => ForceRef::Constant(cx.finite(
@@ -663,16 +1417,26 @@ fn build_reference(cx: &Ctx, exp: &Experiment, _duration: f64) -> Result<Referen
         }
     };
     let p = &exp.reference.position;
-    cx.each("reference.position.from", &p.from, Ctx::finite)?;
+    let what = if dims == 2 { "x, y" } else { "x, y, z" };
+    let point = |path: &str, v: &[f64]| -> Result<Vector3<f64>, ConfigError> {
+        cx.exactly(path, v, dims, what)?;
+        Ok(Vector3::new(v[0], v[1], if dims == 3 { v[2] } else { 0.0 }))
+    };
+    let from = match (&p.from, default_from) {
+        (Some(v), _) => point("reference.position.from", v)?,
+        (None, Some(d)) => d,
+        (None, None) => {
+            return Err(cx.err("reference.position.from", "is required for the planar arm"))
+        }
+    };
     let position = match p.kind {
-        PositionRefKind::Constant => PositionRef::Constant(Vector2::from(p.from)),
+        PositionRefKind::Constant => PositionRef::Constant(from),
         PositionRefKind::Quintic => {
             let why = "for kind = \"quintic\"";
-            let to = cx.required("reference.position.to", p.to, why)?;
-            cx.each("reference.position.to", &to, Ctx::finite)?;
+            let to = cx.required("reference.position.to", p.to.clone(), why)?;
             PositionRef::Quintic {
-                from: Vector2::from(p.from),
-                to: Vector2::from(to),
+                from,
+                to: point("reference.position.to", &to)?,
                 start: cx.non_negative("reference.position.start", p.start.unwrap_or(0.0))?,
                 duration: cx.positive(
                     "reference.position.duration",
@@ -681,38 +1445,43 @@ fn build_reference(cx: &Ctx, exp: &Experiment, _duration: f64) -> Result<Referen
             }
         }
     };
-    Ok(Reference { force, position })
+    Ok(Reference {
+        force,
+        position,
+        dims,
+        frame,
+    })
 }
 
-fn build_controller(
+fn build_controller<const N: usize, M: Manipulator<f64, N> + 'static>(
     cx: &Ctx,
     c: &ControllerSpec,
-    model: Estimated<Planar2Link<f64>>,
+    model: M,
     dt: f64,
-) -> Result<Box<dyn LoopController>, ConfigError> {
+) -> Result<Box<dyn LoopController<N>>, ConfigError> {
+    let names = task_names(N);
     let imp = &c.impedance;
-    cx.each("controller.impedance.mass", &imp.mass.0, Ctx::positive)?;
-    cx.each(
+    let m_d = cx.axes::<N>("controller.impedance.mass", &imp.mass, names, Ctx::positive)?;
+    let k_d = cx.axes::<N>(
         "controller.impedance.stiffness",
-        &imp.stiffness.0,
+        &imp.stiffness,
+        names,
         Ctx::non_negative,
     )?;
-    let m_d = Vector2::from(imp.mass.0);
-    let k_d = Vector2::from(imp.stiffness.0);
-    let impedance = match imp.damping {
+    let impedance = match &imp.damping {
         DampingSpec::Critical => Impedance::critically_damped(m_d, k_d),
         DampingSpec::Values(b) => {
-            cx.each("controller.impedance.damping", &b.0, Ctx::non_negative)?;
-            Impedance::new(m_d, Vector2::from(b.0), k_d)
+            let b = cx.axes::<N>("controller.impedance.damping", b, names, Ctx::non_negative)?;
+            Impedance::new(m_d, b, k_d)
         }
     }
     .map_err(|e| cx.param("controller.impedance", e))?;
-    cx.each("controller.pd.kp", &c.pd.kp.0, Ctx::non_negative)?;
-    cx.each("controller.pd.kd", &c.pd.kd.0, Ctx::non_negative)?;
+    let kp = cx.axes::<N>("controller.pd.kp", &c.pd.kp, names, Ctx::non_negative)?;
+    let kd = cx.axes::<N>("controller.pd.kd", &c.pd.kd, names, Ctx::non_negative)?;
     let axis = c.force_axis.index();
     cx.positive(
         &format!("controller.impedance.stiffness[{axis}]"),
-        imp.stiffness.0[axis],
+        k_d[axis],
     )
     .map_err(|_| {
         cx.err(
@@ -723,8 +1492,8 @@ fn build_controller(
     let inner = ImpedanceLoop::new(
         impedance,
         axis,
-        Vector2::from(c.pd.kp.0),
-        Vector2::from(c.pd.kd.0),
+        kp,
+        kd,
         cx.positive("controller.singular_damping", c.singular_damping)?,
     )
     .map_err(|e| cx.param("controller", e))?;
@@ -778,13 +1547,13 @@ fn build_mf(cx: &Ctx, path: &str, m: &MfSpec) -> Result<Mf<f64>, ConfigError> {
     Mf::new(kind, &m.params).map_err(|e| cx.err(&format!("{path}.params"), e))
 }
 
-fn build_mpa(
+fn build_mpa<const N: usize>(
     cx: &Ctx,
     spec: &MpaSpec,
-    inner: ImpedanceLoop<f64, 2>,
+    inner: ImpedanceLoop<f64, N>,
     c: &ControllerSpec,
     dt: f64,
-) -> Result<ForceMpa<f64, 2, MPA_MAX_ALTERNATIVES>, ConfigError> {
+) -> Result<ForceMpa<f64, N, MPA_MAX_ALTERNATIVES>, ConfigError> {
     let p = "controller.mpa";
     let axis = inner.force_axis();
     let imp = inner.impedance();
@@ -932,50 +1701,54 @@ fn limit(cx: &Ctx, path: &str, v: f64) -> Result<f64, ConfigError> {
     }
 }
 
-fn limit_axes(cx: &Ctx, path: &str, a: &Axes) -> Result<Vector2<f64>, ConfigError> {
-    Ok(Vector2::new(
-        limit(cx, &format!("{path}[0]"), a.0[0])?,
-        limit(cx, &format!("{path}[1]"), a.0[1])?,
-    ))
-}
-
-fn build_box(
+fn build_box<const N: usize>(
     cx: &Ctx,
     path: &str,
     b: &Option<BoxSpec>,
-) -> Result<(Vector2<f64>, Vector2<f64>), ConfigError> {
-    match b {
-        None => Ok((
-            Vector2::repeat(f64::NEG_INFINITY),
-            Vector2::repeat(f64::INFINITY),
-        )),
-        Some(b) => {
-            for i in 0..2 {
-                cx.finite(&format!("{path}.min[{i}]"), b.min[i])?;
-                cx.finite(&format!("{path}.max[{i}]"), b.max[i])?;
-                if !(b.min[i] < b.max[i]) {
-                    return Err(cx.err(
-                        &format!("{path}.max[{i}]"),
-                        format!("must exceed min[{i}] = {}", b.min[i]),
-                    ));
-                }
-            }
-            Ok((Vector2::from(b.min), Vector2::from(b.max)))
+    n: usize,
+    what: &str,
+) -> Result<Option<Corners<N>>, ConfigError> {
+    let Some(b) = b else { return Ok(None) };
+    cx.exactly(&format!("{path}.min"), &b.min, n, what)?;
+    cx.exactly(&format!("{path}.max"), &b.max, n, what)?;
+    let mut lo = SVector::repeat(f64::NEG_INFINITY);
+    let mut hi = SVector::repeat(f64::INFINITY);
+    for i in 0..n {
+        if !(b.min[i] < b.max[i]) {
+            return Err(cx.err(
+                &format!("{path}.max[{i}]"),
+                format!("must exceed min[{i}] = {}", b.min[i]),
+            ));
         }
+        lo[i] = b.min[i];
+        hi[i] = b.max[i];
     }
+    Ok(Some((lo, hi)))
 }
 
-fn build_supervisor(
+fn build_supervisor<const N: usize>(
     cx: &Ctx,
     s: &SafetySpec,
-    exp: &Experiment,
+    axis: usize,
     dt: f64,
-) -> Result<Option<Supervisor<f64, 2>>, ConfigError> {
+    dims: usize,
+    retract: SVector<f64, N>,
+    joint_default: Corners<N>,
+) -> Result<Option<Supervisor<f64, N>>, ConfigError> {
     if !s.enabled {
         return Ok(None);
     }
-    let (workspace_min, workspace_max) = build_box(cx, "safety.workspace", &s.workspace)?;
-    let (joint_min, joint_max) = build_box(cx, "safety.joint_position", &s.joint_position)?;
+    let inf = SVector::repeat(f64::INFINITY);
+    let what = if dims == 2 {
+        "x, y"
+    } else {
+        "x, y, z, task frame"
+    };
+    let (workspace_min, workspace_max) =
+        build_box::<N>(cx, "safety.workspace", &s.workspace, dims, what)?.unwrap_or((-inf, inf));
+    let (joint_min, joint_max) =
+        build_box::<N>(cx, "safety.joint_position", &s.joint_position, N, JOINTS)?
+            .unwrap_or(joint_default);
     let timeout = match s.measurement_timeout {
         Some(t) => limit(cx, "safety.measurement_timeout", t)?,
         None => 5.0 * dt,
@@ -986,46 +1759,37 @@ fn build_supervisor(
             format!("must be at least one control period ({dt} s), got {timeout}"),
         ));
     }
+    let limit_axes = |path: &str, a: &Axes, names: &str| -> Result<SVector<f64, N>, ConfigError> {
+        cx.axes::<N>(path, a, names, |cx, p, v| limit(cx, p, v))
+    };
     let limits = Limits {
-        force: limit_axes(cx, "safety.force_max", &s.force_max)?,
+        force: limit_axes("safety.force_max", &s.force_max, task_names(N))?,
         force_norm: limit(cx, "safety.force_norm_max", s.force_norm_max)?,
         force_rate: limit(cx, "safety.force_rate_max", s.force_rate_max)?,
         workspace_min,
         workspace_max,
         joint_min,
         joint_max,
-        joint_velocity: limit_axes(cx, "safety.joint_velocity_max", &s.joint_velocity_max)?,
-        torque: limit_axes(cx, "safety.torque_max", &s.torque_max)?,
-        command_step: limit_axes(cx, "safety.command_step_max", &s.command_step_max)?,
+        joint_velocity: limit_axes("safety.joint_velocity_max", &s.joint_velocity_max, JOINTS)?,
+        torque: limit_axes("safety.torque_max", &s.torque_max, JOINTS)?,
+        command_step: limit_axes("safety.command_step_max", &s.command_step_max, JOINTS)?,
         measurement_timeout: timeout,
         contact_force: cx.non_negative("safety.contact_loss.force", s.contact_loss.force)?,
         contact_loss_time: limit(cx, "safety.contact_loss.duration", s.contact_loss.duration)?,
     };
-    let axis = exp.controller.force_axis.index();
     let r = &s.reaction;
     let reaction = match r.kind {
         ReactionKind::Hold => Reaction::Hold {
             stiffness: cx.non_negative("safety.reaction.stiffness", r.stiffness)?,
             damping: cx.non_negative("safety.reaction.damping", r.damping)?,
         },
-        ReactionKind::Retract => {
-            // away from the surface: minus its inward normal, or minus the force axis
-            let mut dir = Vector2::zeros();
-            dir[axis] = -1.0;
-            if let Some(env) = &exp.environment {
-                let inward = Vector2::from(env.surface.inward);
-                if inward.norm() > 0.0 {
-                    dir = -inward / inward.norm();
-                }
-            }
-            Reaction::Retract {
-                direction: dir,
-                distance: cx.non_negative("safety.reaction.distance", r.distance)?,
-                speed: cx.positive("safety.reaction.speed", r.speed)?,
-                stiffness: cx.non_negative("safety.reaction.stiffness", r.stiffness)?,
-                damping: cx.non_negative("safety.reaction.damping", r.damping)?,
-            }
-        }
+        ReactionKind::Retract => Reaction::Retract {
+            direction: retract,
+            distance: cx.non_negative("safety.reaction.distance", r.distance)?,
+            speed: cx.positive("safety.reaction.speed", r.speed)?,
+            stiffness: cx.non_negative("safety.reaction.stiffness", r.stiffness)?,
+            damping: cx.non_negative("safety.reaction.damping", r.damping)?,
+        },
         ReactionKind::DampedStop => Reaction::DampedStop {
             damping: cx.non_negative("safety.reaction.damping", r.damping)?,
         },
@@ -1035,11 +1799,11 @@ fn build_supervisor(
         .map_err(|e| cx.param("safety", e))
 }
 
-fn build_faults(
+fn build_faults<const N: usize>(
     cx: &Ctx,
     faults: &[FaultSpec],
     duration: f64,
-) -> Result<FaultInjector<2>, ConfigError> {
+) -> Result<FaultInjector<N>, ConfigError> {
     let mut out = Vec::with_capacity(faults.len());
     for (i, f) in faults.iter().enumerate() {
         let at = format!("faults[{i}]");
@@ -1054,12 +1818,12 @@ fn build_faults(
             Some(d) => cx.positive(&format!("{at}.duration"), d)?,
             None => f64::INFINITY,
         };
-        let value = |what: &str| -> Result<Vector2<f64>, ConfigError> {
+        let value = |what: &str| -> Result<SVector<f64, N>, ConfigError> {
             let v = f
                 .value
+                .as_ref()
                 .ok_or_else(|| cx.err(&at, format!("a `{what}` fault needs `value` (N)")))?;
-            cx.each(&format!("{at}.value"), &v.0, Ctx::finite)?;
-            Ok(Vector2::from(v.0))
+            cx.axes::<N>(&format!("{at}.value"), v, task_names(N), Ctx::finite)
         };
         let kind = match f.kind {
             FaultKindSpec::SensorDropout => FaultKind::SensorDropout,

@@ -1,6 +1,7 @@
 //! Workspace-level integration tests (one test binary; one module per topic).
 
 mod alloc;
+mod chains;
 mod experiments;
 mod fuzzy;
 mod safety;

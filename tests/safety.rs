@@ -120,7 +120,8 @@ fn fault_matrix() {
             assert!(!back.truncated);
             for topic in ["/robot/joint_state", "/robot/ee_pose", "/sim/contact"] {
                 for (_, m) in &back.messages[topic] {
-                    for v in m.as_object().unwrap().values() {
+                    // every value but the joint names
+                    for (_, v) in m.as_object().unwrap().iter().filter(|(k, _)| *k != "name") {
                         let nums: Vec<&serde_json::Value> = match v {
                             serde_json::Value::Array(a) => a.iter().collect(),
                             other => vec![other],

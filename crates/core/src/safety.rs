@@ -186,6 +186,7 @@ pub struct Supervisor<T: Real, const N: usize> {
     limits: Limits<T, N>,
     reaction: Reaction<T, N>,
     normal_axis: usize,
+    weights: SVector<T, N>,
 }
 
 /// The supervisor's state.
@@ -291,6 +292,42 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
             limits,
             reaction,
             normal_axis,
+            weights: SVector::repeat(T::one()),
+        })
+    }
+
+    /// Per-task-axis factors on the `hold`/`retract` spring's stiffness and
+    /// damping (default 1): a 6-D chain task scales its rotational axes so
+    /// the gains (N/m, N·s/m) act at a lever arm (e.g. `(0.05 m)²`).
+    /// Error: `ParamError::Negative("weights")`.
+    pub fn with_reaction_weights(mut self, weights: SVector<T, N>) -> Result<Self, ParamError> {
+        if !weights.iter().all(|w| *w >= T::zero() && is_finite(*w)) {
+            return Err(ParamError::Negative("weights"));
+        }
+        self.weights = weights;
+        Ok(self)
+    }
+
+    /// The reaction's joint damping matrix's diagonal at `q`, N·m·s/rad:
+    /// `Jᵀ·W·J·d` for `hold`/`retract`, `d` for `damped_stop`. With the
+    /// torque held over a control period `dt`, joint `i` is stable only if
+    /// `dt·d_i/M_ii` stays below about 1 (see [`reaction`](Self::reaction)).
+    pub fn reaction_damping<M: Manipulator<T, N>>(
+        &self,
+        model: &M,
+        q: &SVector<T, N>,
+    ) -> SVector<T, N> {
+        let d = match self.reaction {
+            Reaction::Hold { damping, .. } | Reaction::Retract { damping, .. } => damping,
+            Reaction::DampedStop { damping } => return SVector::repeat(damping),
+        };
+        let j = model.jacobian(q);
+        SVector::from_fn(|i, _| {
+            let mut s = T::zero();
+            for k in 0..N {
+                s += self.weights[k] * j[(k, i)] * j[(k, i)];
+            }
+            s * d
         })
     }
 
@@ -466,7 +503,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
             let j = model.jacobian(&q);
             let x = model.position(&q);
             let xd = j * qd;
-            let f = (target - x) * k - xd * d;
+            let f = ((target - x) * k - xd * d).component_mul(&self.weights);
             g + j.transpose() * f
         };
         let tau = match self.reaction {

@@ -22,6 +22,7 @@ use nalgebra::{SVector, Vector3, Vector6};
 use crate::contact::{Friction, NormalLaw};
 use crate::geometry::{Proximity, Shape};
 use crate::material::Material;
+use crate::profile::Profile;
 use crate::sensor::ForceSensor;
 
 /// A workpiece with its contact behaviour.
@@ -35,6 +36,12 @@ pub struct Workpiece {
     pub stiffness: f64,
     /// Friction along the surface.
     pub friction: Friction,
+    /// Time-varying stiffness `k_e(t)`; replaces `stiffness` when set.
+    pub stiffness_profile: Option<Profile>,
+    /// Rigid motion of the workpiece: translated by `offset(t)` (m) along
+    /// the unit `direction` (base frame). Its velocity is neglected in the
+    /// contact law's rate term.
+    pub motion: Option<(Vector3<f64>, Profile)>,
 }
 
 impl Workpiece {
@@ -45,14 +52,49 @@ impl Workpiece {
             law: material.law(),
             stiffness: material.stiffness,
             friction: material.friction(),
+            stiffness_profile: None,
+            motion: None,
         }
     }
 
-    /// The contact at tool point `p` moving with `v` (base frame).
+    /// The stiffness at time `t`, N/m.
+    pub fn stiffness_at(&self, t: f64) -> f64 {
+        self.stiffness_profile
+            .as_ref()
+            .map_or(self.stiffness, |p| p.eval(t))
+    }
+
+    /// The contact at tool point `p` moving with `v` (base frame), at rest
+    /// at `t = 0` with the constant `stiffness`.
     pub fn contact(&self, p: &Vector3<f64>, v: &Vector3<f64>) -> Contact {
+        self.contact_with(p, v, self.stiffness)
+    }
+
+    /// The contact at time `t` (stiffness profile and motion applied, the
+    /// stiffness times `stiffness_factor`).
+    pub fn contact_at_time(
+        &self,
+        t: f64,
+        p: &Vector3<f64>,
+        v: &Vector3<f64>,
+        stiffness_factor: f64,
+    ) -> Contact {
+        let local = match &self.motion {
+            Some((dir, offset)) => p - dir * offset.eval(t),
+            None => *p,
+        };
+        self.contact_with(
+            &local,
+            v,
+            (self.stiffness_at(t) * stiffness_factor).max(0.0),
+        )
+    }
+
+    /// The contact at `p` (in the workpiece's rest position) with stiffness `k`.
+    pub fn contact_with(&self, p: &Vector3<f64>, v: &Vector3<f64>, k: f64) -> Contact {
         let prox = self.shape.query(p);
         let depth_rate = v.dot(&prox.normal);
-        let f_n = self.law.force(self.stiffness, prox.depth, depth_rate);
+        let f_n = self.law.force(k, prox.depth, depth_rate);
         let slide = prox.sliding_direction(v);
         let speed = (v - prox.normal * depth_rate).norm();
         let f_t = self.friction.force(f_n, speed);
@@ -64,7 +106,8 @@ impl Workpiece {
             sliding: slide,
             sliding_speed: speed,
             force: prox.normal * f_n + slide * f_t,
-            elastic_energy: elastic_energy(&self.law, self.stiffness, prox.depth),
+            stiffness: k,
+            elastic_energy: elastic_energy(&self.law, k, prox.depth),
         }
     }
 }
@@ -100,6 +143,8 @@ pub struct Contact {
     pub sliding_speed: f64,
     /// Force the tool exerts on the workpiece, base frame, N.
     pub force: Vector3<f64>,
+    /// The stiffness in effect, N/m.
+    pub stiffness: f64,
     /// Elastic energy stored in the contact, J.
     pub elastic_energy: f64,
 }
@@ -134,6 +179,8 @@ pub struct ChainWorld<const N: usize> {
     command: Command<f64, N>,
     torque: SVector<f64, N>,
     measured: SVector<f64, N>,
+    stiffness_factor: f64,
+    surface_present: bool,
 }
 
 /// The simulator never fails.
@@ -164,6 +211,8 @@ impl<const N: usize> ChainWorld<N> {
             command: Command::Torque(SVector::zeros()),
             torque: SVector::zeros(),
             measured: SVector::zeros(),
+            stiffness_factor: 1.0,
+            surface_present: true,
         };
         w.resample();
         w
@@ -227,11 +276,24 @@ impl<const N: usize> ChainWorld<N> {
         self.time
     }
 
-    fn contact_at(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Option<Contact> {
-        let w = self.workpiece.as_ref()?;
+    /// Injected environment faults: a factor on the stiffness, and whether
+    /// the workpiece exists (see [`crate::faults`]).
+    pub fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) {
+        self.stiffness_factor = stiffness_factor;
+        self.surface_present = surface_present;
+        self.resample();
+    }
+
+    fn contact_at(&self, t: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Option<Contact> {
+        let w = self.workpiece.as_ref().filter(|_| self.surface_present)?;
         let p = self.chain.forward_kinematics(q).pos;
         let v = self.chain.tip_velocity(q, qd);
-        Some(w.contact(&p, &Vector3::new(v[0], v[1], v[2])))
+        Some(w.contact_at_time(
+            t,
+            &p,
+            &Vector3::new(v[0], v[1], v[2]),
+            self.stiffness_factor,
+        ))
     }
 
     fn joint_loss(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
@@ -267,8 +329,19 @@ impl<const N: usize> ChainWorld<N> {
         qd: &SVector<f64, N>,
         tau: &SVector<f64, N>,
     ) -> (SVector<f64, N>, SVector<f64, N>) {
+        self.derivative_at(self.time, q, qd, tau)
+    }
+
+    /// [`derivative`](Self::derivative) at time `time` (time-varying workpiece).
+    pub fn derivative_at(
+        &self,
+        time: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> (SVector<f64, N>, SVector<f64, N>) {
         let mut t = tau - self.joint_loss(qd);
-        if let Some(c) = self.contact_at(q, qd) {
+        if let Some(c) = self.contact_at(time, q, qd) {
             if c.normal_force > 0.0 {
                 let j = self.chain.jacobian(q);
                 t -= j.fixed_rows::<3>(0).transpose() * c.force;
@@ -286,13 +359,24 @@ impl<const N: usize> ChainWorld<N> {
         let h = dt / self.substeps as f64;
         let (mut q, mut qd) = (self.q, self.qd);
         let mut tau_sum = SVector::<f64, N>::zeros();
-        for _ in 0..self.substeps {
+        for i in 0..self.substeps {
+            let t0 = self.time + i as f64 * h;
             let tau = self.command_torque(&q, &qd);
             tau_sum += tau;
-            let (k1q, k1v) = self.derivative(&q, &qd, &tau);
-            let (k2q, k2v) = self.derivative(&(q + k1q * (0.5 * h)), &(qd + k1v * (0.5 * h)), &tau);
-            let (k3q, k3v) = self.derivative(&(q + k2q * (0.5 * h)), &(qd + k2v * (0.5 * h)), &tau);
-            let (k4q, k4v) = self.derivative(&(q + k3q * h), &(qd + k3v * h), &tau);
+            let (k1q, k1v) = self.derivative_at(t0, &q, &qd, &tau);
+            let (k2q, k2v) = self.derivative_at(
+                t0 + 0.5 * h,
+                &(q + k1q * (0.5 * h)),
+                &(qd + k1v * (0.5 * h)),
+                &tau,
+            );
+            let (k3q, k3v) = self.derivative_at(
+                t0 + 0.5 * h,
+                &(q + k2q * (0.5 * h)),
+                &(qd + k2v * (0.5 * h)),
+                &tau,
+            );
+            let (k4q, k4v) = self.derivative_at(t0 + h, &(q + k3q * h), &(qd + k3v * h), &tau);
             q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (h / 6.0);
             qd += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
         }
@@ -305,7 +389,7 @@ impl<const N: usize> ChainWorld<N> {
 
     fn resample(&mut self) {
         let f = self
-            .contact_at(&self.q, &self.qd)
+            .contact_at(self.time, &self.q, &self.qd)
             .map(|c| c.force)
             .unwrap_or_else(Vector3::zeros);
         let mut wrench = SVector::<f64, N>::zeros();
@@ -321,7 +405,7 @@ impl<const N: usize> ChainWorld<N> {
             time: self.time,
             tool: self.chain.forward_kinematics(&self.q),
             twist: self.chain.tip_velocity(&self.q, &self.qd),
-            contact: self.contact_at(&self.q, &self.qd),
+            contact: self.contact_at(self.time, &self.q, &self.qd),
             torque: self.torque,
         }
     }
@@ -330,7 +414,7 @@ impl<const N: usize> ChainWorld<N> {
     /// contact, J.
     pub fn energy(&self) -> f64 {
         let elastic = self
-            .contact_at(&self.q, &self.qd)
+            .contact_at(self.time, &self.q, &self.qd)
             .map(|c| c.elastic_energy)
             .unwrap_or(0.0);
         self.chain.kinetic_energy(&self.q, &self.qd)

@@ -29,8 +29,10 @@
 
 mod algorithms;
 pub mod spatial;
+mod task;
 
 pub use spatial::{check_inertia, rodrigues, skew, Force, Motion, Pose, SpatialInertia};
+pub use task::{rotation_vector, TaskChain};
 
 use nalgebra::Vector3;
 

@@ -1,0 +1,283 @@
+//! A 6-joint chain seen through a 6-D task space, so the task-space control
+//! laws ([`Manipulator`]) run on URDF and D-H robots.
+//!
+//! Task coordinates, all in a constant *task frame* `R_f` (a rotation of the
+//! base frame, Mason's compliance frame: pick it so one of its axes is the
+//! surface normal, pointing into the material):
+//!
+//! ```text
+//! x = [ R_fᵀ·p ;  R_fᵀ·φ ]      φ = log(R·R_refᵀ)   (rotation vector, base frame)
+//! J = [ R_fᵀ·J_v ; R_fᵀ·J_ω ]   J̇q̇ likewise from the chain's classical J̇q̇
+//! ```
+//!
+//! `p`, `R` are the tip's position and orientation, `R_ref` the orientation
+//! to hold, `J_v`, `J_ω` the rows of the geometric Jacobian. `φ̇ = ω` only to
+//! first order in `φ`: the orientation part is a small-angle model, right for
+//! holding a tool orientation against disturbances (the task of seeds 000 and
+//! 003) and increasingly approximate past a few tenths of a radian.
+
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+use super::Chain;
+use crate::error::ParamError;
+use crate::model::Manipulator;
+use crate::real::Real;
+
+/// A chain of exactly 6 joints with a 6-D task space (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskChain<T: Real> {
+    chain: Chain<T, 6>,
+    frame: Matrix3<T>,
+    reference: Matrix3<T>,
+}
+
+impl<T: Real> TaskChain<T> {
+    /// `chain` must have 6 joints (`ParamError::OutOfRange("dof")`);
+    /// `frame` (the task frame in the base frame) and `reference` (the
+    /// orientation held) must be rotations (`("frame")`, `("reference")`).
+    pub fn new(
+        chain: Chain<T, 6>,
+        frame: Matrix3<T>,
+        reference: Matrix3<T>,
+    ) -> Result<Self, ParamError> {
+        if chain.dof() != 6 {
+            return Err(ParamError::OutOfRange("dof"));
+        }
+        if !is_rotation(&frame) {
+            return Err(ParamError::OutOfRange("frame"));
+        }
+        if !is_rotation(&reference) {
+            return Err(ParamError::OutOfRange("reference"));
+        }
+        Ok(Self {
+            chain,
+            frame,
+            reference,
+        })
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &Chain<T, 6> {
+        &self.chain
+    }
+
+    /// The task frame `R_f` (base frame).
+    pub fn frame(&self) -> &Matrix3<T> {
+        &self.frame
+    }
+
+    /// The orientation held, `R_ref` (base frame).
+    pub fn reference(&self) -> &Matrix3<T> {
+        &self.reference
+    }
+
+    /// A base-frame vector in task coordinates, `R_fᵀ·v`.
+    pub fn to_task(&self, v: &Vector3<T>) -> Vector3<T> {
+        self.frame.transpose() * v
+    }
+
+    /// A task-frame vector in base coordinates, `R_f·v`.
+    pub fn to_base(&self, v: &Vector3<T>) -> Vector3<T> {
+        self.frame * v
+    }
+
+    fn stack(&self, a: &Vector3<T>, b: &Vector3<T>) -> SVector<T, 6> {
+        let rt = self.frame.transpose();
+        let (a, b) = (rt * a, rt * b);
+        SVector::<T, 6>::new(a.x, a.y, a.z, b.x, b.y, b.z)
+    }
+}
+
+fn is_rotation<T: Real>(r: &Matrix3<T>) -> bool {
+    let tol = crate::real::c::<T>(1e-6);
+    r.iter().all(|v| v.is_finite())
+        && (r.transpose() * r - Matrix3::identity()).norm() < tol
+        && (r.determinant() - T::one()).abs() < tol
+}
+
+/// The rotation vector (axis times angle, rad, angle in `[0, π]`) of a
+/// rotation matrix, through the unit quaternion (`2·atan2(‖v‖, w)`), which
+/// keeps full precision at small angles where `acos` of the trace does not.
+pub fn rotation_vector<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
+    let quat = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
+    let (mut w, mut v) = (quat.w, quat.imag());
+    if w < T::zero() {
+        w = -w;
+        v = -v;
+    }
+    let n = v.norm();
+    if n > T::default_epsilon() {
+        v * (crate::real::c::<T>(2.0) * n.atan2(w) / n)
+    } else {
+        // sin(θ/2) ≈ θ/2
+        v * crate::real::c::<T>(2.0)
+    }
+}
+
+impl<T: Real> Manipulator<T, 6> for TaskChain<T> {
+    fn mass_matrix(&self, q: &SVector<T, 6>) -> SMatrix<T, 6, 6> {
+        self.chain.mass_matrix(q)
+    }
+
+    fn coriolis(&self, q: &SVector<T, 6>, qd: &SVector<T, 6>) -> SVector<T, 6> {
+        self.chain.coriolis(q, qd)
+    }
+
+    fn gravity(&self, q: &SVector<T, 6>) -> SVector<T, 6> {
+        self.chain.gravity_torques(q)
+    }
+
+    fn position(&self, q: &SVector<T, 6>) -> SVector<T, 6> {
+        let tip = self.chain.forward_kinematics(q);
+        let phi = rotation_vector(&(tip.rot * self.reference.transpose()));
+        self.stack(&tip.pos, &phi)
+    }
+
+    fn jacobian(&self, q: &SVector<T, 6>) -> SMatrix<T, 6, 6> {
+        let j = self.chain.jacobian(q);
+        let rt = self.frame.transpose();
+        let mut out = SMatrix::<T, 6, 6>::zeros();
+        out.fixed_rows_mut::<3>(0)
+            .copy_from(&(rt * j.fixed_rows::<3>(0)));
+        out.fixed_rows_mut::<3>(3)
+            .copy_from(&(rt * j.fixed_rows::<3>(3)));
+        out
+    }
+
+    fn jdot_qdot(&self, q: &SVector<T, 6>, qd: &SVector<T, 6>) -> SVector<T, 6> {
+        let a = self.chain.jdot_qdot(q, qd);
+        self.stack(
+            &Vector3::new(a[0], a[1], a[2]),
+            &Vector3::new(a[3], a[4], a[5]),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::{Joint, Pose, SpatialInertia};
+
+    /// A 6R arm of plausible geometry (not a real robot).
+    fn arm() -> Chain<f64, 6> {
+        let body = |m: f64, c: [f64; 3]| {
+            SpatialInertia::from_com(
+                m,
+                Vector3::from(c),
+                Matrix3::from_diagonal(&Vector3::new(0.02, 0.03, 0.01)),
+            )
+            .unwrap()
+        };
+        let joints = [
+            Joint::revolute(Pose::identity(), Vector3::z(), body(5.0, [0.0, 0.0, 0.1])),
+            Joint::revolute(
+                Pose::from_xyz_rpy([0.0, 0.0, 0.3], [-core::f64::consts::FRAC_PI_2, 0.0, 0.0]),
+                Vector3::z(),
+                body(4.0, [0.2, 0.0, 0.0]),
+            ),
+            Joint::revolute(
+                Pose::translation(0.4, 0.0, 0.0),
+                Vector3::z(),
+                body(3.0, [0.15, 0.0, 0.0]),
+            ),
+            Joint::revolute(
+                Pose::from_xyz_rpy([0.35, 0.0, 0.0], [0.0, core::f64::consts::FRAC_PI_2, 0.0]),
+                Vector3::z(),
+                body(1.5, [0.0, 0.0, 0.05]),
+            ),
+            Joint::revolute(
+                Pose::from_xyz_rpy([0.0, 0.0, 0.1], [0.0, -core::f64::consts::FRAC_PI_2, 0.0]),
+                Vector3::z(),
+                body(1.0, [0.0, 0.0, 0.02]),
+            ),
+            Joint::revolute(
+                Pose::from_xyz_rpy([0.05, 0.0, 0.0], [0.0, core::f64::consts::FRAC_PI_2, 0.0]),
+                Vector3::z(),
+                body(0.5, [0.0, 0.0, 0.01]),
+            ),
+        ]
+        .map(|j| j.unwrap());
+        Chain::new(&joints, Pose::translation(0.0, 0.0, 0.08)).unwrap()
+    }
+
+    fn flip() -> Matrix3<f64> {
+        Pose::<f64>::rot_x(core::f64::consts::PI).rot
+    }
+
+    #[test]
+    fn position_and_jacobian_agree_by_finite_differences() {
+        let chain = arm();
+        let q0 = SVector::<f64, 6>::from([0.1, -0.4, 0.9, 0.2, 0.5, -0.3]);
+        let r_ref = chain.forward_kinematics(&q0).rot;
+        let t = TaskChain::new(chain, flip(), r_ref).unwrap();
+        // at q0 the orientation error is zero
+        assert!(t.position(&q0).fixed_rows::<3>(3).norm() < 1e-12);
+        let j = t.jacobian(&q0);
+        let h = 1e-6;
+        for k in 0..6 {
+            let mut dq = SVector::<f64, 6>::zeros();
+            dq[k] = h;
+            let num = (t.position(&(q0 + dq)) - t.position(&(q0 - dq))) / (2.0 * h);
+            // translation exact; rotation vector rate = ω at φ = 0
+            assert!(
+                (num - j.column(k)).norm() < 1e-8,
+                "column {k}: {num} vs {}",
+                j.column(k)
+            );
+        }
+        // the task frame flips y and z
+        let p = chain.forward_kinematics(&q0).pos;
+        let x = t.position(&q0);
+        assert!(
+            (x[0] - p.x).abs() < 1e-12 && (x[1] + p.y).abs() < 1e-12 && (x[2] + p.z).abs() < 1e-12
+        );
+    }
+
+    #[test]
+    fn jdot_qdot_is_the_derivative_of_the_task_velocity() {
+        let t = TaskChain::new(arm(), flip(), Matrix3::identity()).unwrap();
+        let q = SVector::<f64, 6>::from([0.3, -0.2, 0.7, -0.4, 0.6, 0.1]);
+        let qd = SVector::<f64, 6>::from([0.5, -0.3, 0.8, 0.2, -0.6, 0.9]);
+        let h = 1e-6;
+        let v = |s: f64| t.jacobian(&(q + qd * s)) * qd;
+        let num = (v(h) - v(-h)) / (2.0 * h);
+        assert!((num - t.jdot_qdot(&q, &qd)).norm() < 1e-7);
+    }
+
+    #[test]
+    fn rotation_vector_round_trips() {
+        for (axis, angle) in [
+            (Vector3::new(1.0, 2.0, -0.5), 1e-7_f64),
+            (Vector3::new(0.3, -1.0, 0.2), 0.8),
+            (Vector3::new(0.0, 0.0, 1.0), 3.0),
+        ] {
+            let k = axis.normalize() * angle;
+            let r = Pose::axis_angle(&axis.normalize(), angle).rot;
+            assert!(
+                (rotation_vector(&r) - k).norm() < 1e-12 * angle.max(1.0),
+                "{angle}"
+            );
+        }
+        assert_eq!(
+            rotation_vector(&Matrix3::<f64>::identity()),
+            Vector3::zeros()
+        );
+    }
+
+    #[test]
+    fn rejects_bad_input() {
+        let two = Chain::<f64, 6>::new(&arm().joints()[..2], Pose::identity()).unwrap();
+        assert_eq!(
+            TaskChain::new(two, Matrix3::identity(), Matrix3::identity()),
+            Err(ParamError::OutOfRange("dof"))
+        );
+        assert_eq!(
+            TaskChain::new(arm(), Matrix3::identity() * 2.0, Matrix3::identity()),
+            Err(ParamError::OutOfRange("frame"))
+        );
+        assert_eq!(
+            TaskChain::new(arm(), Matrix3::identity(), -Matrix3::identity()),
+            Err(ParamError::OutOfRange("reference"))
+        );
+    }
+}

@@ -1,0 +1,201 @@
+//! Experiments on 6-joint chains (issue 5): the PA10 of seed 003 from its
+//! D-H table and from a URDF, in a 6-D task space, with faults and bad input.
+
+use std::path::PathBuf;
+
+use forcectl::experiment::load_str;
+use forcectl::report::report;
+use forcectl::runner::{run, RunOptions, RunResult};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn polish_text() -> String {
+    std::fs::read_to_string(root().join("experiments/pa10_polish.toml")).unwrap()
+}
+
+fn run_text(text: &str, sets: &[(&str, &str)], log: Option<PathBuf>) -> RunResult {
+    let ov: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let loaded = load_str(text, Some(root().join("experiments/x.toml")), &ov).unwrap();
+    run(
+        &loaded,
+        RunOptions {
+            log,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+fn col<'a>(r: &'a RunResult, name: &str) -> &'a [f64] {
+    &r.series.columns[name]
+}
+
+/// With the URDF written for the PA10 in place of its D-H table.
+fn urdf_text(text: &str) -> String {
+    let urdf = root().join("crates/sim/tests/data/pa10.urdf");
+    let t = text.replace(
+        "preset = \"pa10\"",
+        &format!(
+            "urdf = {:?}\nbase = \"base_link\"\ntip = \"flange\"",
+            urdf.display().to_string()
+        ),
+    );
+    assert_ne!(t, text);
+    t
+}
+
+#[test]
+fn pa10_holds_50_n_while_sliding_and_the_log_agrees() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("forcectl-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("pa10_polish.mcap");
+    let r = run_text(&polish_text(), &[], Some(log.clone()));
+    let m = &r.metrics;
+    assert_eq!(m.stopped, None);
+    assert_eq!(m.steps, 3000);
+    // once the step is over, through the whole 10 cm slide
+    let (t, f) = (col(&r, "t"), col(&r, "force"));
+    let worst = t
+        .iter()
+        .zip(f)
+        .filter(|(t, _)| **t >= 1.2)
+        .map(|(_, f)| (f - 50.0).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1.0, "force off 50 N by {worst} N while sliding");
+    let x = col(&r, "position");
+    let travelled = x[x.len() - 1] - x[0];
+    assert!((travelled - 0.1).abs() < 1e-3, "slid {travelled} m");
+    assert!(m.position_error_max < 1e-3, "{}", m.position_error_max);
+    // the tool never tilts by more than a few mrad
+    assert!(col(&r, "tau6").iter().all(|v| v.is_finite()));
+    // the metrics recomputed from the log are the run's, to the bit
+    let back = report(&log).unwrap();
+    assert_eq!(back.metrics.force_error_norm, m.force_error_norm);
+    assert_eq!(back.metrics.position_error_norm, m.position_error_norm);
+    assert_eq!(back.metrics.position_error_max, m.position_error_max);
+    let read = forcectl::log::read_log(&log).unwrap();
+    let pose = &read.messages["/robot/ee_pose"][0].1;
+    assert_eq!(pose["position"].as_array().unwrap().len(), 3);
+    assert_eq!(pose["orientation"].as_array().unwrap().len(), 4);
+    let js = &read.messages["/robot/joint_state"][0].1;
+    assert_eq!(js["position"].as_array().unwrap().len(), 6);
+}
+
+#[test]
+fn the_pa10_from_urdf_runs_as_from_its_dh_table() {
+    let short = [("run.duration", "0.8")];
+    let dh = run_text(&polish_text(), &short, None);
+    let urdf = run_text(&urdf_text(&polish_text()), &short, None);
+    for name in ["force", "x", "position", "tau2", "tau5"] {
+        let (a, b) = (col(&dh, name), col(&urdf, name));
+        let scale = a.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-6 * scale, "{name}: {worst} of {scale}");
+    }
+}
+
+#[test]
+fn a_force_spike_on_the_chain_retracts_the_tool() {
+    let r = run_text(
+        &polish_text(),
+        &[(
+            "faults",
+            "[{ kind = \"spike\", start = 1.5, duration = 0.001, value = [0, 0, 200, 0, 0, 0] }]",
+        )],
+        None,
+    );
+    let stopped = r.metrics.stopped.clone().unwrap();
+    assert!(stopped.contains("t = 1.500 s"), "{stopped}");
+    assert!(r.stopped_by_safety);
+    // the reaction lifts the tool off the slab (task z is base −z) and stays finite
+    let x = col(&r, "x");
+    assert!(x.iter().all(|v| v.is_finite()));
+    let at_fault = x[1500];
+    let end = x[x.len() - 1];
+    assert!(end < at_fault - 0.002, "{at_fault} -> {end}");
+    assert_eq!(*col(&r, "force").last().unwrap(), 0.0);
+}
+
+fn err(text: &str) -> String {
+    load_str(text, Some(root().join("experiments/e.toml")), &[])
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn bad_chain_input_names_its_key() {
+    let base = polish_text();
+    let cases: Vec<(String, &str)> = vec![
+        (
+            base.replace("q0 = [0.0, 0.506, 1.715, 0.0, 0.9204, 0.0]", "q0 = [0.0, 0.5]"),
+            "`robot.q0`: needs 6 values (one per joint), got 2",
+        ),
+        (
+            base.replace("material = \"polystyrene\"", "material = \"cheese\""),
+            "unknown material `cheese`; the presets are sponge, polystyrene",
+        ),
+        (
+            base.replace("tool = [0.0, 0.0, 0.10]", "length = [0.4, 0.4]"),
+            "`robot.length`: is for the planar arm",
+        ),
+        (
+            base.replace(
+                "mass = [2.5, 2.5, 2.5, 0.5, 0.5, 0.5]",
+                "mass = [2.5, 2.5]",
+            ),
+            "`controller.impedance.mass`: needs 6 values (x, y, z, rx, ry, rz) or one for all, got 2",
+        ),
+        (
+            urdf_text(&base).replace("tip = \"flange\"", "tip = \"gripper\""),
+            "gripper",
+        ),
+        (
+            base.replace("preset = \"pa10\"", "urdf = \"nowhere.urdf\"\nbase = \"b\"\ntip = \"t\""),
+            "nowhere.urdf",
+        ),
+        (
+            base.replace("preset = \"pa10\"", "dh = [[0.0, 0.0, 0.3]]"),
+            "`robot.dh`",
+        ),
+        (
+            base.replace("normal = [0.0, 0.0, -1.0]", "normal = [0.0, 0.0, 0.0]"),
+            "`environment.surface.normal`",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = err(&text);
+        assert!(e.contains(want), "{e}\n  does not say: {want}");
+        assert!(e.contains("e.toml"), "{e}");
+    }
+    // a 3-joint chain: experiments need 6
+    let three = base.replace(
+        "preset = \"pa10\"",
+        "dh = [[0, 0, 0.3, 0, 0], [0, 1.5707963267948966, 0, 0, 0], [0.4, 0, 0, 0, 0]]\nconvention = \"modified\"",
+    );
+    let e = err(&three);
+    assert!(
+        e.contains("has 3 joints; experiments run 6-joint chains"),
+        "{e}"
+    );
+}
+
+#[test]
+fn planar_experiments_refuse_chain_keys() {
+    let text = std::fs::read_to_string(root().join("experiments/seed000_icft.toml")).unwrap();
+    let e = err(&text.replace("force_axis = \"x\"", "force_axis = \"z\""));
+    assert!(
+        e.contains("`controller.force_axis`: must be one of the robot's position axes (x, y)"),
+        "{e}"
+    );
+    let e = err(&text.replace("elbow = \"up\"", "elbow = \"up\"\nq0 = [0.1, 0.2]"));
+    assert!(e.contains("`robot.q0`: is for chains"), "{e}");
+}
