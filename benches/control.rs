@@ -43,6 +43,12 @@ fn seed000_run(c: &mut Criterion) {
     g.bench_function("seed000_icft_3s_nolog", |b| {
         b.iter(|| run(&loaded, RunOptions::default()).expect("run"))
     });
+    // a 6-joint chain: the PA10 polishing run (3 s, 3000 periods, 12000 RK4 steps)
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/pa10_polish.toml");
+    let pa10 = load_file(path.as_ref(), &[]).expect("experiment");
+    g.bench_function("pa10_polish_3s_nolog", |b| {
+        b.iter(|| run(&pa10, RunOptions::default()).expect("run"))
+    });
     g.finish();
 }
 

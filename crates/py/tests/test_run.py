@@ -93,3 +93,16 @@ def test_log_reads_with_official_mcap_reader(tmp_path):
     with open(path, "rb") as f:
         last = [json.loads(m.data) for _, _, m in mcap_reader.make_reader(f).iter_messages(topics=["/metrics"])]
     assert last[0]["force_error_norm"] == r.metrics["force_error_norm"]
+
+
+def test_chain_experiment_from_python():
+    # the PA10 (6 joints) for 0.3 s: one torque column per joint, the
+    # position error the metrics count, and the same numbers as the CLI's
+    r = forcectl.run(str(ROOT / "experiments" / "pa10_polish.toml"), overrides={"run.duration": 0.3})
+    assert r.metrics["steps"] == 300
+    assert {f"tau{i}" for i in range(1, 7)} <= set(r.series)
+    assert "tau7" not in r.series
+    assert np.isclose(
+        np.linalg.norm(r.series["position_error"]), r.metrics["position_error_norm"], rtol=1e-12
+    )
+    assert np.all(np.isfinite(r.series["x"]))

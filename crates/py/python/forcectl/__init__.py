@@ -7,7 +7,8 @@
 `run(path, overrides=None, output=None)` and `run_toml(text, ...)` return a
 `Result` with `.metrics` (dict, the keys of INTERFACE.md), `.series` (dict of
 numpy arrays: t, force, force_ref, force_measured, friction, position,
-position_ref, x, x_v, tau1, tau2, penetration) and `.log` (the MCAP path
+position_ref, position_error, x, x_v, tau1 ... tauN (one per joint),
+penetration, supervised) and `.log` (the MCAP path
 written, or None). `check(path)` validates an experiment. Invalid input raises
 ValueError with the message the CLI prints.
 """
