@@ -199,3 +199,36 @@ fn planar_experiments_refuse_chain_keys() {
     let e = err(&text.replace("elbow = \"up\"", "elbow = \"up\"\nq0 = [0.1, 0.2]"));
     assert!(e.contains("`robot.q0`: is for chains"), "{e}");
 }
+
+#[test]
+fn a_chain_workpiece_follows_its_stiffness_profile_and_faults() {
+    // k_e(t) ramps from 5e4 to 1e5 N/m over the first 0.2 s; the wall
+    // vanishes at 0.25 s (a fault): the logged contact says so
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("forcectl-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("pa10_profile.mcap");
+    let r = run_text(
+        &polish_text(),
+        &[
+            ("run.duration", "0.3"),
+            (
+                "environment.stiffness",
+                "[{ until = 0.2, kind = \"ramp\", from = 5e4, to = 1e5, t0 = 0.0, t1 = 0.2 }, { kind = \"constant\", value = 1e5 }]",
+            ),
+            ("faults", "[{ kind = \"wall_disappears\", start = 0.25 }]"),
+            ("safety.enabled", "false"),
+        ],
+        Some(log.clone()),
+    );
+    assert_eq!(r.metrics.steps, 300);
+    let read = forcectl::log::read_log(&log).unwrap();
+    let k: Vec<f64> = read.messages["/sim/contact"]
+        .iter()
+        .map(|(_, m)| m["stiffness"].as_f64().unwrap())
+        .collect();
+    assert_eq!(k[0], 5e4);
+    assert!((k[100] - 7.5e4).abs() < 1e-6, "{}", k[100]);
+    assert_eq!(k[220], 1e5);
+    // no workpiece: no contact, no stiffness
+    assert_eq!(k[260], 0.0);
+}
