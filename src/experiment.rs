@@ -547,8 +547,10 @@ pub struct SurfaceSpec {
     #[serde(default)]
     pub inward: Option<[f64; 2]>,
     /// Chains: `"plane"` (`point`, `normal`), `"inclined_plane"` (`point`,
-    /// `angle`: the floor tilted about the base y axis, seed 002) or `"box"`
-    /// (`center`, `half_extents`, `rpy`).
+    /// `angle`: the floor tilted about the base y axis, seed 002), `"box"`
+    /// (`center`, `half_extents`, `rpy`) or `"contour"` (a closed 2-D
+    /// contour of segments and arcs, `start` and `path`, in the plane at
+    /// `center`/`rpy`, extruded along its z axis: seed 004's workpiece).
     #[serde(default)]
     pub kind: Option<ShapeKind>,
     /// `plane`, `inclined_plane`: a point on the surface, m (base frame).
@@ -560,15 +562,37 @@ pub struct SurfaceSpec {
     /// `inclined_plane`: tilt, rad.
     #[serde(default)]
     pub angle: Option<f64>,
-    /// `box`: centre, m.
+    /// `box`: centre, m; `contour`: the origin of its plane (default 0).
     #[serde(default)]
     pub center: Option<[f64; 3]>,
     /// `box`: half the side lengths, m.
     #[serde(default)]
     pub half_extents: Option<[f64; 3]>,
-    /// `box`: orientation (roll, pitch, yaw), rad (default 0).
+    /// `box`, `contour`: orientation (roll, pitch, yaw), rad (default 0).
     #[serde(default)]
     pub rpy: Option<[f64; 3]>,
+    /// `contour`: the first point `[u, v]` in the contour's plane, m.
+    #[serde(default)]
+    pub start: Option<[f64; 2]>,
+    /// `contour`: the pieces in order: `{ to = [u, v] }` a segment,
+    /// `{ to, center = [u, v], ccw = true }` an arc about `center`; closed
+    /// back to `start` with a segment; the material is inside.
+    #[serde(default)]
+    pub path: Option<Vec<ContourStepSpec>>,
+}
+
+/// One piece of a contour.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContourStepSpec {
+    /// Where the piece ends, m.
+    pub to: [f64; 2],
+    /// An arc's centre, m (omit for a segment).
+    #[serde(default)]
+    pub center: Option<[f64; 2]>,
+    /// An arc's direction: counter-clockwise (default true).
+    #[serde(default)]
+    pub ccw: Option<bool>,
 }
 
 /// Workpiece shapes for chains.
@@ -581,6 +605,8 @@ pub enum ShapeKind {
     InclinedPlane,
     /// A solid box.
     Box,
+    /// A prism over a closed 2-D contour.
+    Contour,
 }
 
 /// `environment.friction`.
@@ -704,6 +730,15 @@ pub struct SensorSpec {
     /// Constant bias per axis, N.
     #[serde(default)]
     pub bias: Axes,
+    /// Quantisation step (1 LSB) per axis, N (default 0: none).
+    #[serde(default)]
+    pub resolution: Axes,
+    /// Sample rate, Hz (default: a new sample every control period).
+    #[serde(default)]
+    pub rate: Option<f64>,
+    /// Transport delay, s (default 0; rounded up to the sample period).
+    #[serde(default)]
+    pub delay: f64,
     /// Seed of the noise generator.
     #[serde(default)]
     pub seed: u64,

@@ -28,10 +28,11 @@ use forcectl_core::ParamError;
 use forcectl_sim::chain_world::{ChainWorld, Workpiece};
 use forcectl_sim::contact::{Friction, NormalLaw};
 use forcectl_sim::faults::{FaultInjector, FaultKind, ScheduledFault};
-use forcectl_sim::geometry::Shape;
+use forcectl_sim::geometry::{Contour2, Shape};
 use forcectl_sim::planar::{JointFriction, PlanarArmWorld};
 use forcectl_sim::profile::{Piece, Profile, Segment};
 use forcectl_sim::sensor::ForceSensor;
+use forcectl_sim::sensor_model::SampledParams;
 use forcectl_sim::surface::{ContactSpec, Environment, Line};
 use nalgebra::{Matrix3, SVector, UnitQuaternion, Vector2, Vector3};
 use serde_json::{json, Map, Value};
@@ -1263,8 +1264,15 @@ fn build_workpiece(cx: &Ctx, e: &EnvironmentSpec, duration: f64) -> Result<Workp
     let kind = cx.required(
         &format!("{p}.kind"),
         s.kind,
-        "for chains: \"plane\", \"inclined_plane\" or \"box\"",
+        "for chains: \"plane\", \"inclined_plane\", \"box\" or \"contour\"",
     )?;
+    let rpy = match s.rpy {
+        Some(r) => {
+            cx.each(&format!("{p}.rpy"), &r, Ctx::finite)?;
+            r
+        }
+        None => [0.0; 3],
+    };
     let shape = match kind {
         ShapeKind::Plane => Shape::plane(
             v3("point", s.point, "for a plane")?,
@@ -1285,34 +1293,76 @@ fn build_workpiece(cx: &Ctx, e: &EnvironmentSpec, duration: f64) -> Result<Workp
         ShapeKind::Box => {
             let c = v3("center", s.center, "for a box")?;
             let h = v3("half_extents", s.half_extents, "for a box")?;
-            let rpy = match s.rpy {
-                Some(r) => {
-                    cx.each(&format!("{p}.rpy"), &r, Ctx::finite)?;
-                    r
-                }
-                None => [0.0; 3],
-            };
             Shape::cuboid(Pose::from_xyz_rpy(c.into(), rpy), h)
                 .map_err(|e| cx.err(&format!("{p}.half_extents"), e))?
         }
+        ShapeKind::Contour => {
+            let origin = v3("center", Some(s.center.unwrap_or([0.0; 3])), "")?;
+            let start = cx.required(&format!("{p}.start"), s.start, "for a contour ([u, v], m)")?;
+            cx.each(&format!("{p}.start"), &start, Ctx::finite)?;
+            let steps = cx.required(
+                &format!("{p}.path"),
+                s.path.as_ref(),
+                "for a contour: pieces { to = [u, v] } and { to, center, ccw }",
+            )?;
+            let mut b = Contour2::start(start);
+            for (i, st) in steps.iter().enumerate() {
+                let at = format!("{p}.path[{i}]");
+                cx.each(&format!("{at}.to"), &st.to, Ctx::finite)?;
+                b = match st.center {
+                    Some(c) => {
+                        cx.each(&format!("{at}.center"), &c, Ctx::finite)?;
+                        b.arc_to(st.to, c, st.ccw.unwrap_or(true))
+                    }
+                    None if st.ccw.is_some() => {
+                        return Err(cx.err(&format!("{at}.ccw"), "is for arcs (give `center`)"))
+                    }
+                    None => b.line_to(st.to),
+                };
+            }
+            let contour = b.close().map_err(|e| cx.err(&format!("{p}.path"), e))?;
+            Shape::Contour {
+                pose: Pose::from_xyz_rpy(origin.into(), rpy),
+                contour,
+            }
+        }
     };
+    let (point, normal, angle) = (s.point.is_some(), s.normal.is_some(), s.angle.is_some());
+    let (center, half, rpy_given) = (
+        s.center.is_some(),
+        s.half_extents.is_some(),
+        s.rpy.is_some(),
+    );
+    let (start, path) = (s.start.is_some(), s.path.is_some());
     let misplaced: &[(&str, bool)] = match kind {
         ShapeKind::Plane => &[
-            ("angle", s.angle.is_some()),
-            ("center", s.center.is_some()),
-            ("half_extents", s.half_extents.is_some()),
-            ("rpy", s.rpy.is_some()),
+            ("angle", angle),
+            ("center", center),
+            ("half_extents", half),
+            ("rpy", rpy_given),
+            ("start", start),
+            ("path", path),
         ],
         ShapeKind::InclinedPlane => &[
-            ("normal", s.normal.is_some()),
-            ("center", s.center.is_some()),
-            ("half_extents", s.half_extents.is_some()),
-            ("rpy", s.rpy.is_some()),
+            ("normal", normal),
+            ("center", center),
+            ("half_extents", half),
+            ("rpy", rpy_given),
+            ("start", start),
+            ("path", path),
         ],
         ShapeKind::Box => &[
-            ("point", s.point.is_some()),
-            ("normal", s.normal.is_some()),
-            ("angle", s.angle.is_some()),
+            ("point", point),
+            ("normal", normal),
+            ("angle", angle),
+            ("start", start),
+            ("path", path),
+        ],
+        ShapeKind::Contour => &[
+            ("point", point),
+            ("normal", normal),
+            ("angle", angle),
+            ("half_extents", half),
         ],
     };
     if let Some((key, _)) = misplaced.iter().find(|(_, g)| *g) {
@@ -1384,7 +1434,25 @@ fn build_sensor<const N: usize>(
                 .map_err(|e| cx.param("sensor.filter", e))?,
         ),
     };
-    ForceSensor::new(noise, bias, filter, s.seed).map_err(|e| cx.err("sensor.noise_std", e))
+    let resolution = cx.axes::<N>(
+        "sensor.resolution",
+        &s.resolution,
+        task_names(N),
+        Ctx::non_negative,
+    )?;
+    let rate = match s.rate {
+        Some(r) => cx.positive("sensor.rate", r)?,
+        None => f64::INFINITY,
+    };
+    let params = SampledParams {
+        noise_std: noise,
+        bias,
+        resolution,
+        rate,
+        delay: cx.non_negative("sensor.delay", s.delay)?,
+        seed: s.seed,
+    };
+    ForceSensor::sampled(params, filter).map_err(|e| cx.err("sensor", e))
 }
 
 fn build_reference(

@@ -232,3 +232,77 @@ fn a_chain_workpiece_follows_its_stiffness_profile_and_faults() {
     // no workpiece: no contact, no stiffness
     assert_eq!(k[260], 0.0);
 }
+
+#[test]
+fn sensor_quantisation_rate_and_delay_reach_the_controller() {
+    // seed 000's planar run with a 250 Hz sensor of 0.5 N steps ...
+    let text = std::fs::read_to_string(root().join("experiments/seed000_icft.toml")).unwrap();
+    let r = run_text(
+        &text,
+        &[
+            ("run.duration", "1.0"),
+            ("sensor.resolution", "0.5"),
+            ("sensor.rate", "250.0"),
+        ],
+        None,
+    );
+    let meas = col(&r, "force_measured");
+    assert!(meas
+        .iter()
+        .all(|f| (f / 0.5 - (f / 0.5).round()).abs() < 1e-9));
+    assert!(meas.iter().any(|f| *f >= 5.0));
+    // a new value at most every 4 periods, on the 250 Hz grid
+    for k in 1..meas.len() {
+        if meas[k] != meas[k - 1] {
+            assert_eq!(k % 4, 0, "changed at step {k}");
+        }
+    }
+    // ... and with a 4 ms delay: the first contact reaches the controller 4
+    // periods after it happens
+    for (delay, lag) in [("0.0", 0), ("0.004", 4)] {
+        let r = run_text(
+            &text,
+            &[("run.duration", "0.5"), ("sensor.delay", delay)],
+            None,
+        );
+        let (meas, truth) = (col(&r, "force_measured"), col(&r, "force"));
+        let k_c = truth.iter().position(|f| *f > 0.0).unwrap();
+        assert!(meas[..k_c + lag].iter().all(|f| *f == 0.0), "delay {delay}");
+        assert!(meas[k_c + lag] > 0.0, "delay {delay}");
+    }
+    let e = err(&text.replace("seed = 1", "seed = 1\nrate = -5.0"));
+    assert!(
+        e.contains("`sensor.rate`: must be greater than zero"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_contour_workpiece_with_a_flat_top_acts_as_the_plane() {
+    // seed 004's kind of workpiece: a closed contour of segments and an arc
+    // (corners sharp), stood up in the base xz plane (rpy: local y is base
+    // z) and extruded along y. Its flat top is the slab's top at z = 0.248 m,
+    // so where the tool slides (x = 0.60-0.70 m) the run is the plane's.
+    let plane = polish_text();
+    let contour = plane.replace(
+        "surface = { kind = \"plane\", point = [0.0, 0.0, 0.248], normal = [0.0, 0.0, -1.0] }",
+        "surface = { kind = \"contour\", rpy = [1.5707963267948966, 0.0, 0.0], start = [0.3, 0.0], path = [\
+           { to = [1.0, 0.0] }, { to = [1.0, 0.148] },\
+           { to = [0.9, 0.248], center = [0.9, 0.148], ccw = true }, { to = [0.3, 0.248] }] }",
+    );
+    assert_ne!(plane, contour);
+    let short = [("run.duration", "1.3")];
+    let a = run_text(&plane, &short, None);
+    let b = run_text(&contour, &short, None);
+    for name in ["force", "friction", "x", "position"] {
+        let (x, y) = (col(&a, name), col(&b, name));
+        let worst = x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-9, "{name}: {worst}");
+    }
+    // a malformed contour names its piece
+    let bad = contour.replace("center = [0.9, 0.148]", "center = [0.85, 0.148]");
+    let e = err(&bad);
+    assert!(e.contains("`environment.surface.path`") && e.contains("3"), "{e}");
+    let bad = contour.replace("{ to = [1.0, 0.0] }", "{ to = [1.0, 0.0], ccw = false }");
+    assert!(err(&bad).contains("`environment.surface.path[0].ccw`: is for arcs"));
+}

@@ -281,7 +281,6 @@ impl<const N: usize> ChainWorld<N> {
     pub fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) {
         self.stiffness_factor = stiffness_factor;
         self.surface_present = surface_present;
-        self.resample();
     }
 
     fn contact_at(&self, t: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Option<Contact> {
@@ -396,7 +395,7 @@ impl<const N: usize> ChainWorld<N> {
         for (i, x) in wrench.iter_mut().take(3).enumerate() {
             *x = f[i];
         }
-        self.measured = self.sensor.sample(&wrench);
+        self.measured = self.sensor.sample_at(self.time, &wrench);
     }
 
     /// Ground truth now.

@@ -110,7 +110,7 @@ impl PlanarArmWorld {
             surface_present: true,
         };
         let f = w.contact_at(0.0, &w.state).force;
-        w.measured = w.sensor.sample(&f);
+        w.measured = w.sensor.sample_at(0.0, &f);
         w
     }
 
@@ -186,7 +186,7 @@ impl PlanarArmWorld {
         self.state = s;
         self.time = t0 + dt;
         let f = self.contact_at(self.time, &self.state).force;
-        self.measured = self.sensor.sample(&f);
+        self.measured = self.sensor.sample_at(self.time, &f);
     }
 
     /// Ground truth at the current instant.

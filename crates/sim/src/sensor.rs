@@ -1,20 +1,18 @@
-//! Force-sensor model: bias, seeded Gaussian noise, then a low-pass filter
-//! (what the controller sees).
+//! Force-sensor model: a sampled sensor (bias, seeded Gaussian noise,
+//! quantisation, sample rate, delay; [`crate::sensor_model::SampledSensor`]),
+//! then a low-pass filter at the control rate (what the controller sees).
 
 use forcectl_core::filter::{Filter, FilterState};
 use nalgebra::SVector;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+
+use crate::sensor_model::{SampledParams, SampledSensor, SensorError};
 
 /// A force sensor over `N` task axes.
 #[derive(Debug, Clone)]
 pub struct ForceSensor<const N: usize> {
-    noise: [Option<Normal<f64>>; N],
-    bias: SVector<f64, N>,
+    sampled: SampledSensor<N>,
     filter: Filter<f64>,
     filter_state: [FilterState<f64>; N],
-    rng: ChaCha8Rng,
 }
 
 /// A standard deviation was negative or not finite.
@@ -24,52 +22,53 @@ pub struct BadNoise(pub f64);
 
 impl<const N: usize> ForceSensor<N> {
     /// A sensor with per-axis noise standard deviation `noise_std` (N),
-    /// constant `bias` (N), a `filter` and the noise `seed`.
+    /// constant `bias` (N), a `filter` and the noise `seed`; a new sample at
+    /// every read, no quantisation or delay.
     pub fn new(
         noise_std: SVector<f64, N>,
         bias: SVector<f64, N>,
         filter: Filter<f64>,
         seed: u64,
     ) -> Result<Self, BadNoise> {
-        let mut noise = [None; N];
-        for (slot, &s) in noise.iter_mut().zip(noise_std.iter()) {
-            if !(s.is_finite() && s >= 0.0) {
-                return Err(BadNoise(s));
-            }
-            if s > 0.0 {
-                *slot = Some(Normal::new(0.0, s).map_err(|_| BadNoise(s))?);
-            }
+        if let Some(s) = noise_std.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+            return Err(BadNoise(*s));
         }
+        Self::sampled(
+            SampledParams {
+                noise_std,
+                bias,
+                seed,
+                ..Default::default()
+            },
+            filter,
+        )
+        .map_err(|_| BadNoise(f64::NAN))
+    }
+
+    /// A sensor sampled as `params` say (noise, bias, quantisation, rate,
+    /// delay), then filtered by `filter` at every read.
+    pub fn sampled(params: SampledParams<N>, filter: Filter<f64>) -> Result<Self, SensorError> {
         Ok(Self {
-            noise,
-            bias,
+            sampled: SampledSensor::new(params)?,
             filter,
             filter_state: [FilterState::default(); N],
-            rng: ChaCha8Rng::seed_from_u64(seed),
         })
     }
 
     /// An ideal sensor: no noise, bias or filter.
     pub fn ideal() -> Self {
-        Self {
-            noise: [None; N],
-            bias: SVector::zeros(),
-            filter: Filter::None,
-            filter_state: [FilterState::default(); N],
-            rng: ChaCha8Rng::seed_from_u64(0),
-        }
+        Self::sampled(SampledParams::default(), Filter::None)
+            .unwrap_or_else(|_| unreachable!("the default parameters are valid"))
     }
 
-    /// Samples the sensor once: `true_force + bias + noise`, filtered.
-    pub fn sample(&mut self, true_force: &SVector<f64, N>) -> SVector<f64, N> {
+    /// Reads the sensor at time `t` (s, non-decreasing) when the true force
+    /// is `true_force`: the sampled value (`true_force + bias + noise`,
+    /// quantised, as of `t − delay` at the sample rate), filtered.
+    pub fn sample_at(&mut self, t: f64, true_force: &SVector<f64, N>) -> SVector<f64, N> {
+        let raw = self.sampled.read(t, true_force);
         let mut out = SVector::zeros();
         for i in 0..N {
-            let noise = match &self.noise[i] {
-                Some(d) => d.sample(&mut self.rng),
-                None => 0.0,
-            };
-            let raw = true_force[i] + self.bias[i] + noise;
-            out[i] = self.filter.update(&mut self.filter_state[i], raw);
+            out[i] = self.filter.update(&mut self.filter_state[i], raw[i]);
         }
         out
     }
@@ -96,9 +95,10 @@ mod tests {
         let mut sum = 0.0;
         let mut sq = 0.0;
         let n = 20000;
-        for _ in 0..n {
-            let x = a.sample(&f);
-            assert_eq!(x, b.sample(&f));
+        for k in 0..n {
+            let t = k as f64 * 1e-3;
+            let x = a.sample_at(t, &f);
+            assert_eq!(x, b.sample_at(t, &f));
             assert_eq!(x[1], 1.0);
             sum += x[0];
             sq += x[0] * x[0];
