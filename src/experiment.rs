@@ -440,6 +440,12 @@ pub struct RobotSpec {
     /// Chains: joint positions at the start, rad or m (one per joint).
     #[serde(default)]
     pub q0: Option<Vec<f64>>,
+    /// 7-joint chains: the joint (by name) whose angle is held at its start
+    /// value as a seventh task coordinate (the augmented task space that
+    /// resolves the redundancy; e.g. `"joint3"`, the PA10-7CE's S3 as seed 003
+    /// locks it, or a Panda's `"panda_joint3"`).
+    #[serde(default)]
+    pub hold_joint: Option<String>,
     /// Link lengths, m (planar arm).
     #[serde(default)]
     pub length: Option<[f64; 2]>,

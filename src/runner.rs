@@ -77,6 +77,7 @@ pub fn run(loaded: &Loaded, opts: RunOptions) -> Result<RunResult, Error> {
     match Built::build(&loaded.experiment, &locator)? {
         Built::Planar(sc) => run_scenario(*sc, loaded, opts),
         Built::Chain(sc) => run_scenario(*sc, loaded, opts),
+        Built::Chain7(sc) => run_scenario(*sc, loaded, opts),
     }
 }
 
@@ -251,7 +252,7 @@ pub fn run_scenario<const N: usize, M: Manipulator<f64, N>>(
             let (force, torque) = if N == 2 {
                 (json!(f), json!(0.0))
             } else {
-                (json!(&f[..3]), json!(&f[3..]))
+                (json!(&f[..3]), json!(&f[3..6]))
             };
             log.write(
                 log.wrench,

@@ -305,26 +305,30 @@ impl World<2> for PlanarArmWorld {
 /// A simulated chain whose force measurement is turned into the task
 /// frame, `[R_fᵀ·f; R_fᵀ·m]` (the sensor reads the base frame), as the
 /// task-space controller and the supervisor expect it.
-pub struct ChainSim {
+pub struct ChainSim<const N: usize> {
     /// The simulation.
-    pub world: ChainWorld<6>,
+    pub world: ChainWorld<N>,
     /// The task frame `R_f` in the base frame.
     pub frame: Matrix3<f64>,
 }
 
-impl World<6> for ChainSim {
-    fn measure(&mut self) -> Measurement<f64, 6> {
+impl<const N: usize> World<N> for ChainSim<N> {
+    fn measure(&mut self) -> Measurement<f64, N> {
         let mut m = match Plant::measure(&mut self.world) {
             Ok(m) => m,
             Err(never) => match never {},
         };
+        // N >= 6 (a chain's task): force, then moment, then held joints (zero)
         let rt = self.frame.transpose();
         let f = rt * Vector3::new(m.force[0], m.force[1], m.force[2]);
         let n = rt * Vector3::new(m.force[3], m.force[4], m.force[5]);
-        m.force = SVector::<f64, 6>::new(f.x, f.y, f.z, n.x, n.y, n.z);
+        for i in 0..3 {
+            m.force[i] = f[i];
+            m.force[3 + i] = n[i];
+        }
         m
     }
-    fn apply(&mut self, command: &Command<f64, 6>) {
+    fn apply(&mut self, command: &Command<f64, N>) {
         if let Err(never) = Plant::apply(&mut self.world, command) {
             match never {}
         }
@@ -391,7 +395,9 @@ pub enum Built {
     /// The planar 2-link arm (2-D task).
     Planar(Box<Scenario<2, Estimated<Planar2Link<f64>>>>),
     /// A 6-joint chain (6-D task).
-    Chain(Box<Scenario<6, Estimated<TaskChain<f64>>>>),
+    Chain(Box<Scenario<6, Estimated<TaskChain<f64, 6>>>>),
+    /// A 7-joint chain (6-D task and one held joint).
+    Chain7(Box<Scenario<7, Estimated<TaskChain<f64, 7>>>>),
 }
 
 /// A box: lower and upper corners.
@@ -488,10 +494,10 @@ impl Ctx<'_> {
 
 /// Names of the task axes of an `N`-D task, for messages.
 fn task_names(n: usize) -> &'static str {
-    if n == 2 {
-        "x, y"
-    } else {
-        "x, y, z, rx, ry, rz"
+    match n {
+        2 => "x, y",
+        6 => "x, y, z, rx, ry, rz",
+        _ => "x, y, z, rx, ry, rz, held joint",
     }
 }
 
@@ -583,7 +589,19 @@ impl Built {
                 build_planar(&cx, exp, &common).map(|s| Built::Planar(Box::new(s)))
             }
             Some(RobotModel::Urdf | RobotModel::Dh) => {
-                build_chain(&cx, exp, &common).map(|s| Built::Chain(Box::new(s)))
+                let (chain, names) = build_chain_model(&cx, &exp.robot)?;
+                match chain.dof() {
+                    6 => build_chain::<6>(&cx, exp, &common, &chain, names)
+                        .map(|s| Built::Chain(Box::new(s))),
+                    7 => build_chain::<7>(&cx, exp, &common, &chain, names)
+                        .map(|s| Built::Chain7(Box::new(s))),
+                    n => Err(cx.err(
+                        "robot",
+                        format!(
+                            "has {n} joints; experiments run chains of 6 joints (a 6-D task: position and orientation) or 7 (plus a held joint, `robot.hold_joint`)"
+                        ),
+                    )),
+                }
             }
             None => Err(cx.err(
                 "robot",
@@ -592,11 +610,12 @@ impl Built {
         }
     }
 
-    /// The task dimension (2 or 6).
+    /// The task dimension (2, 6 or 7).
     pub fn task_dim(&self) -> usize {
         match self {
             Built::Planar(_) => 2,
             Built::Chain(_) => 6,
+            Built::Chain7(_) => 7,
         }
     }
 }
@@ -711,6 +730,7 @@ fn build_planar(
         ("robot.convention", r.convention.is_some()),
         ("robot.tool", r.tool.is_some()),
         ("robot.q0", r.q0.is_some()),
+        ("robot.hold_joint", r.hold_joint.is_some()),
         ("controller.task_frame", exp.controller.task_frame.is_some()),
     ] {
         if given {
@@ -808,8 +828,9 @@ fn build_planar(
     )
 }
 
-/// The chain an experiment names, with its joint names.
-fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 6>, Vec<String>), ConfigError> {
+/// The chain an experiment names (up to 8 joints, tool and joint losses
+/// applied), with its joint names.
+fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 8>, Vec<String>), ConfigError> {
     for (key, given) in [
         ("robot.length", r.length.is_some()),
         ("robot.mass", r.mass.is_some()),
@@ -887,25 +908,30 @@ fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 6>, Vec<Stri
             (chain, names)
         }
     };
-    if chain.dof() != 6 {
-        return Err(cx.err(
-            "robot",
-            format!(
-                "has {} joints; experiments run 6-joint chains (a 6-D task: position and orientation)",
-                chain.dof()
-            ),
-        ));
-    }
     let mut joints: Vec<_> = chain.joints().to_vec();
+    let n = joints.len();
+    let per_joint = |path: &str, a: &Axes| -> Result<Vec<f64>, ConfigError> {
+        let v = a.values(n).ok_or_else(|| {
+            cx.err(
+                path,
+                format!(
+                    "needs {n} values (one per joint) or one for all, got {}",
+                    a.0.len()
+                ),
+            )
+        })?;
+        cx.each(path, &v, Ctx::non_negative)?;
+        Ok(v)
+    };
     let jf = &r.joint_friction;
     if let Some(a) = &jf.viscous {
-        let v = cx.axes::<6>("robot.joint_friction.viscous", a, JOINTS, Ctx::non_negative)?;
+        let v = per_joint("robot.joint_friction.viscous", a)?;
         for (j, x) in joints.iter_mut().zip(v.iter()) {
             j.limits.damping = *x;
         }
     }
     if let Some(a) = &jf.coulomb {
-        let v = cx.axes::<6>("robot.joint_friction.coulomb", a, JOINTS, Ctx::non_negative)?;
+        let v = per_joint("robot.joint_friction.coulomb", a)?;
         for (j, x) in joints.iter_mut().zip(v.iter()) {
             j.limits.friction = *x;
         }
@@ -921,26 +947,52 @@ fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 6>, Vec<Stri
         cx.each("robot.tool", &t, Ctx::finite)?;
         tip = tip.compose(&Pose::translation(t[0], t[1], t[2]));
     }
-    let mut out = Chain::<f64, 6>::new(&joints, tip).map_err(|e| cx.param("robot", e))?;
+    let mut out = Chain::<f64, 8>::new(&joints, tip).map_err(|e| cx.param("robot", e))?;
     let g = cx.non_negative("robot.gravity", r.gravity.unwrap_or(9.81))?;
     out.set_gravity(Vector3::new(0.0, 0.0, -g));
     Ok((out, names))
 }
 
-fn build_chain(
+fn build_chain<const N: usize>(
     cx: &Ctx,
     exp: &Experiment,
     common: &Common,
-) -> Result<Scenario<6, Estimated<TaskChain<f64>>>, ConfigError> {
+    loaded: &Chain<f64, 8>,
+    names: Vec<String>,
+) -> Result<Scenario<N, Estimated<TaskChain<f64, N>>>, ConfigError> {
     let r = &exp.robot;
-    let (chain, names) = build_chain_model(cx, r)?;
+    let mut chain =
+        Chain::<f64, N>::new(loaded.joints(), *loaded.tip()).map_err(|e| cx.param("robot", e))?;
+    chain.set_gravity(loaded.gravity());
     let q0 = cx.required(
         "robot.q0",
         r.q0.clone(),
         "for chains (joint positions at the start, rad)",
     )?;
-    cx.exactly("robot.q0", &q0, 6, JOINTS)?;
-    let q0 = SVector::<f64, 6>::from_column_slice(&q0);
+    cx.exactly("robot.q0", &q0, N, JOINTS)?;
+    let q0 = SVector::<f64, N>::from_column_slice(&q0);
+    // a redundant chain holds one joint as its seventh task coordinate
+    let held = match (&r.hold_joint, N) {
+        (None, 6) => vec![],
+        (Some(_), 6) => {
+            return Err(cx.err("robot.hold_joint", "is for 7-joint chains (this one has 6)"))
+        }
+        (None, _) => {
+            return Err(cx.err(
+                "robot.hold_joint",
+                format!(
+                    "is required for a {N}-joint chain: the joint whose angle is held (one of {})",
+                    names.join(", ")
+                ),
+            ))
+        }
+        (Some(j), _) => vec![names.iter().position(|n| n == j).ok_or_else(|| {
+            cx.err(
+                "robot.hold_joint",
+                format!("no joint `{j}` in the chain; it has {}", names.join(", ")),
+            )
+        })?],
+    };
     let tool0 = chain.forward_kinematics(&q0);
     let frame = match exp.controller.task_frame {
         Some(f) => {
@@ -950,28 +1002,33 @@ fn build_chain(
         None => Matrix3::identity(),
     };
     let reference = build_reference(cx, exp, 3, Some(tool0.pos), frame)?;
-    let task = TaskChain::new(chain, frame, tool0.rot).map_err(|e| cx.param("robot", e))?;
+    let start: Vec<f64> = held.iter().map(|&j| q0[j]).collect();
+    let task = TaskChain::redundant(chain, frame, tool0.rot, &held, &start)
+        .map_err(|e| cx.param("robot", e))?;
     let model = estimated(cx, &exp.controller.model, task)?;
 
     let axis = exp.controller.force_axis.index();
-    let mut retract = SVector::<f64, 6>::zeros();
+    let mut retract = SVector::<f64, N>::zeros();
     if axis < 3 {
         retract[axis] = -1.0;
     }
     let mut world = ChainWorld::new(chain, q0)
         .with_substeps(exp.run.substeps as usize)
         .with_joint_losses(true)
-        .with_sensor(build_sensor::<6>(cx, &exp.sensor, common.dt)?);
+        .with_sensor(build_sensor::<N>(cx, &exp.sensor, common.dt)?);
     if let Some(e) = &exp.environment {
         let w = build_workpiece(cx, e, common.duration)?;
         // away from the surface at the start: minus its normal, in task coordinates
         let n = frame.transpose() * w.shape.query(&tool0.pos).normal;
-        retract = SVector::<f64, 6>::new(-n.x, -n.y, -n.z, 0.0, 0.0, 0.0);
+        retract = SVector::<f64, N>::zeros();
+        for i in 0..3 {
+            retract[i] = -n[i];
+        }
         world = world.with_workpiece(w);
     }
-    let lower = SVector::<f64, 6>::from_fn(|i, _| chain.joints()[i].limits.lower);
-    let upper = SVector::<f64, 6>::from_fn(|i, _| chain.joints()[i].limits.upper);
-    for i in 0..6 {
+    let lower = SVector::<f64, N>::from_fn(|i, _| chain.joints()[i].limits.lower);
+    let upper = SVector::<f64, N>::from_fn(|i, _| chain.joints()[i].limits.upper);
+    for i in 0..N {
         if !(lower[i] <= q0[i] && q0[i] <= upper[i]) {
             return Err(cx.err(
                 &format!("robot.q0[{i}]"),

@@ -296,13 +296,101 @@ fn a_contour_workpiece_with_a_flat_top_acts_as_the_plane() {
     let b = run_text(&contour, &short, None);
     for name in ["force", "friction", "x", "position"] {
         let (x, y) = (col(&a, name), col(&b, name));
-        let worst = x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        let worst = x
+            .iter()
+            .zip(y)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
         assert!(worst < 1e-9, "{name}: {worst}");
     }
     // a malformed contour names its piece
     let bad = contour.replace("center = [0.9, 0.148]", "center = [0.85, 0.148]");
     let e = err(&bad);
-    assert!(e.contains("`environment.surface.path`") && e.contains("3"), "{e}");
+    assert!(
+        e.contains("`environment.surface.path`") && e.contains("3"),
+        "{e}"
+    );
     let bad = contour.replace("{ to = [1.0, 0.0] }", "{ to = [1.0, 0.0], ccw = false }");
     assert!(err(&bad).contains("`environment.surface.path[0].ccw`: is for arcs"));
+}
+
+/// The 7-DOF PA10-7CE (modified D-H, joint S3 = joint3 between shoulder and
+/// elbow), with ASSUMED point-mass-like inertias, holding S3 as seed 003 locks it.
+fn pa10_7ce_text() -> String {
+    let rows = "dh = [\
+        [0.0, 0.0, 0.317, 0.0, 0.0, 9.78, 0.0, 0.0, -0.09, 0.15, 0.15, 0.05, 0.0, 0.0, 0.0],\
+        [0.0, -1.5707963267948966, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.02, 0.02, 0.02, 0.0, 0.0, 0.0],\
+        [0.0, 1.5707963267948966, 0.45, 0.0, 0.0, 4.4, 0.0, 0.0, -0.2, 0.1, 0.1, 0.01, 0.0, 0.0, 0.0],\
+        [0.0, -1.5707963267948966, 0.0, 0.0, 0.0, 3.5, 0.0, 0.0, 0.0, 0.02, 0.02, 0.02, 0.0, 0.0, 0.0],\
+        [0.0, 1.5707963267948966, 0.48, 0.0, 0.0, 4.31, 0.0, 0.0, -0.24, 0.08, 0.08, 0.01, 0.0, 0.0, 0.0],\
+        [0.0, -1.5707963267948966, 0.0, 0.0, 0.0, 3.45, 0.0, 0.0, 0.0, 0.015, 0.01, 0.015, 0.0, 0.0, 0.0],\
+        [0.0, 1.5707963267948966, 0.07, 0.0, 0.0, 1.46, 0.0, 0.0, -0.02, 0.003, 0.003, 0.002, 0.0, 0.0, 0.0]]\n\
+        convention = \"modified\"\nhold_joint = \"joint3\"";
+    let t = polish_text()
+        .replace("preset = \"pa10\"", rows)
+        .replace(
+            "q0 = [0.0, 0.506, 1.715, 0.0, 0.9204, 0.0]",
+            "q0 = [0.0, 0.5058, 0.0, 1.7155, 0.0, 0.9203, 0.0]",
+        )
+        .replace(
+            "viscous = [2.0, 2.0, 1.0, 0.5, 0.5, 0.2]",
+            "viscous = [2.0, 2.0, 1.0, 1.0, 0.5, 0.5, 0.2]",
+        )
+        .replace(
+            "coulomb = [1.0, 1.0, 0.5, 0.2, 0.2, 0.1]",
+            "coulomb = [1.0, 1.0, 0.5, 0.5, 0.2, 0.2, 0.1]",
+        )
+        .replace(
+            "mass = [2.5, 2.5, 2.5, 0.5, 0.5, 0.5]",
+            "mass = [2.5, 2.5, 2.5, 0.5, 0.5, 0.5, 0.5]",
+        )
+        .replace(
+            "stiffness = [2500.0, 2500.0, 250.0, 500.0, 500.0, 500.0]",
+            "stiffness = [2500.0, 2500.0, 250.0, 500.0, 500.0, 500.0, 500.0]",
+        )
+        .replace(
+            "kp = [5000.0, 5000.0, 0.0, 5000.0, 5000.0, 5000.0]",
+            "kp = [5000.0, 5000.0, 0.0, 5000.0, 5000.0, 5000.0, 5000.0]",
+        )
+        .replace(
+            "kd = [500.0, 500.0, 0.0, 500.0, 500.0, 500.0]",
+            "kd = [500.0, 500.0, 0.0, 500.0, 500.0, 500.0, 500.0]",
+        );
+    t
+}
+
+#[test]
+fn a_7_joint_arm_holds_one_joint_and_presses_as_the_6_joint_one() {
+    let r = run_text(&pa10_7ce_text(), &[("run.duration", "2.0")], None);
+    assert_eq!(r.metrics.stopped, None);
+    let (t, f) = (col(&r, "t"), col(&r, "force"));
+    let worst = t
+        .iter()
+        .zip(f)
+        .filter(|(t, _)| **t >= 1.2)
+        .map(|(_, f)| (f - 50.0).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1.0, "force off 50 N by {worst} N while sliding");
+    assert!(
+        r.metrics.position_error_max < 1e-3,
+        "{}",
+        r.metrics.position_error_max
+    );
+    assert!(col(&r, "tau7").iter().all(|v| v.is_finite()));
+    // without a held joint, or with an unknown one: errors that say what to do
+    let e = err(&pa10_7ce_text().replace("hold_joint = \"joint3\"", ""));
+    assert!(
+        e.contains("`robot.hold_joint`: is required for a 7-joint chain"),
+        "{e}"
+    );
+    let e = err(&pa10_7ce_text().replace("hold_joint = \"joint3\"", "hold_joint = \"S3\""));
+    assert!(
+        e.contains("no joint `S3` in the chain; it has joint1, joint2"),
+        "{e}"
+    );
+    let e = err(&polish_text().replace(
+        "preset = \"pa10\"",
+        "preset = \"pa10\"\nhold_joint = \"joint3\"",
+    ));
+    assert!(e.contains("is for 7-joint chains"), "{e}");
 }

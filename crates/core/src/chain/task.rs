@@ -1,5 +1,6 @@
-//! A 6-joint chain seen through a 6-D task space, so the task-space control
-//! laws ([`Manipulator`]) run on URDF and D-H robots.
+//! A chain seen through a 6-D task space (plus, for redundant arms, the
+//! angles of held joints), so the task-space control laws ([`Manipulator`])
+//! run on URDF and D-H robots.
 //!
 //! Task coordinates, all in a constant *task frame* `R_f` (a rotation of the
 //! base frame, Mason's compliance frame: pick it so one of its axes is the
@@ -15,6 +16,13 @@
 //! first order in `φ`: the orientation part is a small-angle model, right for
 //! holding a tool orientation against disturbances (the task of seeds 000 and
 //! 003) and increasingly approximate past a few tenths of a radian.
+//!
+//! A chain of `N > 6` joints is redundant for that task. [`TaskChain::redundant`]
+//! completes the task with the angles of `N − 6` chosen joints, measured from
+//! their start (`x_{6+k} = q_{j_k} − q_{j_k}(0)`, Jacobian row `e_{j_k}ᵀ`): the
+//! augmented (extended) task space of Egeland (1987) and Baillieul (1985).
+//! Holding joint S3 of the 7-DOF PA10-7CE this way is the 6-DOF arm seed 003
+//! uses; a Panda holds its joint 3 likewise.
 
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector3};
 
@@ -23,25 +31,53 @@ use crate::error::ParamError;
 use crate::model::Manipulator;
 use crate::real::Real;
 
-/// A chain of exactly 6 joints with a 6-D task space (see the module docs).
+/// Most joints a redundant chain may hold (`N <= 6 + MAX_HELD`).
+pub const MAX_HELD: usize = 4;
+
+/// A chain of `N` joints with an `N`-D task space: 6-D pose, then the held
+/// joints' angles (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TaskChain<T: Real> {
-    chain: Chain<T, 6>,
+pub struct TaskChain<T: Real, const N: usize> {
+    chain: Chain<T, N>,
     frame: Matrix3<T>,
     reference: Matrix3<T>,
+    held: [usize; MAX_HELD],
+    held_start: [T; MAX_HELD],
 }
 
-impl<T: Real> TaskChain<T> {
-    /// `chain` must have 6 joints (`ParamError::OutOfRange("dof")`);
+impl<T: Real, const N: usize> TaskChain<T, N> {
+    /// A 6-joint chain (`N = 6`, `dof = 6`, else `ParamError::OutOfRange("dof")`);
     /// `frame` (the task frame in the base frame) and `reference` (the
     /// orientation held) must be rotations (`("frame")`, `("reference")`).
     pub fn new(
-        chain: Chain<T, 6>,
+        chain: Chain<T, N>,
         frame: Matrix3<T>,
         reference: Matrix3<T>,
     ) -> Result<Self, ParamError> {
-        if chain.dof() != 6 {
+        Self::redundant(chain, frame, reference, &[], &[])
+    }
+
+    /// A chain of `N = 6 + held.len()` joints whose task ends with the
+    /// angles of joints `held` (indices from 0) measured from `start`
+    /// (their values at the start). Errors: `("dof")` if the counts do not
+    /// add up, `("held")` for a repeated or out-of-range index.
+    pub fn redundant(
+        chain: Chain<T, N>,
+        frame: Matrix3<T>,
+        reference: Matrix3<T>,
+        held: &[usize],
+        start: &[T],
+    ) -> Result<Self, ParamError> {
+        if chain.dof() != N || N != 6 + held.len() || held.len() > MAX_HELD {
             return Err(ParamError::OutOfRange("dof"));
+        }
+        if start.len() != held.len() || !start.iter().all(|v| v.is_finite()) {
+            return Err(ParamError::OutOfRange("held"));
+        }
+        for (k, &j) in held.iter().enumerate() {
+            if j >= N || held[..k].contains(&j) {
+                return Err(ParamError::OutOfRange("held"));
+            }
         }
         if !is_rotation(&frame) {
             return Err(ParamError::OutOfRange("frame"));
@@ -49,16 +85,27 @@ impl<T: Real> TaskChain<T> {
         if !is_rotation(&reference) {
             return Err(ParamError::OutOfRange("reference"));
         }
+        let mut h = [0; MAX_HELD];
+        let mut h0 = [T::zero(); MAX_HELD];
+        h[..held.len()].copy_from_slice(held);
+        h0[..held.len()].copy_from_slice(start);
         Ok(Self {
             chain,
             frame,
             reference,
+            held: h,
+            held_start: h0,
         })
     }
 
     /// The chain.
-    pub fn chain(&self) -> &Chain<T, 6> {
+    pub fn chain(&self) -> &Chain<T, N> {
         &self.chain
+    }
+
+    /// The held joints (indices), in task order after the 6-D pose.
+    pub fn held(&self) -> &[usize] {
+        &self.held[..N.saturating_sub(6).min(MAX_HELD)]
     }
 
     /// The task frame `R_f` (base frame).
@@ -81,10 +128,18 @@ impl<T: Real> TaskChain<T> {
         self.frame * v
     }
 
-    fn stack(&self, a: &Vector3<T>, b: &Vector3<T>) -> SVector<T, 6> {
+    /// `[R_fᵀ·a; R_fᵀ·b; 0…]`.
+    fn stack(&self, a: &Vector3<T>, b: &Vector3<T>) -> SVector<T, N> {
         let rt = self.frame.transpose();
         let (a, b) = (rt * a, rt * b);
-        SVector::<T, 6>::new(a.x, a.y, a.z, b.x, b.y, b.z)
+        let mut v = SVector::<T, N>::zeros();
+        for i in 0..3.min(N) {
+            v[i] = a[i];
+        }
+        for i in 3..6.min(N) {
+            v[i] = b[i - 3];
+        }
+        v
     }
 }
 
@@ -114,37 +169,49 @@ pub fn rotation_vector<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
     }
 }
 
-impl<T: Real> Manipulator<T, 6> for TaskChain<T> {
-    fn mass_matrix(&self, q: &SVector<T, 6>) -> SMatrix<T, 6, 6> {
+impl<T: Real, const N: usize> Manipulator<T, N> for TaskChain<T, N> {
+    fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
         self.chain.mass_matrix(q)
     }
 
-    fn coriolis(&self, q: &SVector<T, 6>, qd: &SVector<T, 6>) -> SVector<T, 6> {
+    fn coriolis(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
         self.chain.coriolis(q, qd)
     }
 
-    fn gravity(&self, q: &SVector<T, 6>) -> SVector<T, 6> {
+    fn gravity(&self, q: &SVector<T, N>) -> SVector<T, N> {
         self.chain.gravity_torques(q)
     }
 
-    fn position(&self, q: &SVector<T, 6>) -> SVector<T, 6> {
+    fn position(&self, q: &SVector<T, N>) -> SVector<T, N> {
         let tip = self.chain.forward_kinematics(q);
         let phi = rotation_vector(&(tip.rot * self.reference.transpose()));
-        self.stack(&tip.pos, &phi)
+        let mut x = self.stack(&tip.pos, &phi);
+        for (k, &j) in self.held().iter().enumerate() {
+            x[6 + k] = q[j] - self.held_start[k];
+        }
+        x
     }
 
-    fn jacobian(&self, q: &SVector<T, 6>) -> SMatrix<T, 6, 6> {
+    fn jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
         let j = self.chain.jacobian(q);
         let rt = self.frame.transpose();
-        let mut out = SMatrix::<T, 6, 6>::zeros();
-        out.fixed_rows_mut::<3>(0)
-            .copy_from(&(rt * j.fixed_rows::<3>(0)));
-        out.fixed_rows_mut::<3>(3)
-            .copy_from(&(rt * j.fixed_rows::<3>(3)));
+        let mut out = SMatrix::<T, N, N>::zeros();
+        let (lin, ang) = (rt * j.fixed_rows::<3>(0), rt * j.fixed_rows::<3>(3));
+        for c in 0..N {
+            for r in 0..3.min(N) {
+                out[(r, c)] = lin[(r, c)];
+            }
+            for r in 3..6.min(N) {
+                out[(r, c)] = ang[(r - 3, c)];
+            }
+        }
+        for (k, &jj) in self.held().iter().enumerate() {
+            out[(6 + k, jj)] = T::one();
+        }
         out
     }
 
-    fn jdot_qdot(&self, q: &SVector<T, 6>, qd: &SVector<T, 6>) -> SVector<T, 6> {
+    fn jdot_qdot(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
         let a = self.chain.jdot_qdot(q, qd);
         self.stack(
             &Vector3::new(a[0], a[1], a[2]),
@@ -245,6 +312,45 @@ mod tests {
     }
 
     #[test]
+    fn a_redundant_chain_holds_a_joint_as_its_seventh_coordinate() {
+        // the 6R arm with an extra wrist joint: hold joint 2 (index)
+        let mut joints: [Joint<f64>; 7] = [Joint::default(); 7];
+        joints[..6].copy_from_slice(arm().joints());
+        joints[6] = Joint::revolute(
+            Pose::from_xyz_rpy([0.0, 0.0, 0.05], [core::f64::consts::FRAC_PI_2, 0.0, 0.0]),
+            Vector3::z(),
+            SpatialInertia::from_com(0.2, Vector3::zeros(), Matrix3::identity() * 1e-3).unwrap(),
+        )
+        .unwrap();
+        let chain = Chain::<f64, 7>::new(&joints, Pose::translation(0.0, 0.0, 0.05)).unwrap();
+        let q0 = SVector::<f64, 7>::from([0.1, -0.4, 0.9, 0.2, 0.5, -0.3, 0.4]);
+        let t = TaskChain::redundant(
+            chain,
+            flip(),
+            chain.forward_kinematics(&q0).rot,
+            &[2],
+            &[0.9],
+        )
+        .unwrap();
+        let x = t.position(&q0);
+        assert_eq!(x[6], 0.0);
+        let j = t.jacobian(&q0);
+        // the augmented Jacobian is square and invertible here
+        assert!(j.determinant().abs() > 1e-6, "{}", j.determinant());
+        let h = 1e-6;
+        for k in 0..7 {
+            let mut dq = SVector::<f64, 7>::zeros();
+            dq[k] = h;
+            let num = (t.position(&(q0 + dq)) - t.position(&(q0 - dq))) / (2.0 * h);
+            assert!((num - j.column(k)).norm() < 1e-8, "column {k}");
+        }
+        assert_eq!(t.jdot_qdot(&q0, &SVector::repeat(0.3))[6], 0.0);
+        // repeated or out-of-range held joints
+        let e = TaskChain::redundant(chain, flip(), Matrix3::identity(), &[7], &[0.0]);
+        assert_eq!(e, Err(ParamError::OutOfRange("held")));
+    }
+
+    #[test]
     fn rotation_vector_round_trips() {
         for (axis, angle) in [
             (Vector3::new(1.0, 2.0, -0.5), 1e-7_f64),
@@ -267,6 +373,9 @@ mod tests {
     #[test]
     fn rejects_bad_input() {
         let two = Chain::<f64, 6>::new(&arm().joints()[..2], Pose::identity()).unwrap();
+        // a 7-joint chain needs one held joint, a valid one
+        let seven = Chain::<f64, 7>::new(arm().joints(), Pose::identity()).unwrap();
+        assert!(TaskChain::new(seven, Matrix3::identity(), Matrix3::identity()).is_err());
         assert_eq!(
             TaskChain::new(two, Matrix3::identity(), Matrix3::identity()),
             Err(ParamError::OutOfRange("dof"))
