@@ -595,12 +595,7 @@ impl Built {
                         .map(|s| Built::Chain(Box::new(s))),
                     7 => build_chain::<7>(&cx, exp, &common, &chain, names)
                         .map(|s| Built::Chain7(Box::new(s))),
-                    n => Err(cx.err(
-                        "robot",
-                        format!(
-                            "has {n} joints; experiments run chains of 6 joints (a 6-D task: position and orientation) or 7 (plus a held joint, `robot.hold_joint`)"
-                        ),
-                    )),
+                    n => Err(cx.err("robot", chain_size_message(n))),
                 }
             }
             None => Err(cx.err(
@@ -828,6 +823,12 @@ fn build_planar(
     )
 }
 
+fn chain_size_message(n: usize) -> String {
+    format!(
+        "has {n} joints; experiments run chains of 6 joints (a 6-D task: position and orientation) or 7 (plus a held joint, `robot.hold_joint`)"
+    )
+}
+
 /// The chain an experiment names (up to 8 joints, tool and joint losses
 /// applied), with its joint names.
 fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 8>, Vec<String>), ConfigError> {
@@ -908,6 +909,9 @@ fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 8>, Vec<Stri
             (chain, names)
         }
     };
+    if !(6..=7).contains(&chain.dof()) {
+        return Err(cx.err("robot", chain_size_message(chain.dof())));
+    }
     let mut joints: Vec<_> = chain.joints().to_vec();
     let n = joints.len();
     let per_joint = |path: &str, a: &Axes| -> Result<Vec<f64>, ConfigError> {

@@ -183,7 +183,7 @@ fn bad_chain_input_names_its_key() {
     );
     let e = err(&three);
     assert!(
-        e.contains("has 3 joints; experiments run 6-joint chains"),
+        e.contains("has 3 joints; experiments run chains of 6 joints"),
         "{e}"
     );
 }
