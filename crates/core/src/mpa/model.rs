@@ -13,8 +13,10 @@
 //! candidate `x_v` predicts the same zero force over a short horizon and the
 //! cost is flat: the optimiser cannot steer back into contact (seed 000
 //! assumes contact is never lost). [`ModelContact::Bilateral`] extends
-//! eq. (3) to `δx < 0` unchanged (a spring that also pulls), which keeps a
-//! gradient towards the surface; the IMC mismatch absorbs the difference.
+//! the spring of eq. (3) to `δx < 0` (a spring that also pulls), which keeps
+//! a gradient towards the surface; the IMC mismatch absorbs the difference.
+//! Its damping term `ρ_e·δx·ẋ` acts in contact only: below the surface it
+//! would push while the tool leaves.
 //!
 //! **Discretisation**: over
 //! one control period `T`, with `x_v` held constant, `n` semi-implicit
@@ -42,7 +44,8 @@ use crate::real::Real;
 pub enum ModelContact {
     /// `f_m = 0` for `δx <= 0`, and `f_m >= 0` (the plant's law).
     Unilateral,
-    /// Eq. (3) for every `δx` (see the module docs).
+    /// Eq. (3)'s spring for every `δx`, its damping for `δx > 0` (see the
+    /// module docs).
     Bilateral,
 }
 
@@ -206,7 +209,10 @@ impl<T: Real> ForceModel<T> {
                     T::zero()
                 }
             }
-            ModelContact::Bilateral => self.k_e * d + self.rho_e * d * v,
+            // the spring extends below the surface; the damping, which
+            // needs contact, does not (ρ·δx·ẋ with δx < 0 would push while
+            // the tool leaves)
+            ModelContact::Bilateral => self.k_e * d + self.rho_e * d.max(T::zero()) * v,
         }
     }
 
@@ -231,7 +237,7 @@ impl<T: Real> ForceModel<T> {
                 let d = d.max0();
                 d.scale(self.k_e).add(d.mul(v).scale(self.rho_e)).max0()
             }
-            ModelContact::Bilateral => d.scale(self.k_e).add(d.mul(v).scale(self.rho_e)),
+            ModelContact::Bilateral => d.scale(self.k_e).add(d.max0().mul(v).scale(self.rho_e)),
         }
     }
 
@@ -287,6 +293,10 @@ mod tests {
         let m = model().with_contact(ModelContact::Bilateral);
         assert!((m.force(0.49, 0.0) + 10.0).abs() < 1e-12);
         assert_eq!(model().force(0.49, 0.0), 0.0);
+        // below the surface the damping term is off: leaving does not push
+        assert_eq!(m.force(0.49, -1.0), m.force(0.49, 0.0));
+        let i = m.force_interval(Interval::point(0.49), Interval::point(-1.0));
+        assert!(i.lo <= -10.0 + 1e-12 && i.hi >= -10.0 - 1e-12, "{i:?}");
     }
 
     #[test]
