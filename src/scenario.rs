@@ -492,6 +492,14 @@ impl Ctx<'_> {
     }
 }
 
+/// An error for the first key given (`true`) of `keys`: it does not belong here.
+fn refuse(cx: &Ctx, keys: &[(&str, bool)], why: &str) -> Result<(), ConfigError> {
+    match keys.iter().find(|(_, given)| *given) {
+        Some((key, _)) => Err(cx.err(key, why)),
+        None => Ok(()),
+    }
+}
+
 /// Names of the task axes of an `N`-D task, for messages.
 fn task_names(n: usize) -> &'static str {
     match n {
@@ -717,21 +725,21 @@ fn build_planar(
     common: &Common,
 ) -> Result<Scenario<2, Estimated<Planar2Link<f64>>>, ConfigError> {
     let r = &exp.robot;
-    for (key, given) in [
-        ("robot.urdf", r.urdf.is_some()),
-        ("robot.base", r.base.is_some()),
-        ("robot.tip", r.tip.is_some()),
-        ("robot.dh", r.dh.is_some()),
-        ("robot.convention", r.convention.is_some()),
-        ("robot.tool", r.tool.is_some()),
-        ("robot.q0", r.q0.is_some()),
-        ("robot.hold_joint", r.hold_joint.is_some()),
-        ("controller.task_frame", exp.controller.task_frame.is_some()),
-    ] {
-        if given {
-            return Err(cx.err(key, "is for chains (URDF, D-H), not the planar arm"));
-        }
-    }
+    refuse(
+        cx,
+        &[
+            ("robot.urdf", r.urdf.is_some()),
+            ("robot.base", r.base.is_some()),
+            ("robot.tip", r.tip.is_some()),
+            ("robot.dh", r.dh.is_some()),
+            ("robot.convention", r.convention.is_some()),
+            ("robot.tool", r.tool.is_some()),
+            ("robot.q0", r.q0.is_some()),
+            ("robot.hold_joint", r.hold_joint.is_some()),
+            ("controller.task_frame", exp.controller.task_frame.is_some()),
+        ],
+        "is for chains (URDF, D-H), not the planar arm",
+    )?;
     let reference = build_reference(cx, exp, 2, None, Matrix3::identity())?;
     let arm = build_arm(cx, r)?;
     let elbow_up = r.elbow == Elbow::Up;
@@ -832,30 +840,30 @@ fn chain_size_message(n: usize) -> String {
 /// The chain an experiment names (up to 8 joints, tool and joint losses
 /// applied), with its joint names.
 fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 8>, Vec<String>), ConfigError> {
-    for (key, given) in [
-        ("robot.length", r.length.is_some()),
-        ("robot.mass", r.mass.is_some()),
-        ("robot.com", r.com.is_some()),
-        ("robot.inertia", r.inertia.is_some()),
-        ("robot.start", r.start.is_some()),
-        ("robot.elbow", r.elbow != Elbow::default()),
-    ] {
-        if given {
-            return Err(cx.err(key, "is for the planar arm; chains start at `robot.q0`"));
-        }
-    }
+    refuse(
+        cx,
+        &[
+            ("robot.length", r.length.is_some()),
+            ("robot.mass", r.mass.is_some()),
+            ("robot.com", r.com.is_some()),
+            ("robot.inertia", r.inertia.is_some()),
+            ("robot.start", r.start.is_some()),
+            ("robot.elbow", r.elbow != Elbow::default()),
+        ],
+        "is for the planar arm; chains start at `robot.q0`",
+    )?;
     // load with room to spare, so a chain of the wrong size gets a clear message
     let (chain, names): (Chain<f64, 8>, Vec<String>) = match robot_model(r) {
         Some(RobotModel::Urdf) => {
-            for (key, given) in [
-                ("robot.dh", r.dh.is_some()),
-                ("robot.convention", r.convention.is_some()),
-                ("robot.preset", r.preset.is_some()),
-            ] {
-                if given {
-                    return Err(cx.err(key, "is for D-H robots, not URDF ones"));
-                }
-            }
+            refuse(
+                cx,
+                &[
+                    ("robot.dh", r.dh.is_some()),
+                    ("robot.convention", r.convention.is_some()),
+                    ("robot.preset", r.preset.is_some()),
+                ],
+                "is for D-H robots, not URDF ones",
+            )?;
             let file = cx.required("robot.urdf", r.urdf.clone(), "for a URDF robot")?;
             let base = cx.required(
                 "robot.base",
@@ -873,14 +881,14 @@ fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 8>, Vec<Stri
             (u.chain, u.joints)
         }
         _ => {
-            for (key, given) in [
-                ("robot.base", r.base.is_some()),
-                ("robot.tip", r.tip.is_some()),
-            ] {
-                if given {
-                    return Err(cx.err(key, "is for URDF robots, not D-H ones"));
-                }
-            }
+            refuse(
+                cx,
+                &[
+                    ("robot.base", r.base.is_some()),
+                    ("robot.tip", r.tip.is_some()),
+                ],
+                "is for URDF robots, not D-H ones",
+            )?;
             let convention = match &r.convention {
                 Some(c) => c
                     .parse::<forcectl_sim::dh::DhConvention>()
