@@ -17,7 +17,7 @@
 
 use forcectl_core::chain::{Chain, Pose};
 use forcectl_core::plant::{Command, Measurement, Plant};
-use nalgebra::{SVector, Vector3, Vector6};
+use nalgebra::{SMatrix, SVector, Vector3, Vector6};
 
 use crate::contact::{Friction, NormalLaw};
 use crate::geometry::{Proximity, Shape};
@@ -284,15 +284,26 @@ impl<const N: usize> ChainWorld<N> {
     }
 
     fn contact_at(&self, t: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Option<Contact> {
+        self.contact_and_jacobian(t, q, qd).map(|(c, _)| c)
+    }
+
+    /// The contact and the tip Jacobian, from one pass over the joints.
+    fn contact_and_jacobian(
+        &self,
+        t: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> Option<(Contact, SMatrix<f64, 6, N>)> {
         let w = self.workpiece.as_ref().filter(|_| self.surface_present)?;
-        let p = self.chain.forward_kinematics(q).pos;
-        let v = self.chain.tip_velocity(q, qd);
-        Some(w.contact_at_time(
+        let (tip, j) = self.chain.tip_jacobian(q);
+        let v = j * qd;
+        let c = w.contact_at_time(
             t,
-            &p,
+            &tip.pos,
             &Vector3::new(v[0], v[1], v[2]),
             self.stiffness_factor,
-        ))
+        );
+        Some((c, j))
     }
 
     fn joint_loss(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
@@ -340,9 +351,8 @@ impl<const N: usize> ChainWorld<N> {
         tau: &SVector<f64, N>,
     ) -> (SVector<f64, N>, SVector<f64, N>) {
         let mut t = tau - self.joint_loss(qd);
-        if let Some(c) = self.contact_at(time, q, qd) {
+        if let Some((c, j)) = self.contact_and_jacobian(time, q, qd) {
             if c.normal_force > 0.0 {
-                let j = self.chain.jacobian(q);
                 t -= j.fixed_rows::<3>(0).transpose() * c.force;
             }
         }

@@ -71,8 +71,18 @@ impl<T: Real, const N: usize> Chain<T, N> {
     /// velocity. Revolute column `[z × (p_tip − o); z]`, prismatic `[z; 0]`
     /// (Siciliano et al., *Robotics*, 2009, eq. 3.30). Columns past `dof` are zero.
     pub fn jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, 6, N> {
+        self.tip_jacobian(q).1
+    }
+
+    /// The tip pose and the [`jacobian`](Self::jacobian) together, from one
+    /// pass over the joints (what a contact simulation needs each step).
+    pub fn tip_jacobian(&self, q: &SVector<T, N>) -> (Pose<T>, SMatrix<T, 6, N>) {
         let poses = self.body_poses(q);
-        let p_tip = self.forward_kinematics(q).pos;
+        let tip = match self.dof.checked_sub(1) {
+            Some(last) => poses[last].compose(&self.tip),
+            None => self.tip,
+        };
+        let p_tip = tip.pos;
         let mut jac = SMatrix::<T, 6, N>::zeros();
         for ((j, x), mut col) in self
             .joints()
@@ -88,7 +98,7 @@ impl<T: Real, const N: usize> Chain<T, N> {
             col.fixed_rows_mut::<3>(0).copy_from(&lin);
             col.fixed_rows_mut::<3>(3).copy_from(&ang);
         }
-        jac
+        (tip, jac)
     }
 
     /// Forward recursion of velocities and accelerations (RNEA pass 1,
@@ -104,7 +114,19 @@ impl<T: Real, const N: usize> Chain<T, N> {
         qdd: &SVector<T, N>,
         base_acc: Vector3<T>,
     ) -> ([Pose<T>; N], [Motion<T>; N], [Motion<T>; N]) {
-        let x = self.local_poses(q);
+        self.forward_pass_from(self.local_poses(q), qd, qdd, base_acc)
+    }
+
+    /// [`forward_pass`](Self::forward_pass) from the local poses.
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    fn forward_pass_from(
+        &self,
+        x: [Pose<T>; N],
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+        base_acc: Vector3<T>,
+    ) -> ([Pose<T>; N], [Motion<T>; N], [Motion<T>; N]) {
         let mut v = [Motion::zero(); N];
         let mut a = [Motion::zero(); N];
         let mut v_prev = Motion::zero();
@@ -150,7 +172,18 @@ impl<T: Real, const N: usize> Chain<T, N> {
         qdd: &SVector<T, N>,
         g: Vector3<T>,
     ) -> SVector<T, N> {
-        let (x, v, a) = self.forward_pass(q, qd, qdd, -g);
+        self.rnea_from(self.local_poses(q), qd, qdd, g)
+    }
+
+    /// RNEA from the local poses.
+    fn rnea_from(
+        &self,
+        x: [Pose<T>; N],
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+        g: Vector3<T>,
+    ) -> SVector<T, N> {
+        let (x, v, a) = self.forward_pass_from(x, qd, qdd, -g);
         let joints = self.joints();
         let mut tau = SVector::<T, N>::zeros();
         let mut f_child = Force::zero();
@@ -189,7 +222,11 @@ impl<T: Real, const N: usize> Chain<T, N> {
     /// The joint-space inertia matrix `M(q)` by the composite rigid body
     /// algorithm (Featherstone table 6.2). Entries past `dof` are zero.
     pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-        let x = self.local_poses(q);
+        self.mass_matrix_from(&self.local_poses(q))
+    }
+
+    /// CRBA from the local poses.
+    fn mass_matrix_from(&self, x: &[Pose<T>; N]) -> SMatrix<T, N, N> {
         let joints = self.joints();
         let n = self.dof;
         // composite inertias, tip to base: I^c_{i−1} += X_iᵀ I^c_i X_i
@@ -228,8 +265,10 @@ impl<T: Real, const N: usize> Chain<T, N> {
         qd: &SVector<T, N>,
         tau: &SVector<T, N>,
     ) -> Option<SVector<T, N>> {
-        let m = self.mass_matrix(q);
-        let rhs = tau - self.bias(q, qd);
+        // the joint poses once for both
+        let x = self.local_poses(q);
+        let m = self.mass_matrix_from(&x);
+        let rhs = tau - self.rnea_from(x, qd, &SVector::zeros(), self.gravity);
         cholesky_solve(&m, &rhs, self.dof)
     }
 
