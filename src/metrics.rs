@@ -43,6 +43,15 @@ pub struct Sample {
     pub e_p: f64,
 }
 
+/// The first position-controlled task axis: y when force is along x, else x.
+pub fn position_axis(force_axis: usize) -> usize {
+    if force_axis == 0 {
+        1
+    } else {
+        0
+    }
+}
+
 /// The position error the metrics count: `R_fᵀ·(x_d − x)` (reference
 /// minus tool, both base frame, turned into the task frame `R_f`) over the
 /// translational task axes other than the force axis; the absolute value
@@ -57,7 +66,7 @@ pub fn position_error(
     let n = x_d.len().min(x.len()).min(3);
     if n == 2 {
         // the planar arm: the base frame is the task frame
-        let pa = 1 - force_axis.min(1);
+        let pa = position_axis(force_axis);
         return (x_d[pa] - x[pa]).abs();
     }
     let mut d = nalgebra::Vector3::zeros();

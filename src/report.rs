@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::error::{ConfigError, Error};
 use crate::experiment::parse_str;
 use crate::log::{read_log, ReadLog};
-use crate::metrics::{position_error, Metrics, MetricsAccumulator, Sample};
+use crate::metrics::{position_axis, position_error, Metrics, MetricsAccumulator, Sample};
 use crate::scenario::{position_dims, task_frame};
 
 /// What a log says about its run.
@@ -81,7 +81,7 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
     let exp = parse_str(toml)
         .map_err(|e| bad(&format!("the experiment stored in the log is invalid: {e}")))?;
     let fa = exp.controller.force_axis.index();
-    let pa = if fa == 0 { 1 } else { 0 };
+    let pa = position_axis(fa);
     let dims = position_dims(&exp);
     let frame = task_frame(&exp);
     let dt = exp.run.control_period;

@@ -16,7 +16,7 @@ use crate::error::Error;
 use crate::experiment::{self, Loaded};
 use crate::locate::Locator;
 use crate::log::{LogWriter, TopicId};
-use crate::metrics::{position_error, Metrics, MetricsAccumulator, Sample};
+use crate::metrics::{position_axis, position_error, Metrics, MetricsAccumulator, Sample};
 use crate::scenario::{Built, Scenario};
 
 /// Options of one run.
@@ -84,15 +84,6 @@ pub fn run(loaded: &Loaded, opts: RunOptions) -> Result<RunResult, Error> {
 const TAU: [&str; 8] = [
     "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8",
 ];
-
-/// The first task axis that is position-controlled (not the force axis).
-fn position_axis(force_axis: usize) -> usize {
-    if force_axis == 0 {
-        1
-    } else {
-        0
-    }
-}
 
 /// Runs a built scenario (any robot).
 pub fn run_scenario<const N: usize, M: Manipulator<f64, N>>(

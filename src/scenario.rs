@@ -453,11 +453,24 @@ impl Ctx<'_> {
         names: &str,
         f: fn(&Self, &str, f64) -> Result<f64, ConfigError>,
     ) -> Result<SVector<f64, N>, ConfigError> {
-        let v = a.values(N).ok_or_else(|| {
+        Ok(SVector::from_column_slice(
+            &self.axes_n(path, a, N, names, f)?,
+        ))
+    }
+    /// [`axes`](Self::axes) for a count `n` known at run time.
+    fn axes_n(
+        &self,
+        path: &str,
+        a: &Axes,
+        n: usize,
+        names: &str,
+        f: fn(&Self, &str, f64) -> Result<f64, ConfigError>,
+    ) -> Result<Vec<f64>, ConfigError> {
+        let v = a.values(n).ok_or_else(|| {
             self.err(
                 path,
                 format!(
-                    "needs {N} values ({names}) or one for all, got {}",
+                    "needs {n} values ({names}) or one for all, got {}",
                     a.0.len()
                 ),
             )
@@ -467,7 +480,7 @@ impl Ctx<'_> {
         } else {
             self.each(path, &v, f)?;
         }
-        Ok(SVector::from_column_slice(&v))
+        Ok(v)
     }
     /// A vector of exactly `n` values.
     fn exactly(&self, path: &str, v: &[f64], n: usize, what: &str) -> Result<(), ConfigError> {
@@ -612,15 +625,6 @@ impl Built {
             )),
         }
     }
-
-    /// The task dimension (2, 6 or 7).
-    pub fn task_dim(&self) -> usize {
-        match self {
-            Built::Planar(_) => 2,
-            Built::Chain(_) => 6,
-            Built::Chain7(_) => 7,
-        }
-    }
 }
 
 /// The parts every scenario shares, once the robot-specific ones are built.
@@ -638,19 +642,6 @@ fn assemble<const N: usize, M: Manipulator<f64, N> + Clone + 'static>(
     q0: SVector<f64, N>,
 ) -> Result<Scenario<N, M>, ConfigError> {
     let axis = exp.controller.force_axis.index();
-    if axis >= reference.dims {
-        return Err(cx.err(
-            "controller.force_axis",
-            format!(
-                "must be one of the robot's position axes ({})",
-                if reference.dims == 2 {
-                    "x, y"
-                } else {
-                    "x, y, z"
-                }
-            ),
-        ));
-    }
     let controller = build_controller(cx, &exp.controller, safety_model.clone(), common.dt)?;
     // a chain's rotational axes: the reaction's gains act at a 5 cm lever arm
     let weights = SVector::<f64, N>::from_fn(|i, _| if i < 3 || N == 2 { 1.0 } else { 0.0025 });
@@ -796,8 +787,16 @@ fn build_planar(
         },
     };
 
+    // `Axis` goes up to z; the planar arm has x and y
+    let axis = exp.controller.force_axis.index();
+    if axis >= 2 {
+        return Err(cx.err(
+            "controller.force_axis",
+            "must be one of the robot's position axes (x, y)",
+        ));
+    }
     let mut retract = SVector::<f64, 2>::zeros();
-    retract[exp.controller.force_axis.index().min(1)] = -1.0;
+    retract[axis] = -1.0;
     let env = match &exp.environment {
         Some(e) => {
             let env = build_environment(cx, e, common.duration)?;
@@ -922,19 +921,7 @@ fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 8>, Vec<Stri
     }
     let mut joints: Vec<_> = chain.joints().to_vec();
     let n = joints.len();
-    let per_joint = |path: &str, a: &Axes| -> Result<Vec<f64>, ConfigError> {
-        let v = a.values(n).ok_or_else(|| {
-            cx.err(
-                path,
-                format!(
-                    "needs {n} values (one per joint) or one for all, got {}",
-                    a.0.len()
-                ),
-            )
-        })?;
-        cx.each(path, &v, Ctx::non_negative)?;
-        Ok(v)
-    };
+    let per_joint = |path: &str, a: &Axes| cx.axes_n(path, a, n, JOINTS, Ctx::non_negative);
     let jf = &r.joint_friction;
     if let Some(a) = &jf.viscous {
         let v = per_joint("robot.joint_friction.viscous", a)?;
@@ -1006,13 +993,10 @@ fn build_chain<const N: usize>(
         })?],
     };
     let tool0 = chain.forward_kinematics(&q0);
-    let frame = match exp.controller.task_frame {
-        Some(f) => {
-            cx.each("controller.task_frame", &f, Ctx::finite)?;
-            task_frame(exp)
-        }
-        None => Matrix3::identity(),
-    };
+    if let Some(f) = exp.controller.task_frame {
+        cx.each("controller.task_frame", &f, Ctx::finite)?;
+    }
+    let frame = task_frame(exp);
     let reference = build_reference(cx, exp, 3, Some(tool0.pos), frame)?;
     let start: Vec<f64> = held.iter().map(|&j| q0[j]).collect();
     let task = TaskChain::redundant(chain, frame, tool0.rot, &held, &start)
@@ -1020,10 +1004,9 @@ fn build_chain<const N: usize>(
     let model = estimated(cx, &exp.controller.model, task)?;
 
     let axis = exp.controller.force_axis.index();
+    // a chain's force axis is one of x, y, z: `Axis` has no other
     let mut retract = SVector::<f64, N>::zeros();
-    if axis < 3 {
-        retract[axis] = -1.0;
-    }
+    retract[axis] = -1.0;
     let mut world = ChainWorld::new(chain, q0)
         .with_substeps(exp.run.substeps as usize)
         .with_joint_losses(true)
