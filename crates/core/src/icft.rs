@@ -17,7 +17,7 @@
 //! `Ĉ(q, q̇)·q̇` from the model, so pass a model with `coriolis_scale = 0`
 //! (see [`Estimated`](crate::model::Estimated)) for the paper's controller.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use crate::error::{check, ParamError};
 use crate::impedance::Impedance;
@@ -109,12 +109,49 @@ impl<T: Real, const N: usize> ImpedanceLoop<T, N> {
         self.force_axis
     }
 
+    /// [`update_with`](Self::update_with) with `x_v` held over the period:
+    /// `ẋ_v = 0`, as seed 000 takes it (a measured `ẋ_v` would be mostly
+    /// sensor noise), in ICFT and in the predictive controller's model alike.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn update_held<M: Manipulator<T, N>>(
+        &self,
+        model: &M,
+        meas: &Measurement<T, N>,
+        kinematics: (SVector<T, N>, SMatrix<T, N, N>),
+        x_d: SVector<T, N>,
+        xd_d: SVector<T, N>,
+        x_v: T,
+    ) -> LoopOutput<T, N> {
+        let r = LoopReference {
+            x_d,
+            xd_d,
+            x_v,
+            xd_v: T::zero(),
+        };
+        self.update_with(model, meas, &r, kinematics)
+    }
+
     /// Eqs (7), (14), (15), (16) for one control period.
     pub fn update<M: Manipulator<T, N>>(
         &self,
         model: &M,
         meas: &Measurement<T, N>,
         r: &LoopReference<T, N>,
+    ) -> LoopOutput<T, N> {
+        let kinematics = (model.position(&meas.q), model.jacobian(&meas.q));
+        self.update_with(model, meas, r, kinematics)
+    }
+
+    /// [`update`](Self::update) with the task position and Jacobian at
+    /// `meas.q` already computed (`model.position`, `model.jacobian`): the
+    /// outer loops need them first, and the forward kinematics of a chain is
+    /// not free.
+    pub(crate) fn update_with<M: Manipulator<T, N>>(
+        &self,
+        model: &M,
+        meas: &Measurement<T, N>,
+        r: &LoopReference<T, N>,
+        (x, j): (SVector<T, N>, SMatrix<T, N, N>),
     ) -> LoopOutput<T, N> {
         let q = meas.q;
         let qd = meas.qd;
@@ -144,8 +181,6 @@ impl<T: Real, const N: usize> ImpedanceLoop<T, N> {
             };
         }
 
-        let j = model.jacobian(&q);
-        let x = model.position(&q);
         let xd = j * qd;
         let mut u_c = SVector::<T, N>::zeros();
         for i in 0..N {
@@ -220,22 +255,13 @@ impl<T: Real, const N: usize> Icft<T, N> {
     ) -> LoopOutput<T, N> {
         let axis = self.inner.force_axis();
         let f_n = meas.force[axis];
-        let x = model.position(&meas.q)[axis];
-        let x_v = self.trajectory.position(r.f_d, f_n, x);
+        let kinematics = (model.position(&meas.q), model.jacobian(&meas.q));
+        let x_v = self.trajectory.position(r.f_d, f_n, kinematics.0[axis]);
         if is_finite(x_v) {
             state.x_v = x_v;
         }
-        self.inner.update(
-            model,
-            meas,
-            &LoopReference {
-                x_d: r.x_d,
-                xd_d: r.xd_d,
-                x_v: state.x_v,
-                // seed 000: ẋ_v is taken as zero (sensor noise)
-                xd_v: T::zero(),
-            },
-        )
+        self.inner
+            .update_held(model, meas, kinematics, r.x_d, r.xd_d, state.x_v)
     }
 }
 

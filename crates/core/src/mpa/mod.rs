@@ -30,7 +30,7 @@ use nalgebra::SVector;
 use crate::error::{check, ParamError};
 use crate::filter::{LowPass1, LowPass1State};
 use crate::fuzzy::Mf;
-use crate::icft::{ImpedanceLoop, LoopOutput, LoopReference};
+use crate::icft::{ImpedanceLoop, LoopOutput};
 use crate::model::Manipulator;
 use crate::plant::Measurement;
 use crate::real::{is_finite, Real};
@@ -248,9 +248,11 @@ impl<T: Real, const N: usize, const M: usize> ForceMpa<T, N, M> {
         let h_c = p.control_horizon().min(h_p);
         let q_ok = meas.q.iter().chain(meas.qd.iter()).all(|v| is_finite(*v));
         let f_n = meas.force.get(axis).copied().unwrap_or_else(T::zero);
+        // the inner loop's kinematics, computed once for both
+        let kinematics = (model.position(&meas.q), model.jacobian(&meas.q));
         if q_ok && is_finite(f_n) {
-            let x = model.position(&meas.q)[axis];
-            let xdot = (model.jacobian(&meas.q) * meas.qd)[axis];
+            let x = kinematics.0[axis];
+            let xdot = (kinematics.1 * meas.qd)[axis];
             // seed 000, eq. (18): e_m = f_n − f_m, f_m the model at the measured state
             let e_m = f_n - p.model().force(x, xdot);
             let e_mf = match &self.imc_filter {
@@ -323,17 +325,9 @@ impl<T: Real, const N: usize, const M: usize> ForceMpa<T, N, M> {
                 status: sol.status,
             };
         }
-        self.inner.update(
-            model,
-            meas,
-            &LoopReference {
-                x_d: r.x_d,
-                xd_d: r.xd_d,
-                x_v: state.x_v,
-                // seed 000: ẋ_v = 0 in the prediction model and the inner loop
-                xd_v: T::zero(),
-            },
-        )
+        // seed 000: ẋ_v = 0 in the prediction model and the inner loop
+        self.inner
+            .update_held(model, meas, kinematics, r.x_d, r.xd_d, state.x_v)
     }
 }
 
