@@ -12,18 +12,9 @@ use forcectl::runner::{run, RunOptions};
 use nalgebra::Vector2;
 
 fn icft_step(c: &mut Criterion) {
-    let arm = seed000::arm();
     let model = seed000::inner_model();
     let icft = seed000::icft().expect("seed 000 ICFT");
-    let q = arm
-        .inverse_kinematics(&Vector2::new(0.505, -0.3), true)
-        .expect("ik");
-    let meas = Measurement {
-        time: 0.0,
-        q,
-        qd: Vector2::new(0.1, -0.2),
-        force: Vector2::new(5.0, 1.0),
-    };
+    let meas = seed000::measurement_in_contact();
     let r = IcftReference {
         f_d: 10.0,
         x_d: Vector2::new(0.5, -0.3),

@@ -1,7 +1,6 @@
 //! A whole ICFT control step allocates nothing.
 
 use forcectl::core::icft::{IcftReference, IcftState};
-use forcectl::core::plant::Measurement;
 use forcectl::core::presets::seed000;
 use nalgebra::Vector2;
 
@@ -9,19 +8,10 @@ use crate::counting::allocations;
 
 #[test]
 fn icft_step_allocates_nothing() {
-    let arm = seed000::arm();
     let model = seed000::inner_model();
     let icft = seed000::icft().unwrap();
     let mut state = IcftState { x_v: 0.5 };
-    let q = arm
-        .inverse_kinematics(&Vector2::new(0.505, -0.3), true)
-        .unwrap();
-    let mut meas = Measurement {
-        time: 0.0,
-        q,
-        qd: Vector2::new(0.1, -0.2),
-        force: Vector2::new(5.0, 1.0),
-    };
+    let mut meas = seed000::measurement_in_contact();
     let r = IcftReference {
         f_d: 10.0,
         x_d: Vector2::new(0.5, -0.3),
@@ -56,19 +46,10 @@ fn the_counter_counts() {
 #[test]
 fn mpa_step_allocates_nothing() {
     use forcectl::core::mpa::{ForceMpaState, MpaReference};
-    let arm = seed000::arm();
     let model = seed000::inner_model();
     let mpa = seed000::mpa().unwrap();
     let mut state = ForceMpaState::<f64, 2, 3>::new(0.5);
-    let q = arm
-        .inverse_kinematics(&Vector2::new(0.505, -0.3), true)
-        .unwrap();
-    let mut meas = Measurement {
-        time: 0.0,
-        q,
-        qd: Vector2::new(0.1, -0.2),
-        force: Vector2::new(5.0, 1.0),
-    };
+    let mut meas = seed000::measurement_in_contact();
     let r = MpaReference {
         f_d: [10.0, 10.0],
         x_d: Vector2::new(0.5, -0.3),

@@ -31,6 +31,7 @@ pub mod seed000 {
     use crate::mpa::{
         Alternatives, ForceModel, ForceMpa, FuzzyScalingMachine, LowerBound, ModelContact, Problem,
     };
+    use crate::plant::Measurement;
     use crate::virtual_trajectory::{Stiffness, VirtualTrajectory};
     use crate::ParamError;
 
@@ -122,5 +123,40 @@ pub mod seed000 {
             imc_filter: Some(LowPass1::new(20.0, 1.0 / PERIOD)?),
             exhaustive: false,
         })
+    }
+
+    /// A measurement from the middle of the seed-000 run, to try a
+    /// controller on: the tool at `(0.505, −0.3)` m (5 mm into the wall
+    /// estimated at 0.5 m), elbow up, `q̇ = (0.1, −0.2)` rad/s, measured
+    /// force `(5, 1)` N.
+    pub fn measurement_in_contact() -> Measurement<f64, 2> {
+        let q = arm()
+            .inverse_kinematics(&Vector2::new(0.505, -0.3), true)
+            // within reach of the 0.864 m arm by construction
+            .unwrap_or_else(Vector2::zeros);
+        Measurement {
+            time: 0.0,
+            q,
+            qd: Vector2::new(0.1, -0.2),
+            force: Vector2::new(5.0, 1.0),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::seed000;
+    use crate::model::Manipulator;
+
+    #[test]
+    fn the_sample_measurement_is_where_it_says() {
+        let m = seed000::measurement_in_contact();
+        let x = seed000::arm().position(&m.q);
+        assert!(
+            (x[0] - 0.505).abs() < 1e-12 && (x[1] + 0.3).abs() < 1e-12,
+            "{x}"
+        );
+        // elbow up
+        assert!(m.q[1] < 0.0);
     }
 }
