@@ -294,16 +294,29 @@ impl<const N: usize> ChainWorld<N> {
         q: &SVector<f64, N>,
         qd: &SVector<f64, N>,
     ) -> Option<(Contact, SMatrix<f64, 6, N>)> {
-        let w = self.workpiece.as_ref().filter(|_| self.surface_present)?;
+        // no kinematics in free motion
+        if !self.in_world() {
+            return None;
+        }
         let (tip, j) = self.chain.tip_jacobian(q);
-        let v = j * qd;
-        let c = w.contact_at_time(
-            t,
-            &tip.pos,
-            &Vector3::new(v[0], v[1], v[2]),
-            self.stiffness_factor,
-        );
+        let c = self.contact_of(t, &tip.pos, &(j * qd))?;
         Some((c, j))
+    }
+
+    /// A workpiece exists now (not removed by a fault).
+    fn in_world(&self) -> bool {
+        self.workpiece.is_some() && self.surface_present
+    }
+
+    /// The contact of the tool at `p` moving with twist `twist` (base frame).
+    fn contact_of(&self, t: f64, p: &Vector3<f64>, twist: &Vector6<f64>) -> Option<Contact> {
+        let w = self.workpiece.as_ref().filter(|_| self.in_world())?;
+        Some(w.contact_at_time(
+            t,
+            p,
+            &Vector3::new(twist[0], twist[1], twist[2]),
+            self.stiffness_factor,
+        ))
     }
 
     fn joint_loss(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
@@ -410,11 +423,13 @@ impl<const N: usize> ChainWorld<N> {
 
     /// Ground truth now.
     pub fn truth(&self) -> ChainTruth<N> {
+        let (tool, j) = self.chain.tip_jacobian(&self.q);
+        let twist = j * self.qd;
         ChainTruth {
             time: self.time,
-            tool: self.chain.forward_kinematics(&self.q),
-            twist: self.chain.tip_velocity(&self.q, &self.qd),
-            contact: self.contact_at(self.time, &self.q, &self.qd),
+            tool,
+            twist,
+            contact: self.contact_of(self.time, &tool.pos, &twist),
             torque: self.torque,
         }
     }
