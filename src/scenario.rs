@@ -34,6 +34,7 @@ use forcectl_sim::profile::{Piece, Profile, Segment};
 use forcectl_sim::sensor::ForceSensor;
 use forcectl_sim::sensor_model::SampledParams;
 use forcectl_sim::surface::{ContactSpec, Environment, Line};
+use forcectl_sim::Never;
 use nalgebra::{Matrix3, SVector, UnitQuaternion, Vector2, Vector3};
 use serde_json::{json, Map, Value};
 
@@ -270,20 +271,13 @@ pub trait World<const N: usize> {
 
 impl World<2> for PlanarArmWorld {
     fn measure(&mut self) -> Measurement<f64, 2> {
-        match Plant::measure(self) {
-            Ok(m) => m,
-            Err(never) => match never {},
-        }
+        Never::ok(Plant::measure(self))
     }
     fn apply(&mut self, command: &Command<f64, 2>) {
-        if let Err(never) = Plant::apply(self, command) {
-            match never {}
-        }
+        Never::ok(Plant::apply(self, command))
     }
     fn advance(&mut self, dt: f64) {
-        if let Err(never) = Plant::advance(self, dt) {
-            match never {}
-        }
+        Never::ok(Plant::advance(self, dt))
     }
     fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) {
         PlanarArmWorld::set_environment_faults(self, stiffness_factor, surface_present);
@@ -314,10 +308,7 @@ pub struct ChainSim<const N: usize> {
 
 impl<const N: usize> World<N> for ChainSim<N> {
     fn measure(&mut self) -> Measurement<f64, N> {
-        let mut m = match Plant::measure(&mut self.world) {
-            Ok(m) => m,
-            Err(never) => match never {},
-        };
+        let mut m = Never::ok(Plant::measure(&mut self.world));
         // N >= 6 (a chain's task): force, then moment, then held joints (zero)
         let rt = self.frame.transpose();
         let f = rt * Vector3::new(m.force[0], m.force[1], m.force[2]);
@@ -329,14 +320,10 @@ impl<const N: usize> World<N> for ChainSim<N> {
         m
     }
     fn apply(&mut self, command: &Command<f64, N>) {
-        if let Err(never) = Plant::apply(&mut self.world, command) {
-            match never {}
-        }
+        Never::ok(Plant::apply(&mut self.world, command))
     }
     fn advance(&mut self, dt: f64) {
-        if let Err(never) = Plant::advance(&mut self.world, dt) {
-            match never {}
-        }
+        Never::ok(Plant::advance(&mut self.world, dt))
     }
     fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) {
         self.world

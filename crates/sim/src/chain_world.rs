@@ -183,10 +183,7 @@ pub struct ChainWorld<const N: usize> {
     surface_present: bool,
 }
 
-/// The simulator never fails.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("simulation fault")]
-pub enum Never {}
+pub use crate::Never;
 
 impl<const N: usize> ChainWorld<N> {
     /// The chain at rest at `q0`, no workpiece, an ideal sensor, joint

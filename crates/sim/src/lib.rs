@@ -38,4 +38,19 @@ pub mod sensor_model;
 pub mod surface;
 pub mod urdf;
 
+/// The error of the simulated plants: they never fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("simulation fault")]
+pub enum Never {}
+
+impl Never {
+    /// The value of a result that cannot be an error.
+    pub fn ok<T>(r: Result<T, Never>) -> T {
+        match r {
+            Ok(v) => v,
+            Err(never) => match never {},
+        }
+    }
+}
+
 pub use forcectl_core as core;

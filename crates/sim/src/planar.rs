@@ -209,10 +209,7 @@ impl PlanarArmWorld {
     }
 }
 
-/// The simulator never fails.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("simulation fault")]
-pub enum Never {}
+pub use crate::Never;
 
 impl Plant<f64, 2> for PlanarArmWorld {
     type Error = Never;
