@@ -267,6 +267,22 @@ mod tests {
         Chain::new(&joints, Pose::translation(0.0, 0.0, 0.08)).unwrap()
     }
 
+    /// Each Jacobian column matches central differences of the task position.
+    fn jacobian_is_the_derivative<const N: usize>(t: &TaskChain<f64, N>, q0: &SVector<f64, N>) {
+        let j = t.jacobian(q0);
+        let h = 1e-6;
+        for k in 0..N {
+            let mut dq = SVector::<f64, N>::zeros();
+            dq[k] = h;
+            let num = (t.position(&(q0 + dq)) - t.position(&(q0 - dq))) / (2.0 * h);
+            assert!(
+                (num - j.column(k)).norm() < 1e-8,
+                "column {k}: {num} vs {}",
+                j.column(k)
+            );
+        }
+    }
+
     fn flip() -> Matrix3<f64> {
         Pose::<f64>::rot_x(core::f64::consts::PI).rot
     }
@@ -279,19 +295,8 @@ mod tests {
         let t = TaskChain::new(chain, flip(), r_ref).unwrap();
         // at q0 the orientation error is zero
         assert!(t.position(&q0).fixed_rows::<3>(3).norm() < 1e-12);
-        let j = t.jacobian(&q0);
-        let h = 1e-6;
-        for k in 0..6 {
-            let mut dq = SVector::<f64, 6>::zeros();
-            dq[k] = h;
-            let num = (t.position(&(q0 + dq)) - t.position(&(q0 - dq))) / (2.0 * h);
-            // translation exact; rotation vector rate = ω at φ = 0
-            assert!(
-                (num - j.column(k)).norm() < 1e-8,
-                "column {k}: {num} vs {}",
-                j.column(k)
-            );
-        }
+        // translation exact; rotation vector rate = ω at φ = 0
+        jacobian_is_the_derivative(&t, &q0);
         // the task frame flips y and z
         let p = chain.forward_kinematics(&q0).pos;
         let x = t.position(&q0);
@@ -337,13 +342,7 @@ mod tests {
         let j = t.jacobian(&q0);
         // the augmented Jacobian is square and invertible here
         assert!(j.determinant().abs() > 1e-6, "{}", j.determinant());
-        let h = 1e-6;
-        for k in 0..7 {
-            let mut dq = SVector::<f64, 7>::zeros();
-            dq[k] = h;
-            let num = (t.position(&(q0 + dq)) - t.position(&(q0 - dq))) / (2.0 * h);
-            assert!((num - j.column(k)).norm() < 1e-8, "column {k}");
-        }
+        jacobian_is_the_derivative(&t, &q0);
         assert_eq!(t.jdot_qdot(&q0, &SVector::repeat(0.3))[6], 0.0);
         // repeated or out-of-range held joints
         let e = TaskChain::redundant(chain, flip(), Matrix3::identity(), &[7], &[0.0]);
