@@ -862,8 +862,14 @@ fn build_chain_model(cx: &Ctx, r: &RobotSpec) -> Result<(Chain<f64, 8>, Vec<Stri
                 "for a URDF robot (the tip link)",
             )?;
             let path = cx.base_dir().join(&file);
-            let u = forcectl_sim::urdf::load_file::<8>(&path, &base, &tip)
-                .map_err(|e| cx.err("robot.urdf", format!("{}: {e}", path.display())))?;
+            let u = forcectl_sim::urdf::load_file::<8>(&path, &base, &tip).map_err(|e| {
+                let msg = match e {
+                    // names the file already
+                    forcectl_sim::urdf::UrdfError::Io { .. } => e.to_string(),
+                    _ => format!("{}: {e}", path.display()),
+                };
+                cx.err("robot.urdf", msg)
+            })?;
             (u.chain, u.joints)
         }
         _ => {

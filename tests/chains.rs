@@ -176,6 +176,13 @@ fn bad_chain_input_names_its_key() {
         assert!(e.contains(want), "{e}\n  does not say: {want}");
         assert!(e.contains("e.toml"), "{e}");
     }
+    // a file that is not there is named once
+    let e = err(&base.replace(
+        "preset = \"pa10\"",
+        "urdf = \"nowhere.urdf\"\nbase = \"b\"\ntip = \"t\"",
+    ));
+    assert!(e.contains("cannot read URDF file"), "{e}");
+    assert_eq!(e.matches("nowhere.urdf").count(), 1, "{e}");
     // a 3-joint chain: experiments need 6
     let three = base.replace(
         "preset = \"pa10\"",
