@@ -1,96 +1,6 @@
 //! Errors of loading and running experiments.
 
-use std::fmt;
-use std::path::PathBuf;
-
-/// Where in a TOML text something is.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Place {
-    /// The file, or `None` for text given directly (`run_toml`).
-    pub file: Option<PathBuf>,
-    /// 1-based line.
-    pub line: usize,
-    /// 1-based column (in characters).
-    pub column: usize,
-}
-
-/// An invalid experiment: bad TOML, an unknown key, a bad value, a missing
-/// or unreadable file. The CLI maps it to exit code 2.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ConfigError {
-    /// Where the error is, when it has a place in a file.
-    pub place: Option<Place>,
-    /// The file the error concerns when it has no line (e.g. not found).
-    pub file: Option<PathBuf>,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl ConfigError {
-    /// An error without a place.
-    pub fn new(message: impl Into<String>) -> Self {
-        Self {
-            place: None,
-            file: None,
-            message: message.into(),
-        }
-    }
-
-    /// An error at byte `offset` of `text`.
-    pub fn at(
-        text: &str,
-        file: Option<PathBuf>,
-        offset: usize,
-        message: impl Into<String>,
-    ) -> Self {
-        let (line, column) = line_column(text, offset);
-        Self {
-            place: Some(Place {
-                file: file.clone(),
-                line,
-                column,
-            }),
-            file,
-            message: message.into(),
-        }
-    }
-}
-
-/// 1-based line and column of byte `offset` in `text`.
-pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(text.len());
-    let before = &text[..floor_char_boundary(text, offset)];
-    let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, column)
-}
-
-fn floor_char_boundary(s: &str, mut i: usize) -> usize {
-    while i > 0 && !s.is_char_boundary(i) {
-        i -= 1;
-    }
-    i
-}
-
-impl fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match &self.place {
-            Some(p) => {
-                let file = p
-                    .file
-                    .as_ref()
-                    .map_or_else(|| "<experiment>".to_string(), |f| f.display().to_string());
-                write!(f, "{}:{}:{}: {}", file, p.line, p.column, self.message)
-            }
-            None => match &self.file {
-                Some(file) => write!(f, "{}: {}", file.display(), self.message),
-                None => write!(f, "{}", self.message),
-            },
-        }
-    }
-}
-
-impl std::error::Error for ConfigError {}
+pub use forcectl_config::{line_column, ConfigError, Place};
 
 /// Anything that can go wrong in `forcectl::run`.
 #[derive(Debug, thiserror::Error)]
@@ -100,7 +10,7 @@ pub enum Error {
     Config(#[from] ConfigError),
     /// Writing or reading the log failed.
     #[error(transparent)]
-    Log(#[from] crate::log::LogError),
+    Log(#[from] forcectl_log::LogError),
     /// Any other I/O failure.
     #[error("{context}: {source}")]
     Io {
@@ -118,19 +28,5 @@ impl Error {
             Error::Config(_) => 2,
             _ => 1,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn line_and_column() {
-        let t = "a = 1\nbé = 2\n";
-        assert_eq!(line_column(t, 0), (1, 1));
-        assert_eq!(line_column(t, 6), (2, 1));
-        // the byte after 'é' (2 bytes) is column 3
-        assert_eq!(line_column(t, 9), (2, 3));
     }
 }

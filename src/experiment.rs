@@ -12,7 +12,7 @@ use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 
 use crate::error::ConfigError;
-use crate::locate::Locator;
+use forcectl_config::Locator;
 
 /// A value per axis (task axes `[x, y]` of a planar arm, `[x, y, z, rx,
 /// ry, rz]` of a 6-joint chain, or one per joint); one number sets all.
@@ -1174,55 +1174,12 @@ pub fn load_file(path: &Path, overrides: &[(String, String)]) -> Result<Loaded, 
 
 /// Parses `KEY=VALUE` (as given to `--set`).
 pub fn parse_override(s: &str) -> Result<(String, String), ConfigError> {
-    match s.split_once('=') {
-        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
-        _ => Err(ConfigError::new(format!(
-            "--set {s}: expected KEY=VALUE with a dotted key, e.g. controller.pd.kd=300"
-        ))),
-    }
+    forcectl_config::overrides::parse(s)
 }
 
 /// Applies `--set` overrides to a TOML text.
 pub fn apply_overrides(text: &str, overrides: &[(String, String)]) -> Result<String, ConfigError> {
-    if overrides.is_empty() {
-        return Ok(text.to_string());
-    }
-    let mut doc: toml_edit::DocumentMut = text
-        .parse()
-        .map_err(|e: toml_edit::TomlError| ConfigError::new(format!("invalid TOML: {e}")))?;
-    for (key, raw) in overrides {
-        // A TOML value (number, bool, array, quoted string); anything else is a bare string.
-        let value: toml_edit::Value = raw
-            .parse()
-            .unwrap_or_else(|_| toml_edit::Value::from(raw.as_str()));
-        let parts: Vec<&str> = key.split('.').collect();
-        let mut table = doc.as_table_mut() as &mut dyn toml_edit::TableLike;
-        for (i, part) in parts.iter().enumerate() {
-            if part.is_empty() {
-                return Err(ConfigError::new(format!(
-                    "--set {key}={raw}: empty key segment"
-                )));
-            }
-            if i + 1 == parts.len() {
-                table.insert(part, toml_edit::Item::Value(value.clone()));
-                break;
-            }
-            if table.get(part).is_none() {
-                table.insert(part, toml_edit::Item::Table(toml_edit::Table::new()));
-            }
-            let next = table.get_mut(part).and_then(|it| it.as_table_like_mut());
-            table = match next {
-                Some(t) => t,
-                None => {
-                    return Err(ConfigError::new(format!(
-                        "--set {key}={raw}: `{}` is not a table",
-                        parts[..=i].join(".")
-                    )))
-                }
-            };
-        }
-    }
-    Ok(doc.to_string())
+    forcectl_config::overrides::apply(text, overrides)
 }
 
 /// Deserialises an experiment without building it (no file is read, no
@@ -1269,7 +1226,7 @@ pub fn load_str(
         .map(|_| ())
         .map_err(|mut e| {
             if let Some(place) = &e.place {
-                let offset = offset_of(&resolved, place.line, place.column);
+                let offset = forcectl_config::offset_of(&resolved, place.line, place.column);
                 if let Some(flag) = in_override(offset) {
                     e = ConfigError::new(format!("{flag}: {}", e.message));
                 }
@@ -1281,18 +1238,4 @@ pub fn load_str(
         resolved,
         file,
     })
-}
-
-fn offset_of(text: &str, line: usize, column: usize) -> usize {
-    let mut off = 0;
-    for (i, l) in text.split_inclusive('\n').enumerate() {
-        if i + 1 == line {
-            return off
-                + l.char_indices()
-                    .nth(column.saturating_sub(1))
-                    .map_or(l.len(), |(b, _)| b);
-        }
-        off += l.len();
-    }
-    off
 }

@@ -20,9 +20,6 @@
 
 pub mod error;
 pub mod experiment;
-pub mod fuzzy;
-pub mod locate;
-pub mod log;
 pub mod metrics;
 pub mod mpa;
 pub mod reference;
@@ -31,5 +28,9 @@ pub mod runner;
 pub mod scenario;
 
 pub use error::{ConfigError, Error};
+pub use forcectl_config as config;
+pub use forcectl_config::Locator;
 pub use forcectl_core as core;
+pub use forcectl_fuzzy as fuzzy;
+pub use forcectl_log as log;
 pub use forcectl_sim as sim;

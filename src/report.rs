@@ -5,9 +5,9 @@ use std::path::Path;
 
 use crate::error::{ConfigError, Error};
 use crate::experiment::parse_str;
-use crate::log::{read_log, ReadLog};
 use crate::metrics::{position_axis, position_error, Metrics, MetricsAccumulator, Sample};
 use crate::scenario::{position_dims, task_frame};
+use forcectl_log::{read_log, ReadLog};
 
 /// What a log says about its run.
 #[derive(Debug, Clone)]

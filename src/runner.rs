@@ -14,10 +14,10 @@ use serde_json::{json, Map, Value};
 
 use crate::error::Error;
 use crate::experiment::{self, Loaded};
-use crate::locate::Locator;
-use crate::log::{LogWriter, TopicId};
 use crate::metrics::{position_axis, position_error, Metrics, MetricsAccumulator, Sample};
 use crate::scenario::{Built, Scenario};
+use forcectl_config::Locator;
+use forcectl_log::{LogWriter, TopicId};
 
 /// Options of one run.
 #[derive(Default)]

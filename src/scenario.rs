@@ -40,8 +40,8 @@ use serde_json::{json, Map, Value};
 
 use crate::error::ConfigError;
 use crate::experiment::*;
-use crate::locate::Locator;
 use crate::reference::{ForceRef, PositionRef, Reference};
+use forcectl_config::Locator;
 
 /// A control law as the run loop drives it, over an `N`-D task.
 pub trait LoopController<const N: usize> {

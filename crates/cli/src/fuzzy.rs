@@ -2,7 +2,8 @@
 
 use std::path::Path;
 
-use forcectl::core::fuzzy::{Mf, MfKind};
+use forcectl::core::fuzzy::MfKind;
+use forcectl::fuzzy::sample::{self, lerp, Curve, Panel, Plot, Surface};
 use forcectl::fuzzy::System;
 use forcectl::ConfigError;
 use plotters::coord::Shift;
@@ -44,31 +45,6 @@ fn plot_error(out: &Path, e: impl std::fmt::Display) -> forcectl::Error {
     }
 }
 
-/// Parses the input values of `fuzzy eval`, one per input of `sys`.
-fn parse_inputs(file: &Path, sys: &System, values: &[String]) -> Result<Vec<f64>, forcectl::Error> {
-    let names = &sys.names().inputs;
-    if values.len() != names.len() {
-        return Err(config_error(
-            file,
-            format!(
-                "expected {} input value(s) ({}), got {}",
-                names.len(),
-                names.join(", "),
-                values.len()
-            ),
-        ));
-    }
-    values
-        .iter()
-        .zip(names)
-        .map(|(v, name)| {
-            v.trim()
-                .parse::<f64>()
-                .map_err(|_| config_error(file, format!("input `{name}`: `{v}` is not a number")))
-        })
-        .collect()
-}
-
 /// `forcectl fuzzy eval FILE X1 X2 ...`: prints every output, one per line
 /// (`name = value` with --names), then with `fired` the rules that fired.
 pub fn eval(
@@ -78,7 +54,7 @@ pub fn eval(
     fired: bool,
 ) -> Result<(), forcectl::Error> {
     let mut sys = System::from_file(file)?;
-    let x = parse_inputs(file, &sys, values)?;
+    let x = sample::parse_inputs(&sys, values).map_err(|e| config_error(file, e.message))?;
     let y = sys.eval_outputs(&x)?;
     for (name, v) in sys.names().outputs.iter().zip(&y) {
         if names {
@@ -104,7 +80,7 @@ pub fn plot(file: &Path, out: &Path, grid: usize) -> Result<(), forcectl::Error>
         || file.display().to_string(),
         |s| s.to_string_lossy().into_owned(),
     );
-    let data = PlotData::new(&mut sys, &title, grid);
+    let data = sample::plot(&mut sys, &title, grid);
     let (w, h) = data.size();
     let svg = out
         .extension()
@@ -124,158 +100,17 @@ pub fn plot(file: &Path, out: &Path, grid: usize) -> Result<(), forcectl::Error>
     Ok(())
 }
 
-/// One variable's panel: its sets as curves (constants as spikes).
-struct VarPanel {
-    title: String,
-    lo: f64,
-    hi: f64,
-    sets: Vec<(String, Mf<f64>)>,
+/// How `plot` lays out the figure and draws it.
+trait Draw {
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static;
 }
 
-/// What `plot` draws, computed before drawing (evaluations need `&mut System`).
-struct PlotData {
-    title: String,
-    vars: Vec<VarPanel>,
-    /// Two inputs: (x axis name, y axis name, colour name, x range, y range,
-    /// grid, values row by row with y growing).
-    surface: Option<Surface>,
-    /// One input: the control curve.
-    curve: Option<Curve>,
-}
-
-struct Surface {
-    x_name: String,
-    y_name: String,
-    z_name: String,
-    x: (f64, f64),
-    y: (f64, f64),
-    n: usize,
-    z: Vec<f64>,
-}
-
-struct Curve {
-    x_name: String,
-    y_name: String,
-    x: (f64, f64),
-    points: Vec<(f64, f64)>,
-}
-
-/// The raw input values that map onto the range `[lo, hi]` after the gain.
-fn raw_domain(lo: f64, hi: f64, gain: f64) -> (f64, f64) {
-    if gain.is_finite() && gain != 0.0 {
-        let (a, b) = (lo / gain, hi / gain);
-        (a.min(b), a.max(b))
-    } else {
-        (lo, hi)
-    }
-}
-
-fn lerp(a: (f64, f64), i: usize, n: usize) -> f64 {
-    a.0 + (a.1 - a.0) * i as f64 / (n - 1) as f64
-}
-
-fn gain_note(gain: f64, input: bool) -> String {
-    if gain == 1.0 {
-        String::new()
-    } else if input {
-        format!(" (universe: input × {gain})")
-    } else {
-        format!(" (before the output gain {gain})")
-    }
-}
-
-impl PlotData {
-    fn new(sys: &mut System, file: &str, grid: usize) -> Self {
-        let names = sys.names().clone();
-        let core = sys.core();
-        let kind = format!("{:?}", core.kind()).to_lowercase();
-        let title = format!("{file}: {kind}, {} rules", core.n_rules());
-        let mut vars = Vec::new();
-        let mut raw = Vec::new();
-        for (i, name) in names.inputs.iter().enumerate() {
-            let Some(v) = core.input(i) else { continue };
-            let (lo, hi) = v.range();
-            raw.push(raw_domain(lo, hi, v.gain()));
-            let sets = names.input_sets[i]
-                .iter()
-                .cloned()
-                .zip(v.sets().iter().copied());
-            vars.push(VarPanel {
-                title: format!("input {name}{}", gain_note(v.gain(), true)),
-                lo,
-                hi,
-                sets: sets.collect(),
-            });
-        }
-        let mut out_gain = Vec::new();
-        for (o, name) in names.outputs.iter().enumerate() {
-            let Some(v) = core.output(o) else { continue };
-            let (mut lo, mut hi) = v.range();
-            for mf in v.sets() {
-                if mf.kind() == MfKind::Constant {
-                    lo = lo.min(mf.centre());
-                    hi = hi.max(mf.centre());
-                }
-            }
-            out_gain.push(v.gain());
-            let sets = names.output_sets[o]
-                .iter()
-                .cloned()
-                .zip(v.sets().iter().copied());
-            vars.push(VarPanel {
-                title: format!("output {name}{}", gain_note(v.gain(), false)),
-                lo,
-                hi,
-                sets: sets.collect(),
-            });
-        }
-        let z_name = names.outputs.first().cloned().unwrap_or_default();
-        let mut surface = None;
-        let mut curve = None;
-        if raw.len() == 2 {
-            let (x, y) = (raw[0], raw[1]);
-            let mut z = Vec::with_capacity(grid * grid);
-            for j in 0..grid {
-                for i in 0..grid {
-                    let v = sys.eval(&[lerp(x, i, grid), lerp(y, j, grid)]);
-                    z.push(v.unwrap_or(f64::NAN));
-                }
-            }
-            surface = Some(Surface {
-                x_name: names.inputs[0].clone(),
-                y_name: names.inputs[1].clone(),
-                z_name,
-                x,
-                y,
-                n: grid,
-                z,
-            });
-        } else if raw.len() == 1 {
-            let x = raw[0];
-            let n = (grid * 4).max(200);
-            let points = (0..n)
-                .map(|i| {
-                    let xi = lerp(x, i, n);
-                    (xi, sys.eval(&[xi]).unwrap_or(f64::NAN))
-                })
-                .collect();
-            curve = Some(Curve {
-                x_name: names.inputs[0].clone(),
-                y_name: z_name,
-                x,
-                points,
-            });
-        }
-        Self {
-            title,
-            vars,
-            surface,
-            curve,
-        }
-    }
-
+impl Draw for Plot {
     fn size(&self) -> (u32, u32) {
-        let rows = self.vars.len().max(1) as u32;
+        let rows = self.panels.len().max(1) as u32;
         let h = 40 + rows * 230;
         if self.surface.is_some() || self.curve.is_some() {
             (1400, h.max(720))
@@ -304,8 +139,8 @@ impl PlotData {
         } else {
             (body, None)
         };
-        let rows = left.split_evenly((self.vars.len().max(1), 1));
-        for (var, area) in self.vars.iter().zip(rows.iter()) {
+        let rows = left.split_evenly((self.panels.len().max(1), 1));
+        for (var, area) in self.panels.iter().zip(rows.iter()) {
             draw_var(var, area).map_err(e)?;
         }
         if let Some(area) = right {
@@ -319,25 +154,8 @@ impl PlotData {
     }
 }
 
-/// Where to sample an MF: a fine grid plus its breakpoints, so corners and
-/// vertical edges (a triangle with a = b) are drawn exactly.
-fn samples(lo: f64, hi: f64, mf: &Mf<f64>) -> Vec<f64> {
-    let n = 600;
-    let mut xs: Vec<f64> = (0..n).map(|i| lerp((lo, hi), i, n)).collect();
-    if matches!(mf.kind(), MfKind::Triangle | MfKind::Trapezoid) {
-        let p = mf.params();
-        let eps = (hi - lo) * 1e-9;
-        for &b in &p[..mf.kind().arity()] {
-            xs.extend([b - eps, b, b + eps]);
-        }
-    }
-    xs.retain(|x| (lo..=hi).contains(x));
-    xs.sort_by(f64::total_cmp);
-    xs
-}
-
 fn draw_var<DB: DrawingBackend>(
-    var: &VarPanel,
+    var: &Panel,
     area: &DrawingArea<DB, Shift>,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let pad = (var.hi - var.lo) * 0.02;
@@ -363,7 +181,7 @@ fn draw_var<DB: DrawingBackend>(
             chart.draw_series(LineSeries::new([(c, 0.0), (c, 1.0)], style))?;
             chart.draw_series(std::iter::once(Circle::new((c, 1.0), 3, colour.filled())))?;
         } else {
-            let pts = samples(var.lo, var.hi, mf)
+            let pts = sample::mf_samples(var.lo, var.hi, mf)
                 .into_iter()
                 .map(|x| (x, mf.membership(x)));
             chart.draw_series(LineSeries::new(pts, style))?;

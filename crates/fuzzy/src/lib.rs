@@ -1,10 +1,13 @@
-//! Fuzzy systems on the std side: the TOML/dict schema of `INTERFACE.md`
-//! ("Fuzzy systems"), rules from text and from fuzzy associative memory
-//! tables, and import of fuzzylite FLL and MATLAB `.fis` files, all onto the
-//! one engine of [`forcectl_core::fuzzy`].
+//! # forcectl-fuzzy
+//!
+//! Fuzzy systems from files, onto the one engine of [`forcectl_core::fuzzy`]:
+//! the TOML/dict schema of `INTERFACE.md` ("Fuzzy systems"), rules from text
+//! and from fuzzy associative memory tables, import of fuzzylite FLL and
+//! MATLAB `.fis` files, and [`sample`]: the control surface or curve and the
+//! membership functions of a system, ready to draw.
 //!
 //! ```
-//! let mut fis = forcectl::fuzzy::System::from_toml(r#"
+//! let mut fis = forcectl_fuzzy::System::from_toml(r#"
 //! kind = "sugeno"
 //! [[inputs]]
 //! name = "e"
@@ -20,7 +23,7 @@
 //! "#)?;
 //! assert!((fis.eval(&[0.5])? - 0.5).abs() < 1e-12);
 //! assert_eq!(fis.fired().len(), 2);
-//! # Ok::<(), forcectl::ConfigError>(())
+//! # Ok::<(), forcectl_config::ConfigError>(())
 //! ```
 //!
 //! # Conventions (where the reference implementations differ)
@@ -51,6 +54,7 @@
 mod fis;
 mod fll;
 mod rules;
+pub mod sample;
 mod spec;
 
 use std::collections::HashMap;
@@ -58,8 +62,8 @@ use std::path::{Path, PathBuf};
 
 use forcectl_core::fuzzy::{Fis, FisFiring};
 
-use crate::error::{ConfigError, Place};
-use crate::locate::Locator;
+use forcectl_config::Locator;
+use forcectl_config::{toml_error, ConfigError, Place};
 
 pub use rules::{parse_rule, rule_text, RuleError};
 pub use spec::{
@@ -160,19 +164,6 @@ impl Origin<'_> {
     }
 }
 
-/// A serde error from `toml`, placed in `text`.
-pub(crate) fn toml_error(text: &str, file: Option<PathBuf>, e: toml::de::Error) -> ConfigError {
-    let message = e.message().trim().to_string();
-    match e.span() {
-        Some(span) => ConfigError::at(text, file, span.start, message),
-        None => ConfigError {
-            place: None,
-            file,
-            message,
-        },
-    }
-}
-
 impl System {
     fn from_parts(fis: Fis<f64>, names: Names) -> Self {
         Self {
@@ -219,7 +210,7 @@ impl System {
     /// Like [`from_toml`](Self::from_toml), naming `file` in errors.
     pub fn from_toml_in(text: &str, file: Option<PathBuf>) -> Result<Self, ConfigError> {
         let spec: FuzzySpec =
-            toml::from_str(text).map_err(|e| toml_error(text, file.clone(), e))?;
+            toml::from_str(text).map_err(|e| toml_error(text, file.clone(), &e))?;
         let locator = Locator::new(text, file);
         Self::from_spec_located(&spec, text, &locator, "")
     }

@@ -17,7 +17,7 @@ use super::spec::{
     OrName, OutputSpec, RuleSpec, SetSpec,
 };
 use super::{rules::rule_text_from_indices, Origin, System};
-use crate::error::{ConfigError, Place};
+use forcectl_config::{ConfigError, Place};
 
 enum Section {
     None,

@@ -19,7 +19,7 @@ use super::spec::{
     OrName, OutputSpec, RuleSpec, SetSpec,
 };
 use super::{Origin, System};
-use crate::error::{ConfigError, Place};
+use forcectl_config::{ConfigError, Place};
 
 struct Out {
     spec: OutputSpec,
