@@ -4,41 +4,63 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
-use forcectl::core::icft::{IcftReference, IcftState};
-use forcectl::core::plant::Measurement;
+use forcectl::core::controller::{Controller, TaskReference};
+use forcectl::core::plant::{Measurement, Wrench};
 use forcectl::core::presets::seed000;
-use forcectl::experiment::load_file;
-use forcectl::runner::{run, RunOptions};
-use nalgebra::Vector2;
+use forcectl::{load_file, run, RunOptions};
+use nalgebra::{Vector2, Vector3};
 
 fn icft_step(c: &mut Criterion) {
-    let model = seed000::inner_model();
-    let icft = seed000::icft().expect("seed 000 ICFT");
+    let icft = seed000::icft().expect("the paper's ICFT");
     let meas = seed000::measurement_in_contact();
-    let r = IcftReference {
+    let r = TaskReference {
         f_d: 10.0,
         x_d: Vector2::new(0.5, -0.3),
         xd_d: Vector2::new(0.0, -0.1),
     };
-    let mut state = IcftState { x_v: 0.5 };
+    let mut state = icft.init(&meas);
     c.bench_function("icft_step", |b| {
-        b.iter(|| icft.update(&model, &mut state, black_box(&meas), black_box(&r)))
+        b.iter(|| icft.update(&mut state, black_box(&meas), black_box(&r)))
     });
 }
 
 fn seed000_run(c: &mut Criterion) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/seed000_icft.toml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/experiments/baptista-predictive/icft.toml"
+    );
     let loaded = load_file(path.as_ref(), &[]).expect("experiment");
     let mut g = c.benchmark_group("experiment");
     g.sample_size(20);
     g.bench_function("seed000_icft_3s_nolog", |b| {
-        b.iter(|| run(&loaded, RunOptions::default()).expect("run"))
+        b.iter(|| {
+            run(
+                &loaded,
+                RunOptions {
+                    series: false,
+                    ..Default::default()
+                },
+            )
+            .expect("run")
+        })
     });
     // a 6-joint chain: the PA10 polishing run (3 s, 3000 periods, 12000 RK4 steps)
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/pa10_polish.toml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/experiments/llama-pa10/pa10_polish.toml"
+    );
     let pa10 = load_file(path.as_ref(), &[]).expect("experiment");
     g.bench_function("pa10_polish_3s_nolog", |b| {
-        b.iter(|| run(&pa10, RunOptions::default()).expect("run"))
+        b.iter(|| {
+            run(
+                &pa10,
+                RunOptions {
+                    series: false,
+                    ..Default::default()
+                },
+            )
+            .expect("run")
+        })
     });
     g.finish();
 }
@@ -79,7 +101,7 @@ fn supervisor_step(c: &mut Criterion) {
         time: 0.0,
         q: Vector2::new(-0.9, 1.2),
         qd: Vector2::new(0.1, -0.2),
-        force: Vector2::new(10.0, 2.0),
+        wrench: Wrench::from_force(Vector3::new(10.0, 2.0, 0.0)),
     };
     let x = Vector2::new(0.5, -0.3);
     let cmd = Command::Torque(Vector2::new(40.0, 12.0));
@@ -88,8 +110,9 @@ fn supervisor_step(c: &mut Criterion) {
         b.iter(|| {
             k += 1;
             meas.time = k as f64 * 1e-3;
-            meas.force[0] = 10.0 + 0.001 * (k % 7) as f64;
-            let a = sup.check_measurement(&mut st, meas.time, black_box(&meas), &x, true);
+            meas.wrench.force.x = 10.0 + 0.001 * (k % 7) as f64;
+            let f = Vector2::new(meas.wrench.force.x, meas.wrench.force.y);
+            let a = sup.check_measurement(&mut st, meas.time, black_box(&meas), &x, &f, true);
             let b2 = sup.check_command(&mut st, meas.time, black_box(&cmd), &x);
             (a, b2)
         })

@@ -11,10 +11,11 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
-use forcectl::core::mpa::*;
-use forcectl::core::plant::Measurement;
+use forcectl::core::controller::Controller;
+use forcectl::core::law::mpa::*;
+use forcectl::core::plant::{Measurement, Wrench};
 use forcectl::core::presets::seed000;
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 
 struct Case<const H: usize> {
     x: f64,
@@ -139,8 +140,7 @@ fn solves(c: &mut Criterion) {
 
 fn mpa_step(c: &mut Criterion) {
     let arm = seed000::arm();
-    let model_arm = seed000::inner_model();
-    let mpa = seed000::mpa().expect("seed 000 MPA");
+    let mpa = seed000::mpa().expect("the paper's MPA");
     let mut state = ForceMpaState::<f64, 2, 3>::new(0.55);
     let q = arm
         .inverse_kinematics(&Vector2::new(0.509, -0.4), true)
@@ -149,7 +149,7 @@ fn mpa_step(c: &mut Criterion) {
         time: 0.0,
         q,
         qd: Vector2::new(0.05, -0.1),
-        force: Vector2::new(9.9, 2.0),
+        wrench: Wrench::from_force(Vector3::new(9.9, 2.0, 0.0)),
     };
     let r = MpaReference {
         f_d: [10.0, 10.0],
@@ -161,8 +161,8 @@ fn mpa_step(c: &mut Criterion) {
     c.bench_function("mpa_step", |b| {
         b.iter(|| {
             k = k.wrapping_add(1);
-            meas.force[0] = 9.9 + 0.001 * (k % 13) as f64;
-            mpa.update(&model_arm, &mut state, black_box(&meas), black_box(&r))
+            meas.wrench.force.x = 9.9 + 0.001 * (k % 13) as f64;
+            mpa.update(&mut state, black_box(&meas), black_box(&r))
         })
     });
 }

@@ -1,6 +1,6 @@
-//! A whole ICFT control step allocates nothing.
+//! Control steps, chain dynamics and whole control periods allocate nothing.
 
-use forcectl::core::icft::{IcftReference, IcftState};
+use forcectl::core::controller::{Controller, TaskReference};
 use forcectl::core::presets::seed000;
 use nalgebra::Vector2;
 
@@ -8,11 +8,10 @@ use crate::counting::allocations;
 
 #[test]
 fn icft_step_allocates_nothing() {
-    let model = seed000::inner_model();
     let icft = seed000::icft().unwrap();
-    let mut state = IcftState { x_v: 0.5 };
     let mut meas = seed000::measurement_in_contact();
-    let r = IcftReference {
+    let mut state = icft.init(&meas);
+    let r = TaskReference {
         f_d: 10.0,
         x_d: Vector2::new(0.5, -0.3),
         xd_d: Vector2::new(0.0, -0.1),
@@ -21,9 +20,9 @@ fn icft_step_allocates_nothing() {
     let before = allocations();
     for k in 0..1000 {
         meas.time = k as f64 * 1e-3;
-        meas.force[0] = 5.0 + (k % 7) as f64;
-        let out = icft.update(&model, &mut state, &meas, &r);
-        sink += out.tau[0];
+        meas.wrench.force.x = 5.0 + (k % 7) as f64;
+        let out = icft.update(&mut state, &meas, &r);
+        sink += out.command.torque().map_or(0.0, |t| t[0]) + out.internals.x_v;
     }
     let after = allocations();
     assert!(sink.is_finite());
@@ -45,11 +44,10 @@ fn the_counter_counts() {
 
 #[test]
 fn mpa_step_allocates_nothing() {
-    use forcectl::core::mpa::{ForceMpaState, MpaReference};
-    let model = seed000::inner_model();
+    use forcectl::core::law::mpa::MpaReference;
     let mpa = seed000::mpa().unwrap();
-    let mut state = ForceMpaState::<f64, 2, 3>::new(0.5);
     let mut meas = seed000::measurement_in_contact();
+    let mut state = mpa.init(&meas);
     let r = MpaReference {
         f_d: [10.0, 10.0],
         x_d: Vector2::new(0.5, -0.3),
@@ -59,9 +57,10 @@ fn mpa_step_allocates_nothing() {
     let mut sink = 0.0;
     let before = allocations();
     for k in 0..1000 {
-        meas.force[0] = 5.0 + (k % 7) as f64;
-        let out = mpa.update(&model, &mut state, &meas, &r);
-        sink += out.tau[0] + state.last.stats.nodes as f64;
+        meas.wrench.force.x = 5.0 + (k % 7) as f64;
+        let out = mpa.update(&mut state, &meas, &r);
+        sink +=
+            out.command.torque().map_or(0.0, |t| t[0]) + out.internals.figures.stats.nodes as f64;
     }
     let after = allocations();
     assert!(sink.is_finite());

@@ -3,16 +3,15 @@
 
 use std::path::PathBuf;
 
-use forcectl::experiment::load_str;
-use forcectl::report::report;
-use forcectl::runner::{run, RunOptions, RunResult};
+use forcectl::experiment::report::report;
+use forcectl::{check, load_str, run, RunOptions, RunResult};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn polish_text() -> String {
-    std::fs::read_to_string(root().join("experiments/pa10_polish.toml")).unwrap()
+    std::fs::read_to_string(root().join("experiments/llama-pa10/pa10_polish.toml")).unwrap()
 }
 
 fn run_text(text: &str, sets: &[(&str, &str)], log: Option<PathBuf>) -> RunResult {
@@ -127,6 +126,7 @@ fn a_force_spike_on_the_chain_retracts_the_tool() {
 
 fn err(text: &str) -> String {
     load_str(text, Some(root().join("experiments/e.toml")), &[])
+        .and_then(|l| check(&l))
         .unwrap_err()
         .to_string()
 }
@@ -144,8 +144,9 @@ fn bad_chain_input_names_its_key() {
             "unknown material `cheese`; the presets are sponge, polystyrene",
         ),
         (
+            // a key of another kind of robot: refused where it is
             base.replace("tool = [0.0, 0.0, 0.10]", "length = [0.4, 0.4]"),
-            "`robot.length`: is for the planar arm",
+            "e.toml:23:1: unknown field `length`, expected one of `dh`, `preset`",
         ),
         (
             base.replace(
@@ -197,14 +198,18 @@ fn bad_chain_input_names_its_key() {
 
 #[test]
 fn planar_experiments_refuse_chain_keys() {
-    let text = std::fs::read_to_string(root().join("experiments/seed000_icft.toml")).unwrap();
+    let text =
+        std::fs::read_to_string(root().join("experiments/baptista-predictive/icft.toml")).unwrap();
     let e = err(&text.replace("force_axis = \"x\"", "force_axis = \"z\""));
     assert!(
         e.contains("`controller.force_axis`: must be one of the robot's position axes (x, y)"),
         "{e}"
     );
     let e = err(&text.replace("elbow = \"up\"", "elbow = \"up\"\nq0 = [0.1, 0.2]"));
-    assert!(e.contains("`robot.q0`: is for chains"), "{e}");
+    assert!(
+        e.contains("unknown field `q0`, expected one of `preset`"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -243,7 +248,8 @@ fn a_chain_workpiece_follows_its_stiffness_profile_and_faults() {
 #[test]
 fn sensor_quantisation_rate_and_delay_reach_the_controller() {
     // seed 000's planar run with a 250 Hz sensor of 0.5 N steps ...
-    let text = std::fs::read_to_string(root().join("experiments/seed000_icft.toml")).unwrap();
+    let text =
+        std::fs::read_to_string(root().join("experiments/baptista-predictive/icft.toml")).unwrap();
     let r = run_text(
         &text,
         &[

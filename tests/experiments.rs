@@ -3,9 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use forcectl::experiment::{load_file, load_str};
 use forcectl::log::read_log;
-use forcectl::runner::{run, run_file, RunOptions};
+use forcectl::{check, load_file, load_str, run, run_file, RunOptions};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -18,7 +17,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn seed000_icft() -> PathBuf {
-    root().join("experiments/seed000_icft.toml")
+    root().join("experiments/baptista-predictive/icft.toml")
 }
 
 #[test]
@@ -80,7 +79,7 @@ fn seed000_icft_end_to_end_to_mcap() {
         m.force_error_norm
     );
     let exp = &back.metadata["experiment"];
-    assert!(exp["toml"].contains("seed000_icft"));
+    assert!(exp["toml"].contains("baptista-predictive/icft"));
     // the logged forces are those of the series
     let wrench = &back.messages["/sensor/wrench"];
     assert_eq!(
@@ -165,8 +164,10 @@ fn overrides_change_the_run_and_are_logged() {
     assert!(back.metadata["experiment"]["toml"].contains("stiffness = [400.0, 2500.0]"));
 }
 
+/// The error of loading and building `text`.
 fn err_of(text: &str) -> String {
     load_str(text, Some("e.toml".into()), &[])
+        .and_then(|l| check(&l))
         .unwrap_err()
         .to_string()
 }
@@ -223,7 +224,9 @@ fn missing_file_is_named() {
 
 #[test]
 fn bad_override_names_the_flag() {
-    let e = load_file(&seed000_icft(), &[("run.duration".into(), "-3".into())]).unwrap_err();
+    let e = load_file(&seed000_icft(), &[("run.duration".into(), "-3".into())])
+        .and_then(|l| check(&l))
+        .unwrap_err();
     assert_eq!(
         e.to_string(),
         "--set run.duration=-3: `run.duration`: must be greater than zero, got -3"
@@ -237,7 +240,10 @@ fn missing_required_values_are_named() {
     let e = err_of(&LINEAR_WALL.replace("law = \"linear\"", "law = \"marhefka_orin\""));
     assert!(e.contains("`environment.rho`: is required"), "{e}");
     let e = err_of(&LINEAR_WALL.replace("[controller]\nkind = \"icft\"\n", "[controller]\n"));
-    assert!(e.contains("missing field `kind`"), "{e}");
+    assert!(
+        e.contains("missing `kind`: expected one of `icft`, `mpa`"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -249,7 +255,7 @@ fn seed000_mpa_beats_icft_as_table1_claims() {
     // 10 % worse.
     let icft = run_file(&seed000_icft(), &[], RunOptions::default()).unwrap();
     let mpa = run_file(
-        &root().join("experiments/seed000_mpa.toml"),
+        &root().join("experiments/baptista-predictive/mpa.toml"),
         &[],
         RunOptions::default(),
     )
@@ -282,7 +288,7 @@ fn seed000_mpa_beats_icft_as_table1_claims() {
 fn mpa_exhaustive_solver_gives_the_same_run() {
     // Branch-and-bound finds the discrete optimum each period; with equal
     // costs on ties broken alike, the whole closed loop is the same.
-    let path = root().join("experiments/seed000_mpa.toml");
+    let path = root().join("experiments/baptista-predictive/mpa.toml");
     let set = |s: &str| {
         vec![
             ("controller.mpa.solver".to_string(), s.to_string()),

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use forcectl::log::read_log;
-use forcectl::runner::{run_file, RunOptions, RunResult};
+use forcectl::{run_file, RunOptions, RunResult};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -48,7 +48,7 @@ fn faults() -> Vec<(&'static str, &'static str)> {
 }
 
 fn run(controller: &str, faults: &str, log: Option<PathBuf>) -> RunResult {
-    let path = root().join(format!("experiments/seed000_{controller}.toml"));
+    let path = root().join(format!("experiments/baptista-predictive/{controller}.toml"));
     let set = vec![
         ("run.duration".to_string(), "1.6".to_string()),
         ("faults".to_string(), faults.to_string()),

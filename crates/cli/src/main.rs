@@ -9,9 +9,10 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
-use forcectl::experiment::{load_file, parse_override};
-use forcectl::metrics::Metrics;
-use forcectl::runner::{run, RunOptions};
+use forcectl::config::overrides;
+use forcectl::experiment::metrics::Metrics;
+use forcectl::experiment::runner::{run, RunOptions};
+use forcectl::load_file;
 
 #[derive(Parser)]
 #[command(
@@ -43,7 +44,8 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
-    /// Validate an experiment without running it.
+    /// Validate an experiment without running it: build it (every value,
+    /// every file it names), then stop.
     Check {
         /// The experiment (TOML).
         experiment: PathBuf,
@@ -111,16 +113,16 @@ fn main() -> ExitCode {
     }
 }
 
-fn overrides(set: &[String]) -> Result<Vec<(String, String)>, forcectl::Error> {
+fn parse_sets(set: &[String]) -> Result<Vec<(String, String)>, forcectl::Error> {
     set.iter()
-        .map(|s| parse_override(s).map_err(forcectl::Error::from))
+        .map(|s| overrides::parse(s).map_err(forcectl::Error::from))
         .collect()
 }
 
 fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
     match cli.command {
         Command::Report { log, output, json } => {
-            let r = forcectl::report::report(&log)?;
+            let r = forcectl::experiment::report::report(&log)?;
             if r.truncated {
                 eprintln!(
                     "warning: {} was cut short (a killed run); these are its complete chunks",
@@ -159,7 +161,8 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Check { experiment, set } => {
-            let loaded = load_file(&experiment, &overrides(&set)?)?;
+            let loaded = load_file(&experiment, &parse_sets(&set)?)?;
+            forcectl::check(&loaded)?;
             let name = loaded.experiment.name.as_deref().unwrap_or("experiment");
             println!("{}: ok ({name})", experiment.display());
             Ok(ExitCode::SUCCESS)
@@ -171,7 +174,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
             quiet,
             set,
         } => {
-            let loaded = load_file(&experiment, &overrides(&set)?)?;
+            let loaded = load_file(&experiment, &parse_sets(&set)?)?;
             let out = output.unwrap_or_else(|| {
                 let stem = experiment
                     .file_stem()
@@ -206,6 +209,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
                 &loaded,
                 RunOptions {
                     log: Some(out.clone()),
+                    series: false,
                     progress: Some(&mut progress),
                     cancel: Some(cancel),
                 },

@@ -6,7 +6,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use forcectl::report::Report;
+use forcectl::experiment::report::Report;
 
 fn plot_error(out: &Path, e: impl std::fmt::Display) -> forcectl::Error {
     forcectl::Error::Io {

@@ -13,7 +13,7 @@ fn forcectl(args: &[&str], cwd: &std::path::Path) -> Output {
 
 fn experiment() -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../experiments/seed000_icft.toml")
+        .join("../../experiments/baptista-predictive/icft.toml")
         .canonicalize()
         .unwrap()
         .display()
@@ -54,7 +54,7 @@ fn run_writes_default_log_and_prints_json() {
     assert_eq!(m["steps"], 3000);
     assert!(m["stopped"].is_null());
     // EXPERIMENT-STEM.mcap in the current folder, and no progress bar on a pipe
-    assert!(dir.join("seed000_icft.mcap").is_file());
+    assert!(dir.join("icft.mcap").is_file());
     assert!(stderr(&o).is_empty(), "{}", stderr(&o));
 }
 
@@ -162,7 +162,7 @@ fn check_validates_without_running() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("`sensor.filter.cutoff`: is required"),
+        stderr(&o).contains("icft.toml:50:10: missing field `cutoff`"),
         "{}",
         stderr(&o)
     );
@@ -444,7 +444,7 @@ fn sigkill_leaves_every_complete_chunk_readable() {
     for (k, (t, _)) in js.iter().enumerate() {
         assert_eq!(*t, k as u64 * 1_000_000, "gap at message {k}");
     }
-    assert!(log.metadata["experiment"]["toml"].contains("seed000_icft"));
+    assert!(log.metadata["experiment"]["toml"].contains("baptista-predictive/icft"));
     // Python's official reader recovers the same messages (non-seekable
     // stream, no time ordering: the documented recovery path)
     let python = std::env::var("FORCECTL_PYTHON").unwrap_or_else(|_| "python3".into());

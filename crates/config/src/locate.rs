@@ -63,6 +63,16 @@ impl<'a> Locator<'a> {
 
     /// Byte range of the value at `path`, or of its nearest existing parent.
     pub fn span(&self, path: &str) -> Option<std::ops::Range<usize>> {
+        self.find(path).map(|(span, _)| span)
+    }
+
+    /// The text has a value at exactly `path` (not just a parent of it).
+    pub fn has(&self, path: &str) -> bool {
+        self.find(path).is_some_and(|(_, exact)| exact)
+    }
+
+    /// The span of `path` or its nearest parent, and whether it was `path` itself.
+    fn find(&self, path: &str) -> Option<(std::ops::Range<usize>, bool)> {
         enum Node<'d> {
             Item(&'d Item),
             Table(&'d Table),
@@ -83,7 +93,9 @@ impl<'a> Locator<'a> {
                 },
                 _ => None,
             };
-            let Some(n) = next else { return best };
+            let Some(n) = next else {
+                return best.map(|b| (b, false));
+            };
             let span = match &n {
                 Node::Item(i) => i.span(),
                 Node::Table(t) => t.span(),
@@ -92,7 +104,7 @@ impl<'a> Locator<'a> {
             best = span.or(best);
             node = n;
         }
-        best
+        best.map(|b| (b, true))
     }
 
     /// A [`ConfigError`] at `path` (`"{path}: {message}"`), placed in the
@@ -126,5 +138,6 @@ mod tests {
         assert_eq!(l.error("run.duration", "x").place.unwrap().line, 2);
         assert_eq!(l.error("c.imp.t.a", "x").place.unwrap().column, 11);
         assert_eq!(l.error("s[1].x", "x").place.unwrap().line, 9);
+        assert!(l.has("c.imp.k[1]") && !l.has("c.imp.k[2]") && !l.has("run.duration[0]"));
     }
 }

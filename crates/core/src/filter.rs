@@ -42,7 +42,7 @@ fn check_rates<T: Real>(cutoff: T, sample_rate: T) -> Result<(), ParamError> {
     check::positive(cutoff, "cutoff")?;
     check::positive(sample_rate, "sample_rate")?;
     if cutoff >= sample_rate / c::<T>(2.0) {
-        return Err(ParamError::OutOfRange("cutoff"));
+        return Err(ParamError::out_of_range("cutoff"));
     }
     Ok(())
 }
@@ -225,11 +225,11 @@ mod tests {
     fn rejects_cutoff_above_nyquist_and_ignores_nan() {
         assert_eq!(
             Butterworth2::<f64>::new(600.0, 1000.0),
-            Err(ParamError::OutOfRange("cutoff"))
+            Err(ParamError::out_of_range("cutoff"))
         );
         assert_eq!(
             LowPass1::<f64>::new(-1.0, 1000.0),
-            Err(ParamError::NotPositive("cutoff"))
+            Err(ParamError::not_positive("cutoff").got(-1.0))
         );
         let f = LowPass1::new(10.0, 1000.0).unwrap();
         let mut s = LowPass1State::default();

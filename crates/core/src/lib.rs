@@ -8,22 +8,28 @@
 //!
 //! What is here:
 //!
-//! - [`impedance`]: the second-order impedance law of seed 000, eqs (5)-(7).
-//! - [`virtual_trajectory`]: the virtual position for force tracking, eqs (12)-(13).
-//! - [`icft`]: impedance control with force tracking, eqs (7), (14)-(16).
-//! - [`model`]: the manipulator-model trait the inverse-dynamics inner loop is
-//!   written against, and the analytic planar 2-link arm.
-//! - [`mpa`]: model predictive force control by branch-and-bound with the fuzzy scaling machine (seed 000 section 4).
+//! - [`controller`]: the [`Controller`](controller::Controller) trait every law implements.
+//! - [`law`]: the control laws, one file each: [`impedance`], [`virtual_trajectory`],
+//!   [`icft`] (impedance control with force tracking), [`mpa`] (model predictive force
+//!   control by branch-and-bound with the fuzzy scaling machine), [`force_p`]
+//!   (proportional force control through a position interface).
+//! - [`model`]: the manipulator-model trait the laws are written against, and
+//!   the analytic planar 2-link arm.
+//! - [`record`]: how laws report their internals (and log messages their
+//!   fields) without allocation.
+//! - [`ft`]: force/torque sensor calibration, tool gravity compensation and tare.
 //! - [`chain`]: serial chains up to a const capacity: kinematics, Jacobian, RNEA, CRBA,
 //!   forward dynamics, allocation-free.
 //! - [`safety`]: the safety supervisor: limits, NaN guard, watchdog, contact loss, latched reactions.
-//! - [`presets`]: the papers' controllers with their published parameters (seed 000).
+//! - [`presets`]: the papers' controllers with their published parameters.
 //! - [`filter`]: first-order and second-order Butterworth low-pass filters.
-//! - [`fuzzy`]: Mamdani and zero-order Sugeno fuzzy inference (seeds 001-003), const-generic capacities.
+//! - [`fuzzy`]: Mamdani and zero-order Sugeno fuzzy inference, const-generic capacities.
 //! - [`plant`]: the [`Measurement`](plant::Measurement) a controller reads, the
 //!   [`Command`](plant::Command) it writes and the [`Plant`](plant::Plant) between them.
 //!
 //! The crate builds for `thumbv7em-none-eabihf`; nothing in it allocates.
+//! Comments cite the papers by the keys of `docs/references.md`
+//! (`[BaptistaPredictive] eq. (13)`).
 #![no_std]
 // `!(a > b)` is how NaN-safe checks read here: NaN fails them on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -34,21 +40,22 @@
 extern crate std;
 
 pub mod chain;
+pub mod controller;
 pub mod error;
 pub mod filter;
+pub mod ft;
 pub mod fuzzy;
-pub mod icft;
-pub mod impedance;
+pub mod law;
 pub mod linalg;
 pub mod model;
-pub mod mpa;
 pub mod plant;
 pub mod presets;
 pub mod real;
+pub mod record;
 pub mod safety;
-pub mod virtual_trajectory;
 
-pub use error::ParamError;
+pub use controller::{Controller, Output};
+pub use error::{ParamError, ParamErrorKind};
 pub use real::Real;
 
 /// Re-export of the nalgebra version the core is built against.

@@ -1,6 +1,6 @@
 //! Manipulator models for model-based control.
 //!
-//! The inverse-dynamics inner loop of seed 000 (eqs 15-16) is written against
+//! The inverse-dynamics inner loop of [BaptistaPredictive] (eqs 15-16) is written against
 //! [`Manipulator`]; the core implements it for the analytic planar 2-link arm
 //! ([`Planar2Link`]) so an embedded controller needs nothing else. The task
 //! space has as many coordinates as the robot has joints (square Jacobian).
@@ -8,10 +8,11 @@
 use nalgebra::{SMatrix, SVector, Vector2};
 
 use crate::error::{check, ParamError};
+use crate::plant::Wrench;
 use crate::real::{c, Real};
 
 /// Rigid-body model of an `N`-joint manipulator, with an `N`-dimensional task
-/// space at its tool point (eq. 1 of seed 000 without friction).
+/// space at its tool point (eq. 1 of [BaptistaPredictive] without friction).
 pub trait Manipulator<T: Real, const N: usize> {
     /// Joint-space inertia `M(q)`.
     fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N>;
@@ -25,6 +26,10 @@ pub trait Manipulator<T: Real, const N: usize> {
     fn jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, N, N>;
     /// The velocity-product term `J̇(q)·q̇` of `ẍ = J·q̈ + J̇·q̇`.
     fn jdot_qdot(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N>;
+    /// The sensor's `wrench` as the task-space force `f_e` the laws work
+    /// with (the force the tool exerts, one entry per task coordinate, the
+    /// dual of [`position`](Self::position)'s coordinates), at joint positions `q`.
+    fn task_force(&self, q: &SVector<T, N>, wrench: &Wrench<T>) -> SVector<T, N>;
 }
 
 /// The controller's estimate of a real manipulator: the inertia scaled by
@@ -62,6 +67,34 @@ impl<T: Real, const N: usize, M: Manipulator<T, N>> Manipulator<T, N> for Estima
     fn jdot_qdot(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
         self.model.jdot_qdot(q, qd)
     }
+    fn task_force(&self, q: &SVector<T, N>, wrench: &Wrench<T>) -> SVector<T, N> {
+        self.model.task_force(q, wrench)
+    }
+}
+
+/// A shared reference to a model is a model.
+impl<T: Real, const N: usize, M: Manipulator<T, N> + ?Sized> Manipulator<T, N> for &M {
+    fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+        (**self).mass_matrix(q)
+    }
+    fn coriolis(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
+        (**self).coriolis(q, qd)
+    }
+    fn gravity(&self, q: &SVector<T, N>) -> SVector<T, N> {
+        (**self).gravity(q)
+    }
+    fn position(&self, q: &SVector<T, N>) -> SVector<T, N> {
+        (**self).position(q)
+    }
+    fn jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+        (**self).jacobian(q)
+    }
+    fn jdot_qdot(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
+        (**self).jdot_qdot(q, qd)
+    }
+    fn task_force(&self, q: &SVector<T, N>, wrench: &Wrench<T>) -> SVector<T, N> {
+        (**self).task_force(q, wrench)
+    }
 }
 
 /// A planar arm of two revolute joints in a vertical plane.
@@ -69,7 +102,8 @@ impl<T: Real, const N: usize, M: Manipulator<T, N>> Manipulator<T, N> for Estima
 /// Joint 1 turns about the base's z axis, measured from the +x axis; joint 2
 /// is the relative angle of link 2 to link 1. The tool point is the end of
 /// link 2: `x = l1·cos q1 + l2·cos(q1 + q2)`, `y = l1·sin q1 + l2·sin(q1 + q2)`.
-/// Gravity acts along −y.
+/// Gravity acts along −y. The force sensor is taken to report in the base
+/// frame (`f_x`, `f_y` in the arm's plane), as the simulator does.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Planar2Link<T: Real> {
     /// Link lengths `l1`, `l2`, m.
@@ -95,13 +129,14 @@ impl<T: Real> Planar2Link<T> {
         gravity: T,
     ) -> Result<Self, ParamError> {
         for i in 0..2 {
-            check::positive(length[i], "length")?;
-            check::positive(mass[i], "mass")?;
-            check::non_negative(com[i], "com")?;
+            let at = |e: ParamError| e.at(i);
+            check::positive(length[i], "length").map_err(at)?;
+            check::positive(mass[i], "mass").map_err(at)?;
+            check::non_negative(com[i], "com").map_err(at)?;
             if com[i] > length[i] {
-                return Err(ParamError::OutOfRange("com"));
+                return Err(ParamError::out_of_range("com").at(i).got(com[i]));
             }
-            check::non_negative(inertia[i], "inertia")?;
+            check::non_negative(inertia[i], "inertia").map_err(at)?;
         }
         check::non_negative(gravity, "gravity")?;
         Ok(Self {
@@ -113,7 +148,7 @@ impl<T: Real> Planar2Link<T> {
         })
     }
 
-    /// Links 2 and 3 of the PUMA 560 as seeds 000 and 001 give them:
+    /// Links 2 and 3 of the PUMA 560 as [BaptistaPredictive] and [MarquesFuzzyAdaptive] give them:
     /// `m1 = 15.91 kg`, `m2 = 11.86 kg`, `l1 = l2 = 0.432 m`, `g = 9.81 m/s²`.
     /// The papers give no centres of mass or inertias; this assumes uniform
     /// slender rods: centre of mass at mid-length, `I = m·l²/12`.
@@ -229,6 +264,10 @@ impl<T: Real> Manipulator<T, 2> for Planar2Link<T> {
             -l1 * q[0].cos() * w1 - l2 * q12.cos() * w12,
             -l1 * q[0].sin() * w1 - l2 * q12.sin() * w12,
         )
+    }
+
+    fn task_force(&self, _: &Vector2<T>, wrench: &Wrench<T>) -> Vector2<T> {
+        Vector2::new(wrench.force.x, wrench.force.y)
     }
 }
 

@@ -1,13 +1,13 @@
 //! The papers' controllers with their published parameters, ready made.
 //!
-//! Seed 000, section 5: the PUMA 560 links 2-3 arm, `M_d = diag(2.5, 2.5)`,
+//! [BaptistaPredictive], section 5 ([`seed000`]): the PUMA 560 links 2-3 arm, `M_d = diag(2.5, 2.5)`,
 //! `K_d = diag(250, 2500)`, `B_d` critically damped, `K_P = diag(5000, 5000)`,
 //! `K_D = diag(500, 500)`, the inner model with inertia and gravity 20 % low
 //! and no Coriolis term, the wall estimated at `x_e = 0.5 m`, `k_e` unknown
 //! to ICFT (eq. 13) and 1000 N/m, `ρ_e = 45` in the MPA's model,
 //! `H_p = H_c = 2`, `Ω* = [−0.05, 0, 0.05]`, 1 ms. Where the paper gives no
-//! value the choices of `experiments/seed000_mpa.toml` are used (marked
-//! ASSUMED there): the domain `[0.40, 0.70]` m of `x_v`, a 20 Hz IMC filter
+//! value the choices of `experiments/baptista-predictive/mpa.toml` are used
+//! (marked ASSUMED there): the domain `[0.40, 0.70]` m of `x_v`, a 20 Hz IMC filter
 //! and the scaling criteria's trapezoids.
 //!
 //! ```
@@ -19,20 +19,21 @@
 //! # Ok::<(), forcectl_core::ParamError>(())
 //! ```
 
-/// Seed 000 (Baptista, Sousa, Sá da Costa), section 5.
+/// [BaptistaPredictive] (Baptista, Sousa, Sá da Costa, "Predictive force
+/// control of robot manipulators in nonrigid environments"), section 5.
 pub mod seed000 {
-    use nalgebra::Vector2;
+    use nalgebra::{Vector2, Vector3};
 
     use crate::filter::LowPass1;
     use crate::fuzzy::Mf;
-    use crate::icft::{Icft, ImpedanceLoop};
-    use crate::impedance::Impedance;
-    use crate::model::{Estimated, Planar2Link};
-    use crate::mpa::{
+    use crate::law::icft::{Icft, ImpedanceLoop};
+    use crate::law::impedance::Impedance;
+    use crate::law::mpa::{
         Alternatives, ForceModel, ForceMpa, FuzzyScalingMachine, LowerBound, ModelContact, Problem,
     };
-    use crate::plant::Measurement;
-    use crate::virtual_trajectory::{Stiffness, VirtualTrajectory};
+    use crate::law::virtual_trajectory::{Stiffness, VirtualTrajectory};
+    use crate::model::{Estimated, Planar2Link};
+    use crate::plant::{Measurement, Wrench};
     use crate::ParamError;
 
     /// Control period, s.
@@ -71,11 +72,15 @@ pub mod seed000 {
         )
     }
 
+    /// The controller's model of the arm, as the laws hold it.
+    pub type Model = Estimated<Planar2Link<f64>>;
+
     /// ICFT with the virtual trajectory of eq. (13) (k_e unknown), `x_e = 0.5 m`.
-    pub fn icft() -> Result<Icft<f64, 2>, ParamError> {
+    pub fn icft() -> Result<Icft<f64, 2, Model>, ParamError> {
         Ok(Icft {
             inner: impedance_loop()?,
             trajectory: VirtualTrajectory::new(250.0, 0.5, Stiffness::Unknown, 1e-3)?,
+            model: inner_model(),
         })
     }
 
@@ -97,7 +102,7 @@ pub mod seed000 {
     }
 
     /// The MPA with the fuzzy scaling machine: `H_p = H_c = 2`, `Ω* = [−0.05, 0, 0.05]`.
-    pub fn mpa() -> Result<ForceMpa<f64, 2, 3>, ParamError> {
+    pub fn mpa() -> Result<ForceMpa<f64, 2, 2, 3, Model>, ParamError> {
         let problem = Problem::new(
             force_model()?,
             2,
@@ -110,7 +115,7 @@ pub mod seed000 {
         )?;
         let fuzzy = |e: crate::fuzzy::FuzzyError| match e {
             crate::fuzzy::FuzzyError::Param(p) => p,
-            _ => ParamError::OutOfRange("scaling"),
+            _ => ParamError::out_of_range("scaling"),
         };
         Ok(ForceMpa {
             inner: impedance_loop()?,
@@ -122,6 +127,7 @@ pub mod seed000 {
             }),
             imc_filter: Some(LowPass1::new(20.0, 1.0 / PERIOD)?),
             exhaustive: false,
+            model: inner_model(),
         })
     }
 
@@ -138,7 +144,7 @@ pub mod seed000 {
             time: 0.0,
             q,
             qd: Vector2::new(0.1, -0.2),
-            force: Vector2::new(5.0, 1.0),
+            wrench: Wrench::from_force(Vector3::new(5.0, 1.0, 0.0)),
         }
     }
 }

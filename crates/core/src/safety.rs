@@ -241,7 +241,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
             if v >= T::zero() {
                 Ok(())
             } else {
-                Err(ParamError::Negative(n))
+                Err(ParamError::negative(n))
             }
         };
         for i in 0..N {
@@ -250,10 +250,10 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
             nn(limits.torque[i], "torque")?;
             nn(limits.command_step[i], "command_step")?;
             if !(limits.workspace_min[i] <= limits.workspace_max[i]) {
-                return Err(ParamError::OutOfRange("workspace"));
+                return Err(ParamError::out_of_range("workspace"));
             }
             if !(limits.joint_min[i] <= limits.joint_max[i]) {
-                return Err(ParamError::OutOfRange("joint_position"));
+                return Err(ParamError::out_of_range("joint_position"));
             }
         }
         nn(limits.force_norm, "force_norm")?;
@@ -262,7 +262,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
         nn(limits.contact_force, "contact_force")?;
         nn(limits.contact_loss_time, "contact_loss_time")?;
         if normal_axis >= N {
-            return Err(ParamError::OutOfRange("normal_axis"));
+            return Err(ParamError::out_of_range("normal_axis"));
         }
         match reaction {
             Reaction::Hold { stiffness, damping } => {
@@ -277,7 +277,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
                 damping,
             } => {
                 if !finite_vec(&direction) {
-                    return Err(ParamError::NotFinite("direction"));
+                    return Err(ParamError::not_finite("direction"));
                 }
                 check::non_negative(distance, "distance")?;
                 check::positive(speed, "speed")?;
@@ -299,10 +299,10 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
     /// Per-task-axis factors on the `hold`/`retract` spring's stiffness and
     /// damping (default 1): a 6-D chain task scales its rotational axes so
     /// the gains (N/m, N·s/m) act at a lever arm (e.g. `(0.05 m)²`).
-    /// Error: `ParamError::Negative("weights")`.
+    /// Error: `ParamError::negative("weights")`.
     pub fn with_reaction_weights(mut self, weights: SVector<T, N>) -> Result<Self, ParamError> {
         if !weights.iter().all(|w| *w >= T::zero() && is_finite(*w)) {
-            return Err(ParamError::Negative("weights"));
+            return Err(ParamError::negative("weights"));
         }
         self.weights = weights;
         Ok(self)
@@ -337,7 +337,9 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
     }
 
     /// Checks a measurement taken for control time `now`, with the tool at
-    /// task position `x`; `force_required` when the reference asks for
+    /// task position `x` and the contact force `f` in task coordinates
+    /// (the model's [`task_force`](Manipulator::task_force) of the
+    /// measured wrench); `force_required` when the reference asks for
     /// contact. Returns the fault it latches, if one trips now.
     pub fn check_measurement(
         &self,
@@ -345,6 +347,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
         now: T,
         meas: &Measurement<T, N>,
         x: &SVector<T, N>,
+        f: &SVector<T, N>,
         force_required: bool,
     ) -> Option<Fault> {
         if s.latched.is_some() {
@@ -352,12 +355,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
         }
         let l = &self.limits;
         let fault = (|| {
-            if !(is_finite(meas.time)
-                && finite_vec(&meas.q)
-                && finite_vec(&meas.qd)
-                && finite_vec(&meas.force)
-                && finite_vec(x))
-            {
+            if !(meas.is_finite() && finite_vec(f) && finite_vec(x)) {
                 return Some(Fault::NonFiniteMeasurement);
             }
             s.last_q = meas.q;
@@ -366,21 +364,21 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
                 return Some(Fault::StaleMeasurement);
             }
             for i in 0..N {
-                if meas.force[i].abs() > l.force[i] {
+                if f[i].abs() > l.force[i] {
                     return Some(Fault::Force { axis: i });
                 }
             }
-            if meas.force.norm() > l.force_norm {
+            if f.norm() > l.force_norm {
                 return Some(Fault::ForceNorm);
             }
             if let Some((t0, f0)) = s.last_force {
                 let dt = meas.time - t0;
-                if dt > T::zero() && (meas.force - f0).norm() > l.force_rate * dt {
+                if dt > T::zero() && (f - f0).norm() > l.force_rate * dt {
                     return Some(Fault::ForceRate);
                 }
             }
             if s.last_force.is_none_or(|(t0, _)| meas.time > t0) {
-                s.last_force = Some((meas.time, meas.force));
+                s.last_force = Some((meas.time, *f));
             }
             for i in 0..N {
                 if !(x[i] >= l.workspace_min[i] && x[i] <= l.workspace_max[i]) {
@@ -394,7 +392,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
                 }
             }
             // contact loss: only after contact was made, only while force is required
-            let f_n = meas.force[self.normal_axis];
+            let f_n = f[self.normal_axis];
             if f_n > l.contact_force {
                 s.contact_made = true;
                 s.no_contact_since = None;
@@ -532,15 +530,30 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
 mod tests {
     use super::*;
     use crate::model::Planar2Link;
-    use nalgebra::Vector2;
+    use crate::plant::Wrench;
+    use nalgebra::{Vector2, Vector3};
 
     fn meas(t: f64, f: Vector2<f64>) -> Measurement<f64, 2> {
         Measurement {
             time: t,
             q: Vector2::new(-0.5, 1.0),
             qd: Vector2::zeros(),
-            force: f,
+            wrench: Wrench::from_force(Vector3::new(f.x, f.y, 0.0)),
         }
+    }
+
+    /// `check_measurement` with the task force of the planar arm: the
+    /// wrench's `f_x`, `f_y`.
+    fn check(
+        s: &Supervisor<f64, 2>,
+        st: &mut SupervisorState<f64, 2>,
+        now: f64,
+        m: &Measurement<f64, 2>,
+        x: &Vector2<f64>,
+        required: bool,
+    ) -> Option<Fault> {
+        let f = Vector2::new(m.wrench.force.x, m.wrench.force.y);
+        s.check_measurement(st, now, m, x, &f, required)
     }
 
     fn sup(l: Limits<f64, 2>) -> Supervisor<f64, 2> {
@@ -564,7 +577,8 @@ mod tests {
         let s = sup(l);
         let mut st = SupervisorState::default();
         assert_eq!(
-            s.check_measurement(
+            check(
+                &s,
                 &mut st,
                 0.0,
                 &meas(0.0, Vector2::new(19.999, 4.999)),
@@ -574,7 +588,8 @@ mod tests {
             None
         );
         assert_eq!(
-            s.check_measurement(
+            check(
+                &s,
                 &mut st,
                 0.001,
                 &meas(0.001, Vector2::new(20.001, 0.0)),
@@ -589,11 +604,25 @@ mod tests {
         let s = sup(l);
         let mut st = SupervisorState::default();
         assert_eq!(
-            s.check_measurement(&mut st, 0.0, &meas(0.0, Vector2::new(3.0, 3.99)), &x, true),
+            check(
+                &s,
+                &mut st,
+                0.0,
+                &meas(0.0, Vector2::new(3.0, 3.99)),
+                &x,
+                true
+            ),
             None
         );
         assert_eq!(
-            s.check_measurement(&mut st, 0.0, &meas(0.0, Vector2::new(3.0, 4.01)), &x, true),
+            check(
+                &s,
+                &mut st,
+                0.0,
+                &meas(0.0, Vector2::new(3.0, 4.01)),
+                &x,
+                true
+            ),
             Some(Fault::ForceNorm)
         );
         // rate: 1000 N/s at 1 ms = 1 N per sample
@@ -602,11 +631,19 @@ mod tests {
         let s = sup(l);
         let mut st = SupervisorState::default();
         assert_eq!(
-            s.check_measurement(&mut st, 0.0, &meas(0.0, Vector2::new(1.0, 0.0)), &x, true),
+            check(
+                &s,
+                &mut st,
+                0.0,
+                &meas(0.0, Vector2::new(1.0, 0.0)),
+                &x,
+                true
+            ),
             None
         );
         assert_eq!(
-            s.check_measurement(
+            check(
+                &s,
                 &mut st,
                 0.001,
                 &meas(0.001, Vector2::new(1.99, 0.0)),
@@ -616,7 +653,8 @@ mod tests {
             None
         );
         assert_eq!(
-            s.check_measurement(
+            check(
+                &s,
                 &mut st,
                 0.002,
                 &meas(0.002, Vector2::new(3.0, 0.0)),
@@ -632,12 +670,12 @@ mod tests {
         let s = sup(l);
         let mut st = SupervisorState::default();
         assert_eq!(
-            s.check_measurement(&mut st, 0.0, &meas(0.0, Vector2::zeros()), &x, true),
+            check(&s, &mut st, 0.0, &meas(0.0, Vector2::zeros()), &x, true),
             None
         );
         let out = Vector2::new(0.5002, 0.0);
         assert_eq!(
-            s.check_measurement(&mut st, 0.0, &meas(0.0, Vector2::zeros()), &out, true),
+            check(&s, &mut st, 0.0, &meas(0.0, Vector2::zeros()), &out, true),
             Some(Fault::Workspace { axis: 0 })
         );
         // joint position and velocity
@@ -649,17 +687,17 @@ mod tests {
         let mut st = SupervisorState::default();
         let mut m = meas(0.0, Vector2::zeros());
         m.qd = Vector2::new(1.999, -1.999);
-        assert_eq!(s.check_measurement(&mut st, 0.0, &m, &x, true), None);
+        assert_eq!(check(&s, &mut st, 0.0, &m, &x, true), None);
         m.qd = Vector2::new(0.0, -2.001);
         assert_eq!(
-            s.check_measurement(&mut st, 0.0, &m, &x, true),
+            check(&s, &mut st, 0.0, &m, &x, true),
             Some(Fault::JointVelocity { joint: 1 })
         );
         let mut st = SupervisorState::default();
         let mut m = meas(0.0, Vector2::zeros());
         m.q = Vector2::new(-0.5, 1.0002);
         assert_eq!(
-            s.check_measurement(&mut st, 0.0, &m, &x, true),
+            check(&s, &mut st, 0.0, &m, &x, true),
             Some(Fault::JointPosition { joint: 1 })
         );
         // watchdog
@@ -668,11 +706,11 @@ mod tests {
         let s = sup(l);
         let mut st = SupervisorState::default();
         assert_eq!(
-            s.check_measurement(&mut st, 0.0029, &meas(0.0, Vector2::zeros()), &x, true),
+            check(&s, &mut st, 0.0029, &meas(0.0, Vector2::zeros()), &x, true),
             None
         );
         assert_eq!(
-            s.check_measurement(&mut st, 0.0031, &meas(0.0, Vector2::zeros()), &x, true),
+            check(&s, &mut st, 0.0031, &meas(0.0, Vector2::zeros()), &x, true),
             Some(Fault::StaleMeasurement)
         );
         // torque and command step
@@ -736,18 +774,25 @@ mod tests {
         for k in 0..20 {
             let t = k as f64 * 1e-3;
             assert_eq!(
-                s.check_measurement(&mut st, t, &meas(t, Vector2::zeros()), &x, true),
+                check(&s, &mut st, t, &meas(t, Vector2::zeros()), &x, true),
                 None
             );
         }
         assert_eq!(
-            s.check_measurement(&mut st, 0.02, &meas(0.02, Vector2::new(5.0, 0.0)), &x, true),
+            check(
+                &s,
+                &mut st,
+                0.02,
+                &meas(0.02, Vector2::new(5.0, 0.0)),
+                &x,
+                true
+            ),
             None
         );
         let mut tripped = None;
         for k in 21..40 {
             let t = k as f64 * 1e-3;
-            if let Some(f) = s.check_measurement(&mut st, t, &meas(t, Vector2::zeros()), &x, true) {
+            if let Some(f) = check(&s, &mut st, t, &meas(t, Vector2::zeros()), &x, true) {
                 tripped = Some((f, t));
                 break;
             }
@@ -759,7 +804,8 @@ mod tests {
         assert_eq!(st.latched().map(|l| l.0), Some(Fault::ContactLost));
         // latched: further checks report nothing new, reset clears
         assert_eq!(
-            s.check_measurement(
+            check(
+                &s,
                 &mut st,
                 0.05,
                 &meas(0.05, Vector2::new(f64::NAN, 0.0)),
@@ -771,7 +817,8 @@ mod tests {
         s.reset(&mut st);
         assert!(st.latched().is_none());
         assert_eq!(
-            s.check_measurement(
+            check(
+                &s,
                 &mut st,
                 0.05,
                 &meas(0.05, Vector2::new(f64::NAN, 0.0)),
@@ -802,7 +849,7 @@ mod tests {
             time: 0.0,
             q,
             qd: Vector2::zeros(),
-            force: Vector2::zeros(),
+            wrench: Wrench::zero(),
         };
         let x = arm.position(&q);
         let s = Supervisor::new(

@@ -6,7 +6,7 @@ use std::fmt;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 
-use forcectl_core::error::ParamError;
+use forcectl_core::error::ParamErrorKind;
 use forcectl_core::fuzzy::{
     Aggregation, AndOp, Connective, Defuzzifier, Fis, FuzzyError, Implication, Kind, Mf, MfKind,
     Operators, OrOp, Rule,
@@ -297,8 +297,12 @@ fn param_path(base: &str, kind: MfKind, e: &FuzzyError) -> String {
 
 fn mf_message(kind: MfKind, e: &FuzzyError) -> String {
     match e {
-        FuzzyError::Param(ParamError::NotPositive(f)) => {
-            format!("`{}`: `{f}` must be greater than zero", kind.name())
+        FuzzyError::Param(p) if p.kind() == ParamErrorKind::NotPositive => {
+            format!(
+                "`{}`: `{}` must be greater than zero",
+                kind.name(),
+                p.field()
+            )
         }
         other => format!("`{}`: {other}", kind.name()),
     }
@@ -449,7 +453,9 @@ pub fn build(spec: &FuzzySpec) -> Result<(Fis<f64>, Names), BuildError> {
                     ),
                 ),
                 FuzzyError::Capacity { .. } => BuildError::at(base.clone(), e),
-                FuzzyError::Param(ParamError::NotFinite("default")) => {
+                FuzzyError::Param(p)
+                    if p.kind() == ParamErrorKind::NotFinite && p.field() == "default" =>
+                {
                     BuildError::at(format!("{base}.default"), e)
                 }
                 _ => BuildError::at(format!("{base}.gain"), e),

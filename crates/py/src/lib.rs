@@ -12,8 +12,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::Value;
 
-use forcectl::experiment::{load_file, load_str, Loaded};
-use forcectl::runner::{self, RunOptions};
+use forcectl::experiment::runner::{self, RunOptions};
+use forcectl::{load_file, load_str, Loaded};
 
 mod mpa;
 
@@ -195,13 +195,14 @@ fn run_toml(
 
 /// check(path, overrides=None) -> None
 ///
-/// Validates an experiment file; raises ValueError if it is invalid.
+/// Validates an experiment file (builds it without running: every value,
+/// every file it names); raises ValueError if it is invalid.
 #[pyfunction]
 #[pyo3(signature = (path, overrides=None))]
 fn check(path: PathBuf, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
     let ov = self::overrides(overrides)?;
-    load_file(&path, &ov).map_err(|e| to_err(e.into()))?;
-    Ok(())
+    let loaded = load_file(&path, &ov).map_err(|e| to_err(e.into()))?;
+    forcectl::check(&loaded).map_err(|e| to_err(e.into()))
 }
 
 #[pymodule]

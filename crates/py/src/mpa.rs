@@ -1,12 +1,12 @@
-//! `forcectl.mpa.ForceMpa`: the seed-000 predictive force problem
-//! (forcectl::mpa::ForceMpaSolver), converted to and from Python.
+//! `forcectl.mpa.ForceMpa`: the predictive force problem of
+//! [BaptistaPredictive] (`forcectl::experiment::mpa_solver`), converted to and from Python.
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::Value;
 
-use forcectl::mpa::{ForceMpaSolver, Method, MpaParams, MpaState};
+use forcectl::experiment::mpa_solver::{ForceMpaSolver, Method, MpaParams, MpaState};
 
 /// A Python value as JSON, floats exact (no printing and re-parsing).
 pub(crate) fn py_to_json(v: &Bound<'_, PyAny>) -> PyResult<Value> {
@@ -54,9 +54,9 @@ fn state_of(state: &Bound<'_, PyDict>) -> PyResult<MpaState> {
     serde_json::from_value(json).map_err(|e| PyValueError::new_err(format!("state: {e}")))
 }
 
-/// ForceMpa(**params): the predictive force problem of seed 000 (eq. 20).
+/// ForceMpa(**params): the predictive force problem of Baptista, Sousa and Sá da Costa (eq. 20).
 ///
-/// Keywords (defaults are seed 000's): horizon (H_p, 2), control_horizon
+/// Keywords (defaults are the paper's): horizon (H_p, 2), control_horizon
 /// (H_c, 2), alternatives (the increments Δx_v to choose from, already
 /// scaled, m; [-0.05, 0, 0.05]), m_d (2.5 kg), k_d (250 N/m), b_d (critical),
 /// k_e (1000 N/m), rho_e (45 N·s/m²), x_e (0.5 m), period (0.001 s),
@@ -85,7 +85,7 @@ impl PyForceMpa {
                 .map_err(|e| PyValueError::new_err(e.to_string()))?,
             None => MpaParams::default(),
         };
-        let solver = ForceMpaSolver::new(p).map_err(PyValueError::new_err)?;
+        let solver = ForceMpaSolver::new(p).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(Self { solver })
     }
 
@@ -115,7 +115,10 @@ impl PyForceMpa {
             }
         };
         let s = state_of(state)?;
-        let sol = self.solver.solve(&s, m).map_err(PyValueError::new_err)?;
+        let sol = self
+            .solver
+            .solve(&s, m)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let d = PyDict::new(py);
         d.set_item("sequence", sol.sequence)?;
         d.set_item("cost", sol.cost)?;
@@ -131,7 +134,7 @@ impl PyForceMpa {
         let s = state_of(state)?;
         self.solver
             .cost(&s, &sequence)
-            .map_err(PyValueError::new_err)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
     fn __repr__(&self) -> String {

@@ -10,20 +10,22 @@
 //! viscous friction along the sliding direction.
 //!
 //! A [`ChainWorld<N>`] is a [`Plant<f64, N>`]: `measure` gives `q`, `q̇`
-//! (entries past `dof` zero) and in `force` the sensed force the tool
-//! exerts, base frame, `[f_x, f_y, f_z, 0, 0, 0, …]` (as many of those as
-//! `N` holds); `apply` takes [`Command::Torque`] (a position command holds
-//! the joints with the world's PD servo, see [`ChainWorld::set_servo`]).
+//! (entries past `dof` zero) and the sensed wrench the tool exerts, in the
+//! base frame (force at the tool point, no torque: the contact is a point);
+//! `apply` takes [`Command::Torque`], or [`Command::Position`] tracked by
+//! the chain's position loop ([`ChainWorld::with_servo`]).
 
 use forcectl_core::chain::{Chain, Pose};
-use forcectl_core::plant::{Command, Measurement, Plant};
-use nalgebra::{SMatrix, SVector, Vector3, Vector6};
+use forcectl_core::plant::{Command, GroundTruth, Measurement, Plant, Truth, Wrench};
+use nalgebra::{Rotation3, SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
 
 use crate::contact::{Friction, NormalLaw};
 use crate::geometry::{Proximity, Shape};
 use crate::material::Material;
 use crate::profile::Profile;
 use crate::sensor::ForceSensor;
+use crate::servo::PositionServo;
+use crate::EnvironmentFaults;
 
 /// A workpiece with its contact behaviour.
 #[derive(Debug, Clone, PartialEq)]
@@ -169,16 +171,17 @@ pub struct ChainTruth<const N: usize> {
 pub struct ChainWorld<const N: usize> {
     chain: Chain<f64, N>,
     workpiece: Option<Workpiece>,
-    sensor: ForceSensor<N>,
+    sensor: ForceSensor<6>,
     joint_losses: bool,
     substeps: usize,
-    servo: (f64, f64),
+    servo: PositionServo<N>,
     time: f64,
     q: SVector<f64, N>,
     qd: SVector<f64, N>,
     command: Command<f64, N>,
+    setpoint: SVector<f64, N>,
     torque: SVector<f64, N>,
-    measured: SVector<f64, N>,
+    measured: SVector<f64, 6>,
     stiffness_factor: f64,
     surface_present: bool,
 }
@@ -201,11 +204,12 @@ impl<const N: usize> ChainWorld<N> {
             sensor: ForceSensor::ideal(),
             joint_losses: true,
             substeps: 1,
-            servo: (0.0, 0.0),
+            servo: PositionServo::none(),
             time: 0.0,
             q,
             qd: SVector::zeros(),
             command: Command::Torque(SVector::zeros()),
+            setpoint: q,
             torque: SVector::zeros(),
             measured: SVector::zeros(),
             stiffness_factor: 1.0,
@@ -222,8 +226,8 @@ impl<const N: usize> ChainWorld<N> {
         self
     }
 
-    /// With a force sensor model.
-    pub fn with_sensor(mut self, s: ForceSensor<N>) -> Self {
+    /// With a force sensor model (six channels: force, then torque).
+    pub fn with_sensor(mut self, s: ForceSensor<6>) -> Self {
         self.sensor = s;
         self.resample();
         self
@@ -241,10 +245,10 @@ impl<const N: usize> ChainWorld<N> {
         self
     }
 
-    /// Gains of the joint PD servo that tracks [`Command::Position`]:
-    /// `τ = kp·(q_d − q) − kd·q̇ + g(q)`, N·m/rad and N·m·s/rad.
-    pub fn set_servo(&mut self, kp: f64, kd: f64) {
-        self.servo = (kp, kd);
+    /// With a joint position loop for [`Command::Position`] (none by default).
+    pub fn with_servo(mut self, servo: PositionServo<N>) -> Self {
+        self.servo = servo;
+        self
     }
 
     /// Sets the joint velocities (entries past `dof` ignored).
@@ -327,14 +331,23 @@ impl<const N: usize> ChainWorld<N> {
         d
     }
 
-    fn command_torque(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
-        match &self.command {
-            Command::Torque(t) => *t,
-            Command::Position(qd_ref) => {
-                let (kp, kd) = self.servo;
-                let mut t = self.chain.gravity_torques(q);
-                for i in 0..self.chain.dof() {
-                    t[i] += kp * (qd_ref[i] - q[i]) - kd * qd[i];
+    /// The torque of the current command at `(q, q̇)`; a position command
+    /// first moves the servo's set-point on by `h` seconds.
+    fn command_torque(
+        &mut self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        h: f64,
+    ) -> SVector<f64, N> {
+        match self.command {
+            Command::Torque(t) => t,
+            Command::Position(target) => {
+                self.servo.track(&mut self.setpoint, &target, h);
+                let mut t =
+                    self.servo
+                        .torque(&self.setpoint, q, qd, &self.chain.gravity_torques(q));
+                for x in t.iter_mut().skip(self.chain.dof()) {
+                    *x = 0.0;
                 }
                 t
             }
@@ -380,7 +393,7 @@ impl<const N: usize> ChainWorld<N> {
         let mut tau_sum = SVector::<f64, N>::zeros();
         for i in 0..self.substeps {
             let t0 = self.time + i as f64 * h;
-            let tau = self.command_torque(&q, &qd);
+            let tau = self.command_torque(&q, &qd, h);
             tau_sum += tau;
             let (k1q, k1v) = self.derivative_at(t0, &q, &qd, &tau);
             let (k2q, k2v) = self.derivative_at(
@@ -402,6 +415,9 @@ impl<const N: usize> ChainWorld<N> {
         self.q = q;
         self.qd = qd;
         self.torque = tau_sum / self.substeps as f64;
+        if let Command::Torque(_) = self.command {
+            self.setpoint = q;
+        }
         self.time += dt;
         self.resample();
     }
@@ -411,15 +427,13 @@ impl<const N: usize> ChainWorld<N> {
             .contact_at(self.time, &self.q, &self.qd)
             .map(|c| c.force)
             .unwrap_or_else(Vector3::zeros);
-        let mut wrench = SVector::<f64, N>::zeros();
-        for (i, x) in wrench.iter_mut().take(3).enumerate() {
-            *x = f[i];
-        }
+        let wrench = Vector6::new(f[0], f[1], f[2], 0.0, 0.0, 0.0);
         self.measured = self.sensor.sample_at(self.time, &wrench);
     }
 
-    /// Ground truth now.
-    pub fn truth(&self) -> ChainTruth<N> {
+    /// Everything the simulator knows now (with the contact's geometry;
+    /// [`GroundTruth::truth`] gives the plant's common view).
+    pub fn snapshot(&self) -> ChainTruth<N> {
         let (tool, j) = self.chain.tip_jacobian(&self.q);
         let twist = j * self.qd;
         ChainTruth {
@@ -448,11 +462,12 @@ impl<const N: usize> Plant<f64, N> for ChainWorld<N> {
     type Error = Never;
 
     fn measure(&mut self) -> Result<Measurement<f64, N>, Never> {
+        let m = &self.measured;
         Ok(Measurement {
             time: self.time,
             q: self.q,
             qd: self.qd,
-            force: self.measured,
+            wrench: Wrench::from_array([m[0], m[1], m[2], m[3], m[4], m[5]]),
         })
     }
 
@@ -464,5 +479,29 @@ impl<const N: usize> Plant<f64, N> for ChainWorld<N> {
     fn advance(&mut self, dt: f64) -> Result<(), Never> {
         self.step(dt);
         Ok(())
+    }
+}
+
+impl<const N: usize> GroundTruth<f64> for ChainWorld<N> {
+    fn truth(&self) -> Truth<f64> {
+        let t = self.snapshot();
+        let rot = Rotation3::from_matrix_unchecked(t.tool.rot);
+        let c = t.contact;
+        Truth {
+            time: t.time,
+            position: t.tool.pos,
+            velocity: Vector3::new(t.twist[0], t.twist[1], t.twist[2]),
+            orientation: Some(UnitQuaternion::from_rotation_matrix(&rot)),
+            normal_force: c.map_or(0.0, |c| c.normal_force),
+            friction_force: c.map_or(0.0, |c| c.friction_force),
+            penetration: c.map_or(f64::NEG_INFINITY, |c| c.proximity.depth),
+            stiffness: c.map_or(0.0, |c| c.stiffness),
+        }
+    }
+}
+
+impl<const N: usize> EnvironmentFaults for ChainWorld<N> {
+    fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) {
+        ChainWorld::set_environment_faults(self, stiffness_factor, surface_present);
     }
 }

@@ -7,8 +7,7 @@
 
 use std::collections::VecDeque;
 
-use forcectl_core::plant::Measurement;
-use nalgebra::SVector;
+use forcectl_core::plant::{Measurement, Wrench};
 
 /// What goes wrong.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,17 +15,17 @@ pub enum FaultKind<const N: usize> {
     /// The measurement stops updating (the last sample before the dropout,
     /// with its old time stamp, is repeated).
     SensorDropout,
-    /// `magnitude` (N) is added to the force for the duration (a spike when short).
+    /// `magnitude` is added to the sensor's wrench for the duration (a spike when short).
     Spike {
-        /// Added force, N.
-        magnitude: SVector<f64, N>,
+        /// Added wrench, N and N·m, sensor frame.
+        magnitude: Wrench<f64>,
     },
     /// Force samples read NaN.
     NanSamples,
-    /// A bias (N) is added to the force from the start on, for the duration.
+    /// A bias is added to the sensor's wrench from the start on, for the duration.
     BiasJump {
-        /// Added force, N.
-        bias: SVector<f64, N>,
+        /// Added wrench, N and N·m, sensor frame.
+        bias: Wrench<f64>,
     },
     /// The environment stiffness is multiplied by `factor` (sponge to glass).
     StiffnessJump {
@@ -144,11 +143,15 @@ impl<const N: usize> FaultInjector<N> {
                 _ => {}
             }
         }
+        let add = |w: &mut Wrench<f64>, d: &Wrench<f64>| {
+            w.force += d.force;
+            w.torque += d.torque;
+        };
         for f in self.faults.iter().filter(|f| f.active(t)) {
             match f.kind {
-                FaultKind::Spike { magnitude } => out.force += magnitude,
-                FaultKind::BiasJump { bias } => out.force += bias,
-                FaultKind::NanSamples => out.force = SVector::repeat(f64::NAN),
+                FaultKind::Spike { magnitude } => add(&mut out.wrench, &magnitude),
+                FaultKind::BiasJump { bias } => add(&mut out.wrench, &bias),
+                FaultKind::NanSamples => out.wrench = Wrench::from_array([f64::NAN; 6]),
                 _ => {}
             }
         }
@@ -163,14 +166,14 @@ impl<const N: usize> FaultInjector<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector2;
+    use nalgebra::{Vector2, Vector3};
 
     fn m(t: f64) -> Measurement<f64, 2> {
         Measurement {
             time: t,
             q: Vector2::new(t, 0.0),
             qd: Vector2::zeros(),
-            force: Vector2::new(10.0, 1.0),
+            wrench: Wrench::from_force(Vector3::new(10.0, 1.0, 0.0)),
         }
     }
 
@@ -184,7 +187,7 @@ mod tests {
             },
             ScheduledFault {
                 kind: FaultKind::Spike {
-                    magnitude: Vector2::new(50.0, 0.0),
+                    magnitude: Wrench::from_force(Vector3::new(50.0, 0.0, 0.0)),
                 },
                 start: 0.020,
                 duration: 0.001,
@@ -210,8 +213,8 @@ mod tests {
             let out = inj.measurement(t, m(t));
             match k {
                 10..=14 => assert_eq!(out.time, 0.010, "{k}"),
-                20 => assert_eq!(out.force[0], 60.0),
-                30 | 31 => assert!(out.force[0].is_nan()),
+                20 => assert_eq!(out.wrench.force.x, 60.0),
+                30 | 31 => assert!(out.wrench.force.x.is_nan()),
                 40..=44 => assert!((out.time - (t - 0.004)).abs() < 1e-12, "{k} {}", out.time),
                 _ => assert_eq!(out, m(t), "{k}"),
             }

@@ -1,18 +1,26 @@
-//! The planar 2-link arm of seeds 000 and 001 in contact with a surface.
+//! The planar 2-link arm of [BaptistaPredictive] and [MarquesFuzzyAdaptive]
+//! in contact with a surface.
 //!
-//! Dynamics, seed 000 eq. (1):
+//! Dynamics, [BaptistaPredictive] eq. (1):
 //! `M(q)·q̈ + C(q, q̇)·q̇ + g(q) + d(q̇) = τ − Jᵀ·f_e`, integrated with RK4 over
 //! `substeps` equal steps per control period, the torque held constant
 //! (zero-order hold). `d(q̇)` is viscous plus smoothed Coulomb joint friction.
-//! The force sensor is sampled once per control period, after the step.
+//! The force sensor is sampled once per control period, after the step, and
+//! reports the force in the base frame (`[f_x, f_y, 0]`, no torque).
+//!
+//! A [`Command::Position`] drives the arm through its joint position loop
+//! ([`PositionServo`], set with [`PlanarArmWorld::with_servo`]): the torque
+//! is then the servo's, recomputed at every integration step.
 
 use forcectl_core::model::{Manipulator, Planar2Link};
-use forcectl_core::plant::{Command, Measurement, Plant};
-use nalgebra::{Vector2, Vector4};
+use forcectl_core::plant::{Command, GroundTruth, Measurement, Plant, Truth as PlantTruth, Wrench};
+use nalgebra::{Vector2, Vector3, Vector4};
 
 use crate::integrate::rk4;
 use crate::sensor::ForceSensor;
+use crate::servo::PositionServo;
 use crate::surface::{ContactState, Environment};
+use crate::EnvironmentFaults;
 
 /// Joint friction `d(q̇) = viscous·q̇ + coulomb·tanh(q̇/smoothing)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,8 +86,11 @@ pub struct PlanarArmWorld {
     env: Option<Environment>,
     sensor: ForceSensor<2>,
     substeps: usize,
+    servo: PositionServo<2>,
     time: f64,
     state: Vector4<f64>,
+    command: Command<f64, 2>,
+    setpoint: Vector2<f64>,
     torque: Vector2<f64>,
     measured: Vector2<f64>,
     stiffness_factor: f64,
@@ -102,8 +113,11 @@ impl PlanarArmWorld {
             env,
             sensor,
             substeps: substeps.max(1),
+            servo: PositionServo::none(),
             time: 0.0,
             state: Vector4::new(q0[0], q0[1], 0.0, 0.0),
+            command: Command::Torque(Vector2::zeros()),
+            setpoint: q0,
             torque: Vector2::zeros(),
             measured: Vector2::zeros(),
             stiffness_factor: 1.0,
@@ -112,6 +126,12 @@ impl PlanarArmWorld {
         let f = w.contact_at(0.0, &w.state).force;
         w.measured = w.sensor.sample_at(0.0, &f);
         w
+    }
+
+    /// With a joint position loop for [`Command::Position`] (none by default).
+    pub fn with_servo(mut self, servo: PositionServo<2>) -> Self {
+        self.servo = servo;
+        self
     }
 
     /// The arm model.
@@ -173,15 +193,31 @@ impl PlanarArmWorld {
         Vector4::new(qd[0], qd[1], qdd[0], qdd[1])
     }
 
-    /// Integrates over `dt` with the current torque.
+    /// Integrates over `dt` with the current command.
     pub fn step(&mut self, dt: f64) {
         let h = dt / self.substeps as f64;
-        let tau = self.torque;
         let mut s = self.state;
         let t0 = self.time;
+        let mut tau_sum = Vector2::zeros();
         for i in 0..self.substeps {
             let t = t0 + i as f64 * h;
+            let tau = match self.command {
+                Command::Torque(tau) => tau,
+                Command::Position(target) => {
+                    let q = Vector2::new(s[0], s[1]);
+                    let qd = Vector2::new(s[2], s[3]);
+                    self.servo.track(&mut self.setpoint, &target, h);
+                    self.servo
+                        .torque(&self.setpoint, &q, &qd, &self.arm.gravity(&q))
+                }
+            };
+            tau_sum += tau;
             s = rk4(&mut |t, x| self.derivative(t, x, &tau), t, &s, h);
+        }
+        if let Command::Position(_) = self.command {
+            self.torque = tau_sum / self.substeps as f64;
+        } else {
+            self.setpoint = Vector2::new(s[0], s[1]);
         }
         self.state = s;
         self.time = t0 + dt;
@@ -189,8 +225,9 @@ impl PlanarArmWorld {
         self.measured = self.sensor.sample_at(self.time, &f);
     }
 
-    /// Ground truth at the current instant.
-    pub fn truth(&self) -> Truth {
+    /// Everything the simulator knows at the current instant (the contact in
+    /// the arm's plane; [`GroundTruth::truth`] gives the plant's common view).
+    pub fn snapshot(&self) -> Truth {
         let q = self.q();
         let qd = self.qd();
         Truth {
@@ -219,11 +256,14 @@ impl Plant<f64, 2> for PlanarArmWorld {
             time: self.time,
             q: self.q(),
             qd: self.qd(),
-            force: self.measured,
+            wrench: Wrench::from_force(Vector3::new(self.measured.x, self.measured.y, 0.0)),
         })
     }
 
+    /// A torque is held over the next period; a position set-point is
+    /// tracked by the arm's position loop ([`with_servo`](Self::with_servo)).
     fn apply(&mut self, command: &Command<f64, 2>) -> Result<(), Never> {
+        self.command = *command;
         if let Command::Torque(tau) = command {
             self.torque = *tau;
         }
@@ -233,6 +273,28 @@ impl Plant<f64, 2> for PlanarArmWorld {
     fn advance(&mut self, dt: f64) -> Result<(), Never> {
         self.step(dt);
         Ok(())
+    }
+}
+
+impl GroundTruth<f64> for PlanarArmWorld {
+    fn truth(&self) -> PlantTruth<f64> {
+        let t = self.snapshot();
+        PlantTruth {
+            time: t.time,
+            position: Vector3::new(t.position.x, t.position.y, 0.0),
+            velocity: Vector3::new(t.velocity.x, t.velocity.y, 0.0),
+            orientation: None,
+            normal_force: t.contact.normal_force,
+            friction_force: t.contact.tangential_force,
+            penetration: t.contact.penetration,
+            stiffness: t.contact.stiffness,
+        }
+    }
+}
+
+impl EnvironmentFaults for PlanarArmWorld {
+    fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) {
+        PlanarArmWorld::set_environment_faults(self, stiffness_factor, surface_present);
     }
 }
 
@@ -313,7 +375,7 @@ mod tests {
             let g = arm.gravity(&w.q());
             w.apply(&Command::Torque(g)).unwrap();
             w.step(1e-3);
-            let t = w.truth();
+            let t = w.snapshot();
             assert!(t.contact.normal_force >= 0.0);
             max_force = max_force.max(t.contact.normal_force);
         }

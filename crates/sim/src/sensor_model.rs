@@ -1,11 +1,10 @@
-//! What stands between a true wrench and the number a controller reads:
-//! a sampled sensor (noise, bias, quantisation, sample rate, delay), the
-//! strain-gauge calibration map of an F/T sensor (seed 003 eq. 7.11), tool
-//! gravity compensation and tare.
+//! A sampled sensor: noise, bias, quantisation, sample rate, delay (what
+//! stands between a true wrench and the number a controller reads; the
+//! calibration map, tool gravity and tare are `forcectl_core::ft`).
 
 use std::collections::VecDeque;
 
-use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
+use nalgebra::SVector;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -20,9 +19,6 @@ pub enum SensorError {
     /// Must be finite and > 0.
     #[error("sensor `{0}` must be a finite number > 0")]
     NotPositive(&'static str),
-    /// The calibration matrix cannot be inverted.
-    #[error("F/T calibration matrix M_T is singular")]
-    Singular,
 }
 
 /// Parameters of a sampled sensor over `N` channels.
@@ -145,96 +141,6 @@ impl<const N: usize> SampledSensor<N> {
     }
 }
 
-/// The strain-gauge calibration of a 6-axis F/T sensor, seed 003 eq. (7.11):
-/// `f_s = M_T·v_c + c_o`, wrench `[F; T]` (N, N·m) from gauge voltages `v_c` (V).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FtCalibration {
-    m_t: Matrix6<f64>,
-    m_t_inv: Matrix6<f64>,
-    c_o: Vector6<f64>,
-}
-
-impl FtCalibration {
-    /// From the calibration file's matrix `M_T` and compensation vector `c_o`.
-    pub fn new(m_t: Matrix6<f64>, c_o: Vector6<f64>) -> Result<Self, SensorError> {
-        let m_t_inv = m_t.try_inverse().ok_or(SensorError::Singular)?;
-        if !m_t_inv.iter().all(|x| x.is_finite()) {
-            return Err(SensorError::Singular);
-        }
-        Ok(Self { m_t, m_t_inv, c_o })
-    }
-
-    /// Eq. (7.11): the wrench of gauge voltages `v`.
-    pub fn wrench(&self, v: &Vector6<f64>) -> Vector6<f64> {
-        self.m_t * v + self.c_o
-    }
-
-    /// The inverse, `v_c = M_T⁻¹·(f_s − c_o)`: the voltages a wrench produces
-    /// (what a simulated sensor outputs).
-    pub fn voltages(&self, f: &Vector6<f64>) -> Vector6<f64> {
-        self.m_t_inv * (f - self.c_o)
-    }
-}
-
-/// A tool of `mass` (kg) with centre of mass `com` (m, sensor frame) hanging
-/// on the sensor; removes its weight from readings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ToolGravity {
-    /// Tool mass, kg.
-    pub mass: f64,
-    /// Centre of mass in the sensor frame, m.
-    pub com: Vector3<f64>,
-}
-
-impl ToolGravity {
-    /// The wrench `[F; T]` the tool's weight puts on the sensor (sensor
-    /// frame) when the sensor's orientation in the base frame is `r` and
-    /// gravity is `g` (base frame): `F = m·Rᵀg`, `T = c × F`.
-    pub fn load(&self, r: &Matrix3<f64>, g: &Vector3<f64>) -> Vector6<f64> {
-        let f = r.transpose() * g * self.mass;
-        let t = self.com.cross(&f);
-        Vector6::new(f.x, f.y, f.z, t.x, t.y, t.z)
-    }
-
-    /// `measured − load`: the contact wrench alone.
-    pub fn compensate(
-        &self,
-        measured: &Vector6<f64>,
-        r: &Matrix3<f64>,
-        g: &Vector3<f64>,
-    ) -> Vector6<f64> {
-        measured - self.load(r, g)
-    }
-}
-
-/// Tare: zeroes the sensor at a moment without contact. With a tool model,
-/// the tool's weight at tare time is kept out of the offset, so the
-/// compensation stays right when the orientation changes afterwards.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Tare {
-    offset: Vector6<f64>,
-}
-
-impl Tare {
-    /// Takes the offset from a reading `measured` without contact (minus
-    /// the tool's weight `tool_load` at that moment, zero without a tool model).
-    pub fn capture(measured: &Vector6<f64>, tool_load: &Vector6<f64>) -> Self {
-        Self {
-            offset: measured - tool_load,
-        }
-    }
-
-    /// The offset removed from each reading.
-    pub fn offset(&self) -> Vector6<f64> {
-        self.offset
-    }
-
-    /// `measured − offset`.
-    pub fn apply(&self, measured: &Vector6<f64>) -> Vector6<f64> {
-        measured - self.offset
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -295,36 +201,5 @@ mod tests {
             (mean - 6.0).abs() < 0.01 && (std - 0.2).abs() < 0.01,
             "{mean} {std}"
         );
-    }
-
-    #[test]
-    fn calibration_round_trip_and_gravity_tare() {
-        let m_t = Matrix6::from_fn(|i, j| {
-            if i == j {
-                10.0 + i as f64
-            } else {
-                0.3 * (i as f64 - j as f64)
-            }
-        });
-        let c_o = Vector6::new(0.1, -0.2, 0.3, 0.01, 0.0, -0.02);
-        let cal = FtCalibration::new(m_t, c_o).unwrap();
-        let f = Vector6::new(1.0, -2.0, 50.0, 0.1, 0.2, -0.3);
-        assert!((cal.wrench(&cal.voltages(&f)) - f).amax() < 1e-12);
-        assert!(FtCalibration::new(Matrix6::zeros(), c_o).is_err());
-        // tool of 0.5 kg, 5 cm below the sensor, sensor pointing down then tilted
-        let tool = ToolGravity {
-            mass: 0.5,
-            com: Vector3::new(0.0, 0.0, 0.05),
-        };
-        let g = Vector3::new(0.0, 0.0, -9.81);
-        let down = forcectl_core::chain::Pose::<f64>::rot_x(std::f64::consts::PI).rot;
-        let bias = Vector6::new(0.3, 0.0, -0.1, 0.0, 0.01, 0.0);
-        let reading = |r: &Matrix3<f64>, contact: &Vector6<f64>| tool.load(r, &g) + bias + contact;
-        let tare = Tare::capture(&reading(&down, &Vector6::zeros()), &tool.load(&down, &g));
-        let tilted = forcectl_core::chain::Pose::<f64>::rot_y(0.4).rot * down;
-        let contact = Vector6::new(0.0, 0.0, 20.0, 0.0, 0.0, 0.0);
-        let got = tool.compensate(&tare.apply(&reading(&tilted, &contact)), &tilted, &g);
-        assert!((got - contact).amax() < 1e-12);
-        assert!((tool.load(&down, &g)[2] - 0.5 * 9.81).abs() < 1e-12);
     }
 }

@@ -277,13 +277,13 @@ fn contact_with_damping_dissipates_monotonically() {
             w.time()
         );
         e_prev = e;
-        let c = w.truth().contact.unwrap();
+        let c = w.snapshot().contact.unwrap();
         if c.normal_force > 0.0 {
             contact_steps += 1;
             max_force = max_force.max(c.normal_force);
         }
         let m = w.measure().unwrap();
-        assert!((m.force[2] - c.force.z).abs() < 1e-9);
+        assert!((m.wrench.force.z - c.force.z).abs() < 1e-9);
     }
     assert!(
         contact_steps > 50 && max_force > 10.0,

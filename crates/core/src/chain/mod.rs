@@ -118,14 +118,14 @@ impl<T: Real> Joint<T> {
         inertia: SpatialInertia<T>,
     ) -> Result<Self, ParamError> {
         if !axis.iter().all(|x| x.is_finite()) {
-            return Err(ParamError::NotFinite("axis"));
+            return Err(ParamError::not_finite("axis"));
         }
         let n = axis.norm();
         if !(n > c::<T>(1e-12)) {
-            return Err(ParamError::NotPositive("axis"));
+            return Err(ParamError::not_positive("axis"));
         }
         if !placement.is_valid() {
-            return Err(ParamError::OutOfRange("placement"));
+            return Err(ParamError::out_of_range("placement"));
         }
         Ok(Self {
             kind,
@@ -203,10 +203,10 @@ impl<T: Real, const N: usize> Chain<T, N> {
     /// `("tip")` for a tip pose that is not a rigid transform.
     pub fn new(joints: &[Joint<T>], tip: Pose<T>) -> Result<Self, ParamError> {
         if joints.len() > N {
-            return Err(ParamError::OutOfRange("joints"));
+            return Err(ParamError::out_of_range("joints"));
         }
         if !tip.is_valid() {
-            return Err(ParamError::OutOfRange("tip"));
+            return Err(ParamError::out_of_range("tip"));
         }
         let mut all = [Joint::default(); N];
         for (slot, j) in all.iter_mut().zip(joints) {
@@ -241,7 +241,7 @@ impl<T: Real, const N: usize> Chain<T, N> {
     /// Moves the tip frame (a tool, say), given in the last body's frame.
     pub fn set_tip(&mut self, tip: Pose<T>) -> Result<(), ParamError> {
         if !tip.is_valid() {
-            return Err(ParamError::OutOfRange("tip"));
+            return Err(ParamError::out_of_range("tip"));
         }
         self.tip = tip;
         Ok(())

@@ -260,7 +260,7 @@ impl<T: Real> SpatialInertia<T> {
     pub fn from_com(mass: T, com: Vector3<T>, inertia_com: Matrix3<T>) -> Result<Self, ParamError> {
         crate::error::check::non_negative(mass, "mass")?;
         if !com.iter().all(|x| x.is_finite()) {
-            return Err(ParamError::NotFinite("com"));
+            return Err(ParamError::not_finite("com"));
         }
         check_inertia(&inertia_com)?;
         Ok(Self::from_com_unchecked(mass, com, inertia_com))
@@ -330,12 +330,12 @@ impl<T: Real> SpatialInertia<T> {
 /// [`ParamError::OutOfRange`]`("inertia")`.
 pub fn check_inertia<T: Real>(i: &Matrix3<T>) -> Result<(), ParamError> {
     if !i.iter().all(|x| x.is_finite()) {
-        return Err(ParamError::NotFinite("inertia"));
+        return Err(ParamError::not_finite("inertia"));
     }
     let scale = i.amax();
     let tol = scale * c::<T>(1e-9);
     if (i - i.transpose()).amax() > tol {
-        return Err(ParamError::OutOfRange("inertia"));
+        return Err(ParamError::out_of_range("inertia"));
     }
     if scale == T::zero() {
         return Ok(());
@@ -351,7 +351,7 @@ pub fn check_inertia<T: Real>(i: &Matrix3<T>) -> Result<(), ParamError> {
     if ok {
         Ok(())
     } else {
-        Err(ParamError::OutOfRange("inertia"))
+        Err(ParamError::out_of_range("inertia"))
     }
 }
 
@@ -379,7 +379,10 @@ mod tests {
     #[test]
     fn non_physical_inertia_rejected() {
         let bad = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0));
-        assert_eq!(check_inertia(&bad), Err(ParamError::OutOfRange("inertia")));
+        assert_eq!(
+            check_inertia(&bad),
+            Err(ParamError::out_of_range("inertia"))
+        );
         let neg = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 1.0));
         assert!(check_inertia(&neg).is_err());
         assert!(SpatialInertia::from_com(-1.0, Vector3::zeros(), Matrix3::zeros()).is_err());

@@ -46,7 +46,7 @@ pub struct TaskChain<T: Real, const N: usize> {
 }
 
 impl<T: Real, const N: usize> TaskChain<T, N> {
-    /// A 6-joint chain (`N = 6`, `dof = 6`, else `ParamError::OutOfRange("dof")`);
+    /// A 6-joint chain (`N = 6`, `dof = 6`, else `ParamError::out_of_range("dof")`);
     /// `frame` (the task frame in the base frame) and `reference` (the
     /// orientation held) must be rotations (`("frame")`, `("reference")`).
     pub fn new(
@@ -69,21 +69,21 @@ impl<T: Real, const N: usize> TaskChain<T, N> {
         start: &[T],
     ) -> Result<Self, ParamError> {
         if chain.dof() != N || N != 6 + held.len() || held.len() > MAX_HELD {
-            return Err(ParamError::OutOfRange("dof"));
+            return Err(ParamError::out_of_range("dof"));
         }
         if start.len() != held.len() || !start.iter().all(|v| v.is_finite()) {
-            return Err(ParamError::OutOfRange("held"));
+            return Err(ParamError::out_of_range("held"));
         }
         for (k, &j) in held.iter().enumerate() {
             if j >= N || held[..k].contains(&j) {
-                return Err(ParamError::OutOfRange("held"));
+                return Err(ParamError::out_of_range("held"));
             }
         }
         if !is_rotation(&frame) {
-            return Err(ParamError::OutOfRange("frame"));
+            return Err(ParamError::out_of_range("frame"));
         }
         if !is_rotation(&reference) {
-            return Err(ParamError::OutOfRange("reference"));
+            return Err(ParamError::out_of_range("reference"));
         }
         let mut h = [0; MAX_HELD];
         let mut h0 = [T::zero(); MAX_HELD];
@@ -218,6 +218,13 @@ impl<T: Real, const N: usize> Manipulator<T, N> for TaskChain<T, N> {
             &Vector3::new(a[3], a[4], a[5]),
         )
     }
+
+    /// `[R_fᵀ·f; R_fᵀ·m; 0…]`: the wrench is taken in the base frame (as the
+    /// simulator and robots reporting a base-frame TCP wrench give it), at
+    /// the tool point; held joints see no force.
+    fn task_force(&self, _: &SVector<T, N>, wrench: &crate::plant::Wrench<T>) -> SVector<T, N> {
+        self.stack(&wrench.force, &wrench.torque)
+    }
 }
 
 #[cfg(test)]
@@ -346,7 +353,7 @@ mod tests {
         assert_eq!(t.jdot_qdot(&q0, &SVector::repeat(0.3))[6], 0.0);
         // repeated or out-of-range held joints
         let e = TaskChain::redundant(chain, flip(), Matrix3::identity(), &[7], &[0.0]);
-        assert_eq!(e, Err(ParamError::OutOfRange("held")));
+        assert_eq!(e, Err(ParamError::out_of_range("held")));
     }
 
     #[test]
@@ -377,15 +384,15 @@ mod tests {
         assert!(TaskChain::new(seven, Matrix3::identity(), Matrix3::identity()).is_err());
         assert_eq!(
             TaskChain::new(two, Matrix3::identity(), Matrix3::identity()),
-            Err(ParamError::OutOfRange("dof"))
+            Err(ParamError::out_of_range("dof"))
         );
         assert_eq!(
             TaskChain::new(arm(), Matrix3::identity() * 2.0, Matrix3::identity()),
-            Err(ParamError::OutOfRange("frame"))
+            Err(ParamError::out_of_range("frame"))
         );
         assert_eq!(
             TaskChain::new(arm(), Matrix3::identity(), -Matrix3::identity()),
-            Err(ParamError::OutOfRange("reference"))
+            Err(ParamError::out_of_range("reference"))
         );
     }
 }

@@ -125,7 +125,7 @@ fn ordered<T: Real>(p: &[T], name: &'static str) -> Result<(), ParamError> {
     for w in p.windows(2) {
         if let [a, b] = *w {
             if a > b {
-                return Err(ParamError::OutOfRange(name));
+                return Err(ParamError::out_of_range(name));
             }
         }
     }
@@ -338,6 +338,7 @@ impl<T: Real> Mf<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::ParamErrorKind;
 
     fn mf(kind: MfKind, p: &[f64]) -> Mf<f64> {
         Mf::new(kind, p).unwrap()
@@ -441,20 +442,28 @@ mod tests {
         use crate::error::ParamError;
         assert_eq!(
             Mf::new(MfKind::Gaussian, &[0.0, 0.0]),
-            Err(FuzzyError::Param(ParamError::NotPositive("sigma")))
+            Err(FuzzyError::Param(
+                ParamError::not_positive("sigma").got(0.0)
+            ))
         );
         assert_eq!(
             Mf::new(MfKind::Gaussian, &[0.0, -1.0]),
-            Err(FuzzyError::Param(ParamError::NotPositive("sigma")))
+            Err(FuzzyError::Param(
+                ParamError::not_positive("sigma").got(-1.0)
+            ))
         );
-        assert!(matches!(
-            Mf::new(MfKind::Triangle, &[0.0, -1.0, 1.0]),
-            Err(FuzzyError::Param(ParamError::OutOfRange(_)))
-        ));
-        assert!(matches!(
-            Mf::new(MfKind::Trapezoid, &[0.0, 1.0, 0.5, 2.0]),
-            Err(FuzzyError::Param(ParamError::OutOfRange(_)))
-        ));
+        let kind = |r: Result<Mf<f64>, FuzzyError>| match r {
+            Err(FuzzyError::Param(p)) => Some((p.kind(), p.field())),
+            _ => None,
+        };
+        assert_eq!(
+            kind(Mf::new(MfKind::Triangle, &[0.0, -1.0, 1.0])).map(|k| k.0),
+            Some(ParamErrorKind::OutOfRange)
+        );
+        assert_eq!(
+            kind(Mf::new(MfKind::Trapezoid, &[0.0, 1.0, 0.5, 2.0])).map(|k| k.0),
+            Some(ParamErrorKind::OutOfRange)
+        );
         assert_eq!(
             Mf::new(MfKind::Triangle, &[0.0, 1.0]),
             Err(FuzzyError::Arity {
@@ -462,14 +471,14 @@ mod tests {
                 given: 2
             })
         );
-        assert!(matches!(
-            Mf::new(MfKind::Bell, &[0.0, 1.0, 0.0]),
-            Err(FuzzyError::Param(ParamError::NotPositive("a")))
-        ));
-        assert!(matches!(
-            Mf::new(MfKind::Triangle, &[f64::NAN, 0.0, 1.0]),
-            Err(FuzzyError::Param(ParamError::NotFinite("a")))
-        ));
+        assert_eq!(
+            kind(Mf::new(MfKind::Bell, &[0.0, 1.0, 0.0])),
+            Some((ParamErrorKind::NotPositive, "a"))
+        );
+        assert_eq!(
+            kind(Mf::new(MfKind::Triangle, &[f64::NAN, 0.0, 1.0])),
+            Some((ParamErrorKind::NotFinite, "a"))
+        );
     }
 
     #[test]

@@ -220,7 +220,7 @@ impl<T: Real, const NI: usize, const NO: usize> Rule<T, NI, NO> {
     pub fn new(connective: Connective, weight: T) -> Result<Self, FuzzyError> {
         check::non_negative(weight, "weight")?;
         if weight > T::one() {
-            return Err(ParamError::OutOfRange("weight (must lie in [0, 1])").into());
+            return Err(ParamError::out_of_range("weight (must lie in [0, 1])").into());
         }
         Ok(Self {
             antecedents: [Antecedent::Any; NI],

@@ -1,0 +1,18 @@
+//! The control laws, one file (or folder) each. Every law implements
+//! [`Controller`](crate::controller::Controller).
+//!
+//! - [`impedance`]: the second-order target impedance, [BaptistaPredictive] eqs (5)-(7).
+//! - [`virtual_trajectory`]: the virtual position for force tracking, eqs (12)-(13).
+//! - [`icft`]: impedance control with force tracking (ICFT), eqs (7), (14)-(16).
+//! - [`mpa`]: model predictive force control by branch-and-bound with the
+//!   fuzzy scaling machine, [BaptistaPredictive] section 4.
+//! - [`force_p`]: proportional force control through a position interface,
+//!   the fixed-gain baseline of [RobustAdaptiveImpedance].
+//!
+//! The keys in brackets are defined in `docs/references.md`.
+
+pub mod force_p;
+pub mod icft;
+pub mod impedance;
+pub mod mpa;
+pub mod virtual_trajectory;

@@ -1,0 +1,212 @@
+//! `forcectl report`: the metrics recomputed from a log, and the series to
+//! plot, from nothing but the MCAP file (what the metrics need of the run is
+//! in its `experiment` metadata record: the period, window, task frame and
+//! force axis, and which force was scored).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use forcectl_log::{read_log, ReadLog};
+use nalgebra::Matrix3;
+
+use crate::error::{ConfigError, Error};
+use crate::metrics::{
+    position_axis, position_error, ForceSource, Metrics, MetricsAccumulator, Sample,
+};
+
+/// What a log says about its run.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The metrics recomputed from the logged samples.
+    pub metrics: Metrics,
+    /// The metrics the run itself wrote (`/metrics`), if the log has them.
+    pub logged: Option<Metrics>,
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// Normal force (the one the run scored: true in simulation, else measured), N.
+    pub force: Vec<f64>,
+    /// Desired force, N.
+    pub force_ref: Vec<f64>,
+    /// Position along the (first) position-controlled task axis, m.
+    pub position: Vec<f64>,
+    /// Its reference, m.
+    pub position_ref: Vec<f64>,
+    /// The position error the metrics count, m.
+    pub position_error: Vec<f64>,
+    /// The log was cut short (a killed run): these are its complete chunks.
+    pub truncated: bool,
+}
+
+fn num(v: &serde_json::Value, key: &str) -> Option<f64> {
+    v.get(key).and_then(|x| x.as_f64())
+}
+
+fn point(v: &serde_json::Value, key: &str, dims: usize) -> Vec<f64> {
+    (0..dims)
+        .map(|i| {
+            v.get(key)
+                .and_then(|x| x.get(i))
+                .and_then(|x| x.as_f64())
+                .unwrap_or(f64::NAN)
+        })
+        .collect()
+}
+
+/// Reads a log written by `forcectl run` and recomputes its metrics.
+pub fn report(path: &Path) -> Result<Report, Error> {
+    if let Err(e) = std::fs::metadata(path) {
+        return Err(ConfigError {
+            place: None,
+            file: Some(path.to_path_buf()),
+            message: format!("cannot read log: {e}"),
+        }
+        .into());
+    }
+    let log = read_log(path)?;
+    from_log(path, &log)
+}
+
+/// [`report`] on a log already read.
+pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
+    let bad = |m: &str| -> Error {
+        ConfigError {
+            place: None,
+            file: Some(path.to_path_buf()),
+            message: m.to_string(),
+        }
+        .into()
+    };
+    let meta = log
+        .metadata
+        .get("experiment")
+        .ok_or_else(|| bad("not a forcectl log: no `experiment` metadata record"))?;
+    let run = RunInfo::read(meta).map_err(|m| bad(&format!("the log's run metadata: {m}")))?;
+    let (fa, dims, frame, dt, window) = (
+        run.force_axis,
+        run.position_dims,
+        run.frame,
+        run.dt,
+        run.window,
+    );
+    let pa = position_axis(fa);
+    let empty = Vec::new();
+    let get = |topic: &str| log.messages.get(topic).unwrap_or(&empty);
+    let refs = get("/reference");
+    let pose = get("/robot/ee_pose");
+    let contact = get("/sim/contact");
+    let wrench = get("/sensor/wrench");
+    let (forces, force_key): (&Vec<(u64, serde_json::Value)>, &str) = match run.force_source {
+        ForceSource::True => (contact, "normal_force"),
+        ForceSource::Measured => (wrench, "normal"),
+    };
+    let n = refs.len().min(pose.len()).min(forces.len());
+    if n == 0 {
+        return Err(bad(
+            "the log holds no samples (/reference, /robot/ee_pose and a force topic)",
+        ));
+    }
+    let logged: Option<Metrics> = get("/metrics")
+        .last()
+        .and_then(|(_, m)| serde_json::from_value(m.clone()).ok());
+    let mut acc = MetricsAccumulator::new(window, dt, run.contact_threshold);
+    let mut r = Report {
+        metrics: acc.finish(None, run.force_source),
+        logged: logged.clone(),
+        t: Vec::with_capacity(n),
+        force: Vec::with_capacity(n),
+        force_ref: Vec::with_capacity(n),
+        position: Vec::with_capacity(n),
+        position_ref: Vec::with_capacity(n),
+        position_error: Vec::with_capacity(n),
+        truncated: log.truncated,
+    };
+    for i in 0..n {
+        let (rf, ps, fc) = (&refs[i].1, &pose[i].1, &forces[i].1);
+        let t = num(rf, "t").unwrap_or(refs[i].0 as f64 * 1e-9);
+        let (x_d, x) = (point(rf, "position", dims), point(ps, "position", dims));
+        let s = Sample {
+            t,
+            f_d: num(rf, "force").unwrap_or(f64::NAN),
+            f_n: num(fc, force_key).unwrap_or(f64::NAN),
+            e_p: position_error(&frame, fa, &x_d, &x),
+        };
+        acc.push(&s);
+        let task = |p: &[f64]| {
+            let mut v = nalgebra::Vector3::zeros();
+            for (i, x) in p.iter().enumerate() {
+                v[i] = *x;
+            }
+            (frame.transpose() * v)[pa]
+        };
+        r.t.push(t);
+        r.force.push(s.f_n);
+        r.force_ref.push(s.f_d);
+        r.position.push(task(&x));
+        r.position_ref.push(task(&x_d));
+        r.position_error.push(s.e_p);
+    }
+    let stopped = logged.as_ref().and_then(|m| m.stopped.clone()).or_else(|| {
+        get("/safety")
+            .first()
+            .and_then(|(_, m)| m.get("reason").and_then(|x| x.as_str()).map(String::from))
+    });
+    r.metrics = acc.finish(stopped, run.force_source);
+    if let Some(l) = &logged {
+        r.metrics.extra = l.extra.clone();
+    }
+    Ok(r)
+}
+
+/// What the report needs of a run, from its `experiment` metadata.
+struct RunInfo {
+    dt: f64,
+    window: (f64, f64),
+    force_axis: usize,
+    position_dims: usize,
+    frame: Matrix3<f64>,
+    contact_threshold: f64,
+    force_source: ForceSource,
+}
+
+impl RunInfo {
+    fn read(m: &BTreeMap<String, String>) -> Result<Self, String> {
+        let get = |k: &str| m.get(k).ok_or_else(|| format!("no `{k}`"));
+        let num = |k: &str| -> Result<f64, String> {
+            get(k)?
+                .parse::<f64>()
+                .map_err(|_| format!("`{k}` is not a number"))
+        };
+        let nums = |k: &str, n: usize| -> Result<Vec<f64>, String> {
+            let v: Result<Vec<f64>, _> = get(k)?.split(',').map(str::parse::<f64>).collect();
+            match v {
+                Ok(v) if v.len() == n => Ok(v),
+                _ => Err(format!("`{k}` is not {n} numbers")),
+            }
+        };
+        let w = nums("window", 2)?;
+        let f = nums("task_frame", 9)?;
+        let count = |k: &str| -> Result<usize, String> {
+            get(k)?
+                .parse::<usize>()
+                .map_err(|_| format!("`{k}` is not a count"))
+        };
+        let force_axis = count("force_axis")?;
+        let position_dims = count("position_dims")?;
+        if !(position_dims == 2 || position_dims == 3) || force_axis >= position_dims {
+            return Err("`position_dims` or `force_axis` out of range".into());
+        }
+        Ok(Self {
+            dt: num("control_period")?,
+            window: (w[0], w[1]),
+            force_axis,
+            position_dims,
+            frame: Matrix3::from_row_slice(&f),
+            contact_threshold: num("contact_threshold")?,
+            force_source: match get("force_source")?.as_str() {
+                "true" => ForceSource::True,
+                "measured" => ForceSource::Measured,
+                other => return Err(format!("unknown `force_source` {other:?}")),
+            },
+        })
+    }
+}

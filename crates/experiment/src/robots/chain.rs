@@ -1,0 +1,484 @@
+//! `model = "urdf"` and `model = "dh"`: serial chains of 6 joints (a 6-D
+//! task: position and small-angle orientation in the task frame,
+//! [`TaskChain`]) or 7 (one joint held as a seventh task coordinate), from
+//! a URDF file or Denavit-Hartenberg rows; workpieces through parry.
+
+use forcectl_config::ConfigError;
+use forcectl_core::chain::{Chain, Pose, TaskChain};
+use forcectl_sim::chain_world::{ChainWorld, Workpiece};
+use forcectl_sim::geometry::{Contour2, Shape};
+use forcectl_sim::profile::Profile;
+use nalgebra::{Matrix3, Rotation3, SVector, UnitQuaternion, Vector3};
+use serde::Deserialize;
+
+use super::{JointFrictionSpec, PositionInterfaceSpec};
+use crate::build::{self, Common, Ctx, Kinematics, Robot};
+use crate::model::Model;
+use crate::plant::Simulated;
+use crate::runner::Run;
+use crate::schema::{Axes, EnvironmentSpec, Experiment, Loaded, SurfaceSpec};
+
+/// The `[robot]` keys of a URDF robot.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfSpec {
+    /// The URDF file, relative to the experiment file.
+    pub urdf: String,
+    /// The base link.
+    pub base: String,
+    /// The tip link.
+    pub tip: String,
+    /// The tool point in the tip frame, m (default: its origin).
+    #[serde(default)]
+    pub tool: Option<[f64; 3]>,
+    /// Joint positions at the start, rad or m (one per joint).
+    pub q0: Vec<f64>,
+    /// 7-joint chains: the joint (by name) held at its start value as a
+    /// seventh task coordinate.
+    #[serde(default)]
+    pub hold_joint: Option<String>,
+    /// Gravitational acceleration along the base's −z, m/s² (default 9.81).
+    #[serde(default)]
+    pub gravity: Option<f64>,
+    /// Joint friction (default: the URDF's `damping` and `friction`).
+    #[serde(default)]
+    pub joint_friction: JointFrictionSpec,
+    /// The joint position loop for position commands.
+    #[serde(default)]
+    pub position_interface: PositionInterfaceSpec,
+}
+
+/// Named D-H robots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DhPreset {
+    /// The 6-DOF Mitsubishi PA10 of [LlamaPA10], Table 7.2 (Craig D-H;
+    /// inertial parameters assumed, see `forcectl_sim::dh::pa10_rows`).
+    Pa10,
+}
+
+/// The `[robot]` keys of a D-H robot.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DhSpec {
+    /// D-H rows of 4, 5, 14 or 15 values: `a, α, d, θ`, optionally `σ`
+    /// (0 revolute, 1 prismatic), optionally `m, cx, cy, cz, Ixx, Iyy, Izz,
+    /// Ixy, Iyz, Ixz` (see `forcectl_sim::dh`); or a `preset`.
+    #[serde(default)]
+    pub dh: Option<Vec<Vec<f64>>>,
+    /// A named robot instead of `dh` rows.
+    #[serde(default)]
+    pub preset: Option<DhPreset>,
+    /// `"standard"` or `"modified"` (Craig; default).
+    #[serde(default)]
+    pub convention: Option<String>,
+    /// The tool point in the tip frame, m (default: its origin).
+    #[serde(default)]
+    pub tool: Option<[f64; 3]>,
+    /// Joint positions at the start, rad or m (one per joint).
+    pub q0: Vec<f64>,
+    /// 7-joint chains: the joint (`joint1` … `joint7`) held at its start
+    /// value as a seventh task coordinate.
+    #[serde(default)]
+    pub hold_joint: Option<String>,
+    /// Gravitational acceleration along the base's −z, m/s² (default 9.81).
+    #[serde(default)]
+    pub gravity: Option<f64>,
+    /// Joint friction (default none).
+    #[serde(default)]
+    pub joint_friction: JointFrictionSpec,
+    /// The joint position loop for position commands.
+    #[serde(default)]
+    pub position_interface: PositionInterfaceSpec,
+}
+
+/// What the two sources share once the chain is loaded.
+struct LoadedChain<'a> {
+    chain: Chain<f64, 8>,
+    names: Vec<String>,
+    q0: &'a [f64],
+    hold_joint: &'a Option<String>,
+    position_interface: &'a PositionInterfaceSpec,
+}
+
+fn size_message(n: usize) -> String {
+    format!(
+        "has {n} joints; experiments run chains of 6 joints (a 6-D task: position and orientation) or 7 (plus a held joint, `robot.hold_joint`)"
+    )
+}
+
+/// Builds a URDF robot's run.
+pub fn build_urdf(
+    r: &UrdfSpec,
+    cx: &Ctx,
+    exp: &Experiment,
+    common: &Common,
+    loaded: &Loaded,
+) -> Result<Box<dyn Run>, ConfigError> {
+    let path = cx.base_dir().join(&r.urdf);
+    // load with room to spare, so a chain of the wrong size gets a clear message
+    let u = forcectl_sim::urdf::load_file::<8>(&path, &r.base, &r.tip).map_err(|e| {
+        let msg = match e {
+            // names the file already
+            forcectl_sim::urdf::UrdfError::Io { .. } => e.to_string(),
+            _ => format!("{}: {e}", path.display()),
+        };
+        cx.err("robot.urdf", msg)
+    })?;
+    let chain = finish(cx, u.chain, &r.joint_friction, r.tool, r.gravity)?;
+    build_chain(
+        cx,
+        exp,
+        common,
+        loaded,
+        LoadedChain {
+            chain,
+            names: u.joints,
+            q0: &r.q0,
+            hold_joint: &r.hold_joint,
+            position_interface: &r.position_interface,
+        },
+    )
+}
+
+/// Builds a D-H robot's run.
+pub fn build_dh(
+    r: &DhSpec,
+    cx: &Ctx,
+    exp: &Experiment,
+    common: &Common,
+    loaded: &Loaded,
+) -> Result<Box<dyn Run>, ConfigError> {
+    let convention = match &r.convention {
+        Some(c) => c
+            .parse::<forcectl_sim::dh::DhConvention>()
+            .map_err(|e| cx.err("robot.convention", e))?,
+        None => forcectl_sim::dh::DhConvention::Modified,
+    };
+    let chain = match (&r.dh, r.preset) {
+        (Some(rows), None) => forcectl_sim::dh::chain_from_rows::<8, _>(rows, convention)
+            .map_err(|e| cx.err("robot.dh", e))?,
+        (None, Some(DhPreset::Pa10)) => {
+            if r.convention.is_some() {
+                return Err(cx.err(
+                    "robot.convention",
+                    "the PA10 preset is Craig's table; give `dh` rows to change it",
+                ));
+            }
+            forcectl_sim::dh::chain_from_rows::<8, _>(&forcectl_sim::dh::pa10_rows(), convention)
+                .map_err(|e| cx.err("robot.preset", e))?
+        }
+        (Some(_), Some(_)) => {
+            return Err(cx.err(
+                "robot.preset",
+                "give either `dh` rows or a `preset`, not both",
+            ))
+        }
+        (None, None) => return Err(cx.err("robot", "needs `dh` rows or `preset = \"pa10\"`")),
+    };
+    let names = (1..=chain.dof()).map(|i| format!("joint{i}")).collect();
+    let chain = finish(cx, chain, &r.joint_friction, r.tool, r.gravity)?;
+    build_chain(
+        cx,
+        exp,
+        common,
+        loaded,
+        LoadedChain {
+            chain,
+            names,
+            q0: &r.q0,
+            hold_joint: &r.hold_joint,
+            position_interface: &r.position_interface,
+        },
+    )
+}
+
+/// The chain with the tool, joint losses and gravity of the experiment.
+fn finish(
+    cx: &Ctx,
+    chain: Chain<f64, 8>,
+    jf: &JointFrictionSpec,
+    tool: Option<[f64; 3]>,
+    gravity: Option<f64>,
+) -> Result<Chain<f64, 8>, ConfigError> {
+    if !(6..=7).contains(&chain.dof()) {
+        return Err(cx.err("robot", size_message(chain.dof())));
+    }
+    let mut joints: Vec<_> = chain.joints().to_vec();
+    let n = joints.len();
+    let per_joint = |path: &str, a: &Axes| -> Result<Vec<f64>, ConfigError> {
+        let v = cx.axes_n(path, a, n, "one per joint")?;
+        if a.is_splat() {
+            cx.non_negative(path, v[0])?;
+        } else {
+            cx.each(path, &v, Ctx::non_negative)?;
+        }
+        Ok(v)
+    };
+    if let Some(a) = &jf.viscous {
+        let v = per_joint("robot.joint_friction.viscous", a)?;
+        for (j, x) in joints.iter_mut().zip(v.iter()) {
+            j.limits.damping = *x;
+        }
+    }
+    if let Some(a) = &jf.coulomb {
+        let v = per_joint("robot.joint_friction.coulomb", a)?;
+        for (j, x) in joints.iter_mut().zip(v.iter()) {
+            j.limits.friction = *x;
+        }
+    }
+    if jf.smoothing.is_some() {
+        return Err(cx.err(
+            "robot.joint_friction.smoothing",
+            "is for the planar arm (chains smooth the Coulomb sign at 0.01 rad/s)",
+        ));
+    }
+    let mut tip = *chain.tip();
+    if let Some(t) = tool {
+        cx.each("robot.tool", &t, Ctx::finite)?;
+        tip = tip.compose(&Pose::translation(t[0], t[1], t[2]));
+    }
+    let fields = [("gravity", "robot.gravity")];
+    let mut out = Chain::<f64, 8>::new(&joints, tip).map_err(|e| cx.param(e, &fields, "robot"))?;
+    let g = cx.non_negative("robot.gravity", gravity.unwrap_or(9.81))?;
+    out.set_gravity(Vector3::new(0.0, 0.0, -g));
+    Ok(out)
+}
+
+fn build_chain(
+    cx: &Ctx,
+    exp: &Experiment,
+    common: &Common,
+    loaded: &Loaded,
+    c: LoadedChain,
+) -> Result<Box<dyn Run>, ConfigError> {
+    match c.chain.dof() {
+        6 => build_n::<6>(cx, exp, common, loaded, c),
+        7 => build_n::<7>(cx, exp, common, loaded, c),
+        n => Err(cx.err("robot", size_message(n))),
+    }
+}
+
+/// The task frame of an experiment (identity unless `controller.task_frame`).
+fn task_frame(cx: &Ctx, exp: &Experiment) -> Result<Matrix3<f64>, ConfigError> {
+    Ok(match exp.controller.task_frame {
+        Some(f) => {
+            cx.each("controller.task_frame", &f, Ctx::finite)?;
+            Pose::from_xyz_rpy([0.0; 3], f).rot
+        }
+        None => Matrix3::identity(),
+    })
+}
+
+struct ChainKinematics<const N: usize>(Chain<f64, N>);
+
+impl<const N: usize> Kinematics<N> for ChainKinematics<N> {
+    fn tool(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> (Vector3<f64>, Vector3<f64>, Option<UnitQuaternion<f64>>) {
+        let (tool, j) = self.0.tip_jacobian(q);
+        let v = j * qd;
+        let rot = Rotation3::from_matrix_unchecked(tool.rot);
+        (
+            tool.pos,
+            Vector3::new(v[0], v[1], v[2]),
+            Some(UnitQuaternion::from_rotation_matrix(&rot)),
+        )
+    }
+}
+
+fn build_n<const N: usize>(
+    cx: &Ctx,
+    exp: &Experiment,
+    common: &Common,
+    loaded: &Loaded,
+    c: LoadedChain,
+) -> Result<Box<dyn Run>, ConfigError> {
+    let names = c.names;
+    let mut chain = Chain::<f64, N>::new(c.chain.joints(), *c.chain.tip())
+        .map_err(|e| cx.param(e, &[], "robot"))?;
+    chain.set_gravity(c.chain.gravity());
+    cx.exactly("robot.q0", c.q0, N, "one per joint")?;
+    let q0 = SVector::<f64, N>::from_column_slice(c.q0);
+    // a redundant chain holds one joint as its seventh task coordinate
+    let held = match (c.hold_joint, N) {
+        (None, 6) => vec![],
+        (Some(_), 6) => {
+            return Err(cx.err("robot.hold_joint", "is for 7-joint chains (this one has 6)"))
+        }
+        (None, _) => {
+            return Err(cx.err(
+                "robot.hold_joint",
+                format!(
+                    "is required for a {N}-joint chain: the joint whose angle is held (one of {})",
+                    names.join(", ")
+                ),
+            ))
+        }
+        (Some(j), _) => vec![names.iter().position(|n| n == j).ok_or_else(|| {
+            cx.err(
+                "robot.hold_joint",
+                format!("no joint `{j}` in the chain; it has {}", names.join(", ")),
+            )
+        })?],
+    };
+    let lower = SVector::<f64, N>::from_fn(|i, _| chain.joints()[i].limits.lower);
+    let upper = SVector::<f64, N>::from_fn(|i, _| chain.joints()[i].limits.upper);
+    for i in 0..N {
+        if !(lower[i] <= q0[i] && q0[i] <= upper[i]) {
+            return Err(cx.err(
+                &format!("robot.q0[{i}]"),
+                format!(
+                    "{} is outside joint `{}`'s limits [{}, {}]",
+                    q0[i], names[i], lower[i], upper[i]
+                ),
+            ));
+        }
+    }
+    let tool0 = chain.forward_kinematics(&q0);
+    let frame = task_frame(cx, exp)?;
+    let trajectory = build::trajectory(cx, &exp.reference, 3, Some(tool0.pos), frame)?;
+    let start: Vec<f64> = held.iter().map(|&j| q0[j]).collect();
+    let task = TaskChain::redundant(chain, frame, tool0.rot, &held, &start)
+        .map_err(|e| cx.param(e, &[], "robot"))?;
+
+    let axis = exp.controller.force_axis.index();
+    let mut retract = SVector::<f64, N>::zeros();
+    if axis < 3 {
+        retract[axis] = -1.0;
+    }
+    let m0 = chain.mass_matrix(&q0);
+    let inertia = SVector::<f64, N>::from_fn(|i, _| m0[(i, i)]);
+    let servo = super::servo(cx, c.position_interface, &inertia)?;
+    let mut world = ChainWorld::new(chain, q0)
+        .with_substeps(exp.run.substeps as usize)
+        .with_joint_losses(true)
+        .with_sensor(build::force_sensor::<6>(
+            cx,
+            &exp.sensor,
+            common.dt,
+            "f_x, f_y, f_z, m_x, m_y, m_z",
+        )?)
+        .with_servo(servo);
+    if let Some(e) = &exp.environment {
+        let w = workpiece(cx, e, common.duration)?;
+        // away from the surface at the start: minus its normal, in task coordinates
+        let n = frame.transpose() * w.shape.query(&tool0.pos).normal;
+        retract = SVector::<f64, N>::zeros();
+        for i in 0..3 {
+            retract[i] = -n[i];
+        }
+        world = world.with_workpiece(w);
+    }
+    // a chain's rotational axes: the reaction's gains act at a 5 cm lever arm
+    let weights = SVector::<f64, N>::from_fn(|i, _| if i < 3 { 1.0 } else { 0.0025 });
+    let robot = Robot {
+        plant: Box::new(Simulated(world)),
+        model: Model::new(task),
+        kinematics: Box::new(ChainKinematics(chain)),
+        joint_names: names,
+        axis_names: if N == 6 {
+            "x, y, z, rx, ry, rz"
+        } else {
+            "x, y, z, rx, ry, rz, held joint"
+        },
+        channel_names: "f_x, f_y, f_z, m_x, m_y, m_z",
+        position_dims: 3,
+        frame,
+        trajectory,
+        q0,
+        joint_box: (lower, upper),
+        retract,
+        reaction_weights: weights,
+    };
+    build::assemble(cx, exp, common, loaded, robot)
+}
+
+/// The workpiece of `[environment]` for a chain.
+fn workpiece(cx: &Ctx, e: &EnvironmentSpec, duration: f64) -> Result<Workpiece, ConfigError> {
+    let p = "environment.surface";
+    let v3 = |key: &str, v: [f64; 3]| -> Result<Vector3<f64>, ConfigError> {
+        cx.each(&format!("{p}.{key}"), &v, Ctx::finite)?;
+        Ok(Vector3::from(v))
+    };
+    let shape = match &e.surface {
+        SurfaceSpec::Line { .. } => {
+            return Err(cx.err(
+                p,
+                "a line `{ from, to, inward }` is the planar arm's surface; chains take a shape (`kind` = \"plane\", \"inclined_plane\", \"box\" or \"contour\")",
+            ))
+        }
+        SurfaceSpec::Plane { point, normal } => Shape::plane(v3("point", *point)?, v3("normal", *normal)?)
+            .map_err(|e| cx.err(&format!("{p}.normal"), e))?,
+        SurfaceSpec::InclinedPlane { point, angle } => Shape::inclined_plane(
+            v3("point", *point)?,
+            cx.finite(&format!("{p}.angle"), *angle)?,
+        ),
+        SurfaceSpec::Box {
+            center,
+            half_extents,
+            rpy,
+        } => {
+            let c = v3("center", *center)?;
+            let h = v3("half_extents", *half_extents)?;
+            v3("rpy", *rpy)?;
+            Shape::cuboid(Pose::from_xyz_rpy(c.into(), *rpy), h)
+                .map_err(|e| cx.err(&format!("{p}.half_extents"), e))?
+        }
+        SurfaceSpec::Contour {
+            center,
+            rpy,
+            start,
+            path,
+        } => {
+            let origin = v3("center", *center)?;
+            v3("rpy", *rpy)?;
+            cx.each(&format!("{p}.start"), start, Ctx::finite)?;
+            let mut b = Contour2::start(*start);
+            for (i, st) in path.iter().enumerate() {
+                let at = format!("{p}.path[{i}]");
+                cx.each(&format!("{at}.to"), &st.to, Ctx::finite)?;
+                b = match st.center {
+                    Some(c) => {
+                        cx.each(&format!("{at}.center"), &c, Ctx::finite)?;
+                        b.arc_to(st.to, c, st.ccw.unwrap_or(true))
+                    }
+                    None if st.ccw.is_some() => {
+                        return Err(cx.err(&format!("{at}.ccw"), "is for arcs (give `center`)"))
+                    }
+                    None => b.line_to(st.to),
+                };
+            }
+            let contour = b.close().map_err(|e| cx.err(&format!("{p}.path"), e))?;
+            Shape::Contour {
+                pose: Pose::from_xyz_rpy(origin.into(), *rpy),
+                contour,
+            }
+        }
+    };
+    let c = build::contact_parts(cx, e, duration)?;
+    let motion = match (&e.offset, &shape) {
+        (None, _) => None,
+        (Some(_), Shape::Plane { normal, .. }) => Some((*normal, c.offset)),
+        (Some(_), _) => {
+            return Err(cx.err(
+                "environment.offset",
+                "moves planes only (along their normal)",
+            ))
+        }
+    };
+    let (stiffness, profile) = match c.stiffness {
+        Profile::Constant(k) => (k, None),
+        p => (p.eval(0.0), Some(p)),
+    };
+    Ok(Workpiece {
+        shape,
+        law: c.law,
+        stiffness,
+        friction: c.friction,
+        stiffness_profile: profile,
+        motion,
+    })
+}

@@ -1,0 +1,109 @@
+//! Robot kinds: one module each (the chains from URDF and from D-H rows
+//! share one), holding the kind's `[robot]` keys and the function that
+//! builds its simulated plant and model. The kinds are listed once, in
+//! [`crate::registry`].
+
+pub mod chain;
+pub mod planar;
+
+use serde::Deserialize;
+
+use crate::schema::Axes;
+
+/// `[robot.joint_friction]` (simulated, never modelled by the controller).
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct JointFrictionSpec {
+    /// Viscous coefficient per joint, N·m·s/rad (default: 0, or the URDF's
+    /// `damping`).
+    #[serde(default)]
+    pub viscous: Option<Axes>,
+    /// Coulomb torque per joint, N·m (default: 0, or the URDF's `friction`).
+    #[serde(default)]
+    pub coulomb: Option<Axes>,
+    /// Joint speed below which the Coulomb sign is smoothed, rad/s (planar arm).
+    #[serde(default)]
+    pub smoothing: Option<f64>,
+}
+
+/// `[robot.position_interface]`: the robot's own joint position loop, which
+/// tracks [`Command::Position`](forcectl_core::plant::Command::Position)
+/// set-points (controllers for position-interface robots).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PositionInterfaceSpec {
+    /// Closed-loop bandwidth, Hz: gains `K_p = M_ii·ω²`, `K_d = 2ζ·M_ii·ω`
+    /// from the joint inertia at the start (default 20).
+    #[serde(default = "default_bandwidth")]
+    pub bandwidth: f64,
+    /// Damping ratio ζ (default 1).
+    #[serde(default = "default_zeta")]
+    pub damping_ratio: f64,
+    /// Explicit `K_p` per joint, N·m/rad (overrides the bandwidth).
+    #[serde(default)]
+    pub kp: Option<Axes>,
+    /// Explicit `K_d` per joint, N·m·s/rad (overrides the bandwidth).
+    #[serde(default)]
+    pub kd: Option<Axes>,
+    /// Largest speed of the internal set-point per joint, rad/s (default 2;
+    /// `inf`: none): the interpolation of an industrial position interface.
+    #[serde(default = "default_max_velocity")]
+    pub max_velocity: Axes,
+}
+
+fn default_bandwidth() -> f64 {
+    20.0
+}
+fn default_zeta() -> f64 {
+    1.0
+}
+fn default_max_velocity() -> Axes {
+    Axes::splat(2.0)
+}
+
+impl Default for PositionInterfaceSpec {
+    fn default() -> Self {
+        Self {
+            bandwidth: default_bandwidth(),
+            damping_ratio: default_zeta(),
+            kp: None,
+            kd: None,
+            max_velocity: default_max_velocity(),
+        }
+    }
+}
+
+mod servo {
+    use forcectl_config::ConfigError;
+    use forcectl_sim::servo::PositionServo;
+    use nalgebra::SVector;
+
+    use super::PositionInterfaceSpec;
+    use crate::build::Ctx;
+
+    const JOINTS: &str = "one per joint";
+
+    /// The position loop of `s` for joints of inertia `inertia` (kg·m²).
+    pub fn build<const N: usize>(
+        cx: &Ctx,
+        s: &PositionInterfaceSpec,
+        inertia: &SVector<f64, N>,
+    ) -> Result<PositionServo<N>, ConfigError> {
+        let p = "robot.position_interface";
+        let bandwidth = cx.positive(&format!("{p}.bandwidth"), s.bandwidth)?;
+        let zeta = cx.non_negative(&format!("{p}.damping_ratio"), s.damping_ratio)?;
+        let vmax = cx.axes::<N>(&format!("{p}.max_velocity"), &s.max_velocity, JOINTS)?;
+        let sized = PositionServo::with_bandwidth(inertia, bandwidth, zeta, vmax);
+        let mut servo = sized.map_err(|e| cx.err(&format!("{p}.{}", e.field), e))?;
+        if let Some(kp) = &s.kp {
+            servo.kp = cx.axes::<N>(&format!("{p}.kp"), kp, JOINTS)?;
+        }
+        if let Some(kd) = &s.kd {
+            servo.kd = cx.axes::<N>(&format!("{p}.kd"), kd, JOINTS)?;
+        }
+        PositionServo::new(servo.kp, servo.kd, servo.max_velocity)
+            .map_err(|e| cx.err(&format!("{p}.{}[{}]", e.field, e.joint), e))
+    }
+}
+
+pub(crate) use servo::build as servo;

@@ -1,0 +1,655 @@
+//! The control loop: plant → supervisor → controller → supervisor → plant,
+//! logged, measured. One [`Session`] per run, stepped period by period; the
+//! same loop whatever the plant (a simulator, a replay, a device) and the
+//! controller.
+
+mod log;
+mod series;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use forcectl_core::model::Manipulator;
+use forcectl_core::plant::{Command, Measurement};
+use forcectl_core::record::Visitor;
+use forcectl_core::safety::{Supervisor, SupervisorState};
+use forcectl_log::topics::{
+    Contact, ControllerState, EePose, JointState, ReferenceSample, SafetyEvent, SensorWrench,
+    TaskPhase,
+};
+use forcectl_log::{LogWriter, Sink};
+use forcectl_sim::faults::FaultInjector;
+use nalgebra::{Matrix3, SVector};
+
+use crate::build::Kinematics;
+use crate::controllers::LoopController;
+use crate::error::Error;
+use crate::metrics::{
+    position_axis, position_error, ForceSource, Metrics, MetricsAccumulator, Sample,
+};
+use crate::model::Estimate;
+use crate::plant::LoopPlant;
+use crate::schema::{load_file, Loaded};
+use crate::trajectory::Trajectory;
+
+pub use log::{RunLog, Slot};
+pub use series::Series;
+
+/// Most joints a run logs names for without allocating.
+const MAX_JOINTS: usize = 8;
+
+/// Everything a session is made of (what [`crate::build::assemble`] hands over).
+pub struct SessionParts<const N: usize> {
+    /// The plant.
+    pub plant: Box<dyn LoopPlant<N>>,
+    /// The control law.
+    pub controller: Box<dyn LoopController<N>>,
+    /// The controller's model of the robot (also the supervisor's).
+    pub model: Estimate<N>,
+    /// The tool's pose from joint positions (plants without ground truth).
+    pub kinematics: Box<dyn Kinematics<N>>,
+    /// The safety supervisor.
+    pub supervisor: Option<Supervisor<f64, N>>,
+    /// The supervisor's reaction's name.
+    pub reaction: &'static str,
+    /// How long the reaction runs before the run stops, s.
+    pub stop_after: f64,
+    /// Desired force and motion.
+    pub trajectory: Trajectory,
+    /// Injected faults.
+    pub faults: FaultInjector<N>,
+    /// Some faults act on the environment.
+    pub environment_faults: bool,
+    /// Control period, s.
+    pub dt: f64,
+    /// Control steps.
+    pub steps: usize,
+    /// Pace to the wall clock.
+    pub realtime: bool,
+    /// The force-controlled task axis.
+    pub force_axis: usize,
+    /// Metrics window, s.
+    pub window: (f64, f64),
+    /// A desired force above this requires contact, N.
+    pub contact_threshold: f64,
+    /// Joint names.
+    pub joint_names: Vec<String>,
+    /// Position coordinates (2 or 3).
+    pub position_dims: usize,
+    /// The task frame.
+    pub frame: Matrix3<f64>,
+    /// The experiment text (stored in the log).
+    pub resolved: String,
+    /// Its file.
+    pub file: Option<PathBuf>,
+    /// The plant replays a log.
+    pub replayed: bool,
+}
+
+/// A built run, stepped by whoever drives it (the CLI, Python, a test).
+pub trait Run: Send {
+    /// Control steps planned.
+    fn steps(&self) -> usize;
+    /// Logs the run to `sink` (before the first step).
+    fn attach_log(&mut self, sink: Box<dyn Sink>) -> Result<(), Error>;
+    /// Keeps the series (before the first step).
+    fn collect_series(&mut self);
+    /// One control period; `false` once the run is over (its duration
+    /// reached, or stopped by the supervisor or a plant fault).
+    fn step(&mut self) -> Result<bool, Error>;
+    /// Ends the run (`cancelled`: stopped by the user) and gives its results.
+    fn finish(self: Box<Self>, cancelled: bool) -> Result<RunResult, Error>;
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// The metrics.
+    pub metrics: Metrics,
+    /// The series (see [`Series`]), empty unless collected.
+    pub series: Series,
+    /// The log written, if any.
+    pub log: Option<PathBuf>,
+    /// The run was cancelled before its end.
+    pub cancelled: bool,
+    /// A safety limit or a plant fault stopped the run (the CLI exits with 3).
+    pub stopped_by_safety: bool,
+}
+
+/// The task phase, from the measured contact (debounced) and the supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    Approach,
+    Contact,
+    LiftOff,
+    Reaction,
+}
+
+impl Phase {
+    fn name(self) -> &'static str {
+        match self {
+            Phase::Approach => "approach",
+            Phase::Contact => "contact",
+            Phase::LiftOff => "lift_off",
+            Phase::Reaction => "reaction",
+        }
+    }
+}
+
+/// One run over an `N`-D task.
+pub struct Session<const N: usize> {
+    p: SessionParts<N>,
+    sup_state: SupervisorState<f64, N>,
+    k: usize,
+    stop_at: f64,
+    stopped: Option<String>,
+    done: bool,
+    wall_start: Option<Instant>,
+    metrics: MetricsAccumulator,
+    log: Option<RunLog>,
+    series: Option<Series>,
+    phase: Phase,
+    phase_votes: usize,
+}
+
+/// A sensor reading under this force (N) is no contact, for the task phases.
+const CONTACT_FORCE: f64 = 0.2;
+/// How long a new contact state must last before the phase switches, s.
+const PHASE_DEBOUNCE: f64 = 0.01;
+
+impl<const N: usize> Session<N> {
+    /// A session of `p`, at its first period.
+    pub fn new(p: SessionParts<N>) -> Self {
+        let metrics = MetricsAccumulator::new(p.window, p.dt, p.contact_threshold);
+        Self {
+            p,
+            sup_state: SupervisorState::default(),
+            k: 0,
+            stop_at: f64::INFINITY,
+            stopped: None,
+            done: false,
+            wall_start: None,
+            metrics,
+            log: None,
+            series: None,
+            phase: Phase::Approach,
+            phase_votes: 0,
+        }
+    }
+
+    fn force_source(&self) -> ForceSource {
+        if self.p.plant.truth().is_some() {
+            ForceSource::True
+        } else {
+            ForceSource::Measured
+        }
+    }
+
+    /// The metadata records of the log: the experiment, and what the
+    /// report needs to recompute the metrics.
+    fn metadata(&self) -> Vec<(&'static str, BTreeMap<String, String>)> {
+        let p = &self.p;
+        let mut meta = BTreeMap::new();
+        meta.insert("toml".to_string(), p.resolved.clone());
+        if let Some(f) = &p.file {
+            meta.insert("file".to_string(), f.display().to_string());
+        }
+        meta.insert(
+            "forcectl_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        );
+        meta.insert("position_dims".to_string(), p.position_dims.to_string());
+        meta.insert("joints".to_string(), p.joint_names.join(","));
+        meta.insert("control_period".to_string(), format!("{:?}", p.dt));
+        meta.insert("force_axis".to_string(), p.force_axis.to_string());
+        meta.insert(
+            "task_frame".to_string(),
+            (0..9)
+                .map(|i| format!("{:?}", p.frame[(i / 3, i % 3)]))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        meta.insert(
+            "window".to_string(),
+            format!("{:?},{:?}", p.window.0, p.window.1),
+        );
+        meta.insert(
+            "contact_threshold".to_string(),
+            format!("{:?}", p.contact_threshold),
+        );
+        meta.insert(
+            "force_source".to_string(),
+            self.force_source().name().to_string(),
+        );
+        meta.insert("replayed".to_string(), p.replayed.to_string());
+        vec![("experiment", meta)]
+    }
+
+    fn stop(&mut self, t: f64, reason: String) -> Result<(), Error> {
+        if let Some(log) = &mut self.log {
+            let fault = reason
+                .split(" at t = ")
+                .next()
+                .unwrap_or(&reason)
+                .to_string();
+            log.write(
+                Slot::Safety,
+                t,
+                &SafetyEvent {
+                    t,
+                    fault: &fault,
+                    reason: &reason,
+                    reaction: "none",
+                },
+            )?;
+        }
+        self.stopped = Some(reason);
+        self.done = true;
+        Ok(())
+    }
+
+    fn update_phase(&mut self, t: f64, in_contact: bool) -> Result<(), Error> {
+        let target = if self.sup_state.latched().is_some() {
+            Phase::Reaction
+        } else if in_contact {
+            Phase::Contact
+        } else if self.phase == Phase::Approach {
+            Phase::Approach
+        } else {
+            Phase::LiftOff
+        };
+        if target == self.phase || self.phase == Phase::Reaction {
+            self.phase_votes = 0;
+            return Ok(());
+        }
+        self.phase_votes += 1;
+        let needed = (PHASE_DEBOUNCE / self.p.dt).ceil().max(1.0) as usize;
+        if target == Phase::Reaction || self.phase_votes >= needed {
+            let cause = match target {
+                Phase::Reaction => "the safety supervisor latched a fault",
+                Phase::Contact => "the measured normal force exceeds 0.2 N",
+                _ => "the measured normal force fell below 0.2 N",
+            };
+            self.phase = target;
+            self.phase_votes = 0;
+            if let Some(log) = &mut self.log {
+                log.write(
+                    Slot::Task,
+                    t,
+                    &TaskPhase {
+                        t,
+                        phase: target.name(),
+                        cause,
+                    },
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Visits `r` for its real-valued fields (the metrics' extra keys).
+struct Reals(BTreeMap<String, f64>);
+
+impl Visitor<f64> for Reals {
+    fn real(&mut self, name: &str, _: &str, value: f64) {
+        self.0.insert(name.to_string(), value);
+    }
+    fn reals(&mut self, _: &str, _: &str, _: &[f64]) {}
+    fn flag(&mut self, _: &str, _: &str, _: bool) {}
+    fn count(&mut self, name: &str, _: &str, value: u64) {
+        self.0.insert(name.to_string(), value as f64);
+    }
+    fn label(&mut self, _: &str, _: &str, _: &str, _: &[&str]) {}
+    fn labels(&mut self, _: &str, _: &str, _: &[&str]) {}
+    fn text(&mut self, _: &str, _: &str, _: Option<&str>) {}
+}
+
+impl<const N: usize> Run for Session<N> {
+    fn steps(&self) -> usize {
+        self.p.steps
+    }
+
+    fn attach_log(&mut self, sink: Box<dyn Sink>) -> Result<(), Error> {
+        let mut log = RunLog::new(sink, &self.metadata())?;
+        // announced with samples, so that a run without a fault still shows their schemas
+        log.announce(
+            Slot::Safety,
+            &SafetyEvent {
+                t: 0.0,
+                fault: "",
+                reason: "",
+                reaction: "none",
+            },
+        )?;
+        log.announce(
+            Slot::Task,
+            &TaskPhase {
+                t: 0.0,
+                phase: "approach",
+                cause: "",
+            },
+        )?;
+        let mut sample = self.metrics.finish(None, self.force_source());
+        let mut extra = Reals(BTreeMap::new());
+        self.p.controller.summary().visit(&mut extra);
+        sample.extra = extra.0;
+        log.announce(Slot::Metrics, &sample)?;
+        log.write(
+            Slot::Task,
+            0.0,
+            &TaskPhase {
+                t: 0.0,
+                phase: "approach",
+                cause: "the run starts",
+            },
+        )?;
+        self.log = Some(log);
+        Ok(())
+    }
+
+    fn collect_series(&mut self) {
+        self.series = Some(Series::new(self.p.steps, N));
+    }
+
+    fn step(&mut self) -> Result<bool, Error> {
+        if self.done || self.k >= self.p.steps {
+            self.done = true;
+            return Ok(false);
+        }
+        let (fa, dt) = (self.p.force_axis, self.p.dt);
+        let pa = position_axis(fa);
+        let t = self.k as f64 * dt;
+        if t >= self.stop_at - 1e-12 {
+            self.done = true;
+            return Ok(false);
+        }
+        if self.p.realtime {
+            let start = *self.wall_start.get_or_insert_with(Instant::now);
+            let due = start + Duration::from_secs_f64(t);
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            }
+        }
+        let env = self.p.faults.environment(t);
+        self.p
+            .plant
+            .set_environment_faults(env.stiffness_factor, env.surface_present);
+        let raw = match self.p.plant.measure() {
+            Ok(m) => m,
+            Err(e) => {
+                self.stop(t, format!("plant fault at t = {t:.3} s: {e}"))?;
+                return Ok(false);
+            }
+        };
+        let meas: Measurement<f64, N> = self.p.faults.measurement(t, raw);
+        let r = self.p.trajectory.sample(t);
+        let model = &self.p.model;
+        let x_task = model.position(&meas.q);
+        let f_task = model.task_force(&meas.q, &meas.wrench);
+        // supervisor before the controller, then on its command
+        let mut fault = None;
+        if let Some(sup) = &self.p.supervisor {
+            fault = sup.check_measurement(
+                &mut self.sup_state,
+                t,
+                &meas,
+                &x_task,
+                &f_task,
+                r.f_d > self.p.contact_threshold,
+            );
+        }
+        let ran = self.sup_state.latched().is_none();
+        let command = if ran {
+            let c = self.p.controller.update(&meas, &self.p.trajectory, t, dt);
+            if let Some(sup) = &self.p.supervisor {
+                fault = sup.check_command(&mut self.sup_state, t, &c, &x_task);
+            }
+            c
+        } else {
+            Command::Torque(SVector::zeros())
+        };
+        let command = match (self.sup_state.latched(), &self.p.supervisor) {
+            (Some(_), Some(sup)) => sup.reaction(&self.sup_state, model, &meas, t),
+            _ => command,
+        };
+        if let Some(f) = fault {
+            let reason = format!("{f} at t = {t:.3} s");
+            self.stop_at = t + self.p.stop_after;
+            if let Some(log) = &mut self.log {
+                log.write(
+                    Slot::Safety,
+                    t,
+                    &SafetyEvent {
+                        t,
+                        fault: &f.to_string(),
+                        reason: &reason,
+                        reaction: self.p.reaction,
+                    },
+                )?;
+            }
+            self.stopped = Some(reason);
+        }
+        if let Err(e) = self.p.plant.apply(&command) {
+            self.stop(t, format!("plant fault at t = {t:.3} s: {e}"))?;
+            return Ok(false);
+        }
+        let truth = self.p.plant.truth();
+        let (position, velocity, orientation) = match &truth {
+            Some(tr) => (tr.position, tr.velocity, tr.orientation),
+            None => self.p.kinematics.tool(&meas.q, &meas.qd),
+        };
+        let f_measured = f_task.get(fa).copied().unwrap_or(f64::NAN);
+        let f_n = truth.map_or(f_measured, |tr| tr.normal_force);
+        let dims = self.p.position_dims;
+        let (x_base, xd_base) = (&position.as_slice()[..dims], &r.x_d.as_slice()[..dims]);
+        let e_p = position_error(&self.p.frame, fa, xd_base, x_base);
+        self.metrics.push(&Sample {
+            t,
+            f_d: r.f_d,
+            f_n,
+            e_p,
+        });
+        let zero = SVector::<f64, N>::zeros();
+        let tau = match &command {
+            Command::Torque(tau) => tau,
+            Command::Position(_) => &zero,
+        };
+        let latched = self.sup_state.latched().is_some();
+        if let Some(series) = &mut self.series {
+            let x_task = self.p.trajectory.task::<3>(&position);
+            let xd_task = self.p.trajectory.task::<3>(&r.x_d);
+            series.push(&series::Row {
+                t,
+                force: f_n,
+                force_ref: r.f_d,
+                force_measured: f_measured,
+                friction: truth.map_or(f64::NAN, |tr| tr.friction_force),
+                position: x_task[pa],
+                position_ref: xd_task[pa],
+                position_error: e_p,
+                x: x_task[fa],
+                tau: tau.as_slice(),
+                penetration: truth.map_or(f64::NAN, |tr| tr.penetration),
+                supervised: latched,
+                internals: if ran {
+                    self.p.controller.internals()
+                } else {
+                    None
+                },
+            });
+        }
+        if let Some(log) = &mut self.log {
+            let mut names = [""; MAX_JOINTS];
+            for (n, s) in names.iter_mut().zip(&self.p.joint_names) {
+                *n = s;
+            }
+            let joints = self.p.joint_names.len().min(MAX_JOINTS);
+            log.write(
+                Slot::JointState,
+                t,
+                &JointState {
+                    t,
+                    names: &names[..joints],
+                    position: meas.q.as_slice(),
+                    velocity: meas.qd.as_slice(),
+                    effort: tau.as_slice(),
+                },
+            )?;
+            log.write(
+                Slot::EePose,
+                t,
+                &EePose {
+                    t,
+                    position: x_base,
+                    velocity: &velocity.as_slice()[..dims],
+                    orientation: orientation.map(|o| [o.i, o.j, o.k, o.w]),
+                },
+            )?;
+            let w = &meas.wrench;
+            log.write(
+                Slot::Wrench,
+                t,
+                &SensorWrench {
+                    t,
+                    force: [w.force.x, w.force.y, w.force.z],
+                    torque: [w.torque.x, w.torque.y, w.torque.z],
+                    normal: f_measured,
+                    tangential: f_task.get(pa).copied().unwrap_or(f64::NAN),
+                },
+            )?;
+            log.write(
+                Slot::Reference,
+                t,
+                &ReferenceSample {
+                    t,
+                    force: r.f_d,
+                    position: xd_base,
+                    velocity: &r.xd_d.as_slice()[..dims],
+                },
+            )?;
+            if let (true, Some(internals)) = (ran, self.p.controller.internals()) {
+                log.write(Slot::Controller, t, &ControllerState { t, internals })?;
+            }
+            if let Some(tr) = &truth {
+                log.write(
+                    Slot::Contact,
+                    t,
+                    &Contact {
+                        t,
+                        normal_force: tr.normal_force,
+                        tangential_force: tr.friction_force,
+                        penetration: tr.penetration,
+                        stiffness: tr.stiffness,
+                    },
+                )?;
+            }
+        }
+        self.update_phase(t, f_measured > CONTACT_FORCE)?;
+        if let Err(e) = self.p.plant.advance(dt) {
+            self.k += 1;
+            self.stop(t, format!("plant fault at t = {t:.3} s: {e}"))?;
+            return Ok(false);
+        }
+        self.k += 1;
+        Ok(true)
+    }
+
+    fn finish(mut self: Box<Self>, cancelled: bool) -> Result<RunResult, Error> {
+        if cancelled && self.stopped.is_none() {
+            self.stopped = Some("interrupted".to_string());
+        }
+        let mut metrics = self
+            .metrics
+            .finish(self.stopped.clone(), self.force_source());
+        let mut extra = Reals(BTreeMap::new());
+        self.p.controller.summary().visit(&mut extra);
+        metrics.extra = extra.0;
+        if let Some(mut log) = self.log.take() {
+            let end = self.p.steps as f64 * self.p.dt;
+            log.write(Slot::Metrics, end, &metrics)?;
+            log.finish()?;
+        }
+        Ok(RunResult {
+            metrics,
+            series: self.series.take().map(Series::seal).unwrap_or_default(),
+            log: None,
+            cancelled,
+            stopped_by_safety: self.stopped.is_some() && !cancelled,
+        })
+    }
+}
+
+/// Options of one run.
+pub struct RunOptions<'a> {
+    /// Where to write the MCAP log (`None`: no log).
+    pub log: Option<PathBuf>,
+    /// Keep the series (for Python and plots; default true).
+    pub series: bool,
+    /// Called every few steps with `(steps done, steps in all)`.
+    pub progress: Option<&'a mut dyn FnMut(usize, usize)>,
+    /// Set to stop the run early (Ctrl-C); the log is still finished.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl Default for RunOptions<'_> {
+    fn default() -> Self {
+        Self {
+            log: None,
+            series: true,
+            progress: None,
+            cancel: None,
+        }
+    }
+}
+
+/// Loads an experiment file and runs it.
+pub fn run_file(
+    path: &Path,
+    overrides: &[(String, String)],
+    opts: RunOptions,
+) -> Result<RunResult, Error> {
+    let loaded = load_file(path, overrides)?;
+    run(&loaded, opts)
+}
+
+/// Builds and runs a loaded experiment.
+pub fn run(loaded: &Loaded, opts: RunOptions) -> Result<RunResult, Error> {
+    let r = crate::build::build(loaded)?;
+    drive(r, opts)
+}
+
+/// Runs a built run to its end.
+pub fn drive(mut r: Box<dyn Run>, mut opts: RunOptions) -> Result<RunResult, Error> {
+    if let Some(p) = &opts.log {
+        r.attach_log(Box::new(LogWriter::create(p)?))?;
+    }
+    if opts.series {
+        r.collect_series();
+    }
+    let total = r.steps();
+    let every = (total / 200).max(1);
+    let mut cancelled = false;
+    let mut k = 0;
+    loop {
+        if opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            cancelled = true;
+            break;
+        }
+        if !r.step()? {
+            break;
+        }
+        if let Some(p) = opts.progress.as_mut() {
+            if k % every == 0 || k + 1 == total {
+                p(k + 1, total);
+            }
+        }
+        k += 1;
+    }
+    let mut result = r.finish(cancelled)?;
+    result.log = opts.log;
+    Ok(result)
+}

@@ -1,0 +1,190 @@
+//! Reference trajectories: desired force and desired position over time,
+//! and the references the control laws take from them.
+
+use forcectl_core::controller::TaskReference;
+use nalgebra::{Matrix3, SVector, Vector3};
+
+/// The desired force and motion at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setpoint {
+    /// Desired normal force `f_d`, N.
+    pub f_d: f64,
+    /// Desired tool position `x_d`, m, base frame (`z = 0` for planar arms).
+    pub x_d: Vector3<f64>,
+    /// Desired tool velocity `ẋ_d`, m/s, base frame.
+    pub xd_d: Vector3<f64>,
+    /// The force reference is changing (a transition), not constant.
+    pub force_transition: bool,
+}
+
+/// Quintic smoothstep `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵` on `[0, 1]` and its
+/// derivative `ds/dτ`.
+pub fn smoothstep5(tau: f64) -> (f64, f64) {
+    let t = tau.clamp(0.0, 1.0);
+    let s = t * t * t * (10.0 + t * (-15.0 + 6.0 * t));
+    let ds = 30.0 * t * t * (1.0 - t) * (1.0 - t);
+    (s, ds)
+}
+
+/// Desired force profiles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ForceRef {
+    /// A constant force, N.
+    Constant(f64),
+    /// A quintic smooth step from `from` to `to` over `[start, start + rise]`.
+    SmoothStep {
+        /// Initial force, N.
+        from: f64,
+        /// Final force, N.
+        to: f64,
+        /// Start, s.
+        start: f64,
+        /// Rise time, s (> 0).
+        rise: f64,
+    },
+}
+
+impl ForceRef {
+    /// `f_d(t)` and whether `t` lies in a transition.
+    pub fn sample(&self, t: f64) -> (f64, bool) {
+        match *self {
+            ForceRef::Constant(v) => (v, false),
+            ForceRef::SmoothStep {
+                from,
+                to,
+                start,
+                rise,
+            } => {
+                let tau = (t - start) / rise;
+                let (s, _) = smoothstep5(tau);
+                (from + (to - from) * s, (0.0..1.0).contains(&tau))
+            }
+        }
+    }
+}
+
+/// Desired position profiles (base frame; planar arms leave `z = 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PositionRef {
+    /// Hold a point, m.
+    Constant(Vector3<f64>),
+    /// Straight line from `from` to `to` with a quintic time law.
+    Quintic {
+        /// Start point, m.
+        from: Vector3<f64>,
+        /// End point, m.
+        to: Vector3<f64>,
+        /// Start time, s.
+        start: f64,
+        /// Duration, s (> 0).
+        duration: f64,
+    },
+}
+
+impl PositionRef {
+    /// `(x_d(t), ẋ_d(t))`.
+    pub fn sample(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        match *self {
+            PositionRef::Constant(p) => (p, Vector3::zeros()),
+            PositionRef::Quintic {
+                from,
+                to,
+                start,
+                duration,
+            } => {
+                let (s, ds) = smoothstep5((t - start) / duration);
+                let d = to - from;
+                (from + d * s, d * (ds / duration))
+            }
+        }
+    }
+
+    /// Points along the path (for reachability checks).
+    pub fn path_points(&self, n: usize) -> Vec<Vector3<f64>> {
+        match *self {
+            PositionRef::Constant(p) => vec![p],
+            PositionRef::Quintic { from, to, .. } => (0..=n)
+                .map(|i| from + (to - from) * (i as f64 / n as f64))
+                .collect(),
+        }
+    }
+}
+
+/// Force and position references together, with the task frame the
+/// controller works in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trajectory {
+    /// `f_d(t)`.
+    pub force: ForceRef,
+    /// `x_d(t)`, base frame.
+    pub position: PositionRef,
+    /// Coordinates of the position (2: planar arm, 3: chain).
+    pub dims: usize,
+    /// The task frame in the base frame (identity for planar arms).
+    pub frame: Matrix3<f64>,
+}
+
+impl Trajectory {
+    /// A base-frame point or velocity in the `N` task coordinates: the
+    /// first `dims` are `R_fᵀ·p` (translation), the rest (orientation) zero.
+    pub fn task<const N: usize>(&self, p: &Vector3<f64>) -> SVector<f64, N> {
+        let t = self.frame.transpose() * p;
+        SVector::from_fn(|i, _| if i < self.dims.min(3) { t[i] } else { 0.0 })
+    }
+
+    /// `(x_d, ẋ_d)` in task coordinates.
+    pub fn task_sample<const N: usize>(&self, s: &Setpoint) -> (SVector<f64, N>, SVector<f64, N>) {
+        (self.task(&s.x_d), self.task(&s.xd_d))
+    }
+
+    /// [`TaskReference`] at time `t`: `f_d`, and `x_d`, `ẋ_d` in task coordinates.
+    pub fn task_reference<const N: usize>(&self, t: f64) -> TaskReference<f64, N> {
+        let s = self.sample(t);
+        let (x_d, xd_d) = self.task_sample::<N>(&s);
+        TaskReference {
+            f_d: s.f_d,
+            x_d,
+            xd_d,
+        }
+    }
+
+    /// The reference at time `t`.
+    pub fn sample(&self, t: f64) -> Setpoint {
+        let (f_d, force_transition) = self.force.sample(t);
+        let (x_d, xd_d) = self.position.sample(t);
+        Setpoint {
+            f_d,
+            x_d,
+            xd_d,
+            force_transition,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smoothstep_ends_and_midpoint() {
+        assert_eq!(smoothstep5(0.0), (0.0, 0.0));
+        assert_eq!(smoothstep5(1.0), (1.0, 0.0));
+        let (s, ds) = smoothstep5(0.5);
+        assert!((s - 0.5).abs() < 1e-15 && (ds - 1.875).abs() < 1e-12);
+    }
+
+    #[test]
+    fn quintic_velocity_is_derivative() {
+        let p = PositionRef::Quintic {
+            from: Vector3::new(0.5, -0.2, 0.0),
+            to: Vector3::new(0.5, -0.6, 0.0),
+            start: 0.0,
+            duration: 3.0,
+        };
+        let h = 1e-6;
+        let t = 1.1;
+        let num = (p.sample(t + h).0 - p.sample(t - h).0) / (2.0 * h);
+        assert!((num - p.sample(t).1).norm() < 1e-8);
+        assert_eq!(p.sample(5.0).0, Vector3::new(0.5, -0.6, 0.0));
+    }
+}

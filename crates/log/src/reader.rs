@@ -1,0 +1,189 @@
+//! Reading a log back, complete or cut short.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{self, Read};
+use std::path::Path;
+
+use mcap::records::Record;
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use mcap::McapError;
+
+use crate::{LogError, MESSAGE_ENCODING};
+
+/// Most bytes handed to the sans-io reader at once.
+const READ_BLOCK: usize = 1 << 20;
+
+/// A log read back by [`read_log`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReadLog {
+    /// Messages by topic, each as (log time in ns, message), in file order. Every topic whose
+    /// channel was read has an entry, even with no message.
+    pub messages: BTreeMap<String, Vec<(u64, serde_json::Value)>>,
+    /// Metadata records by name (records of the same name are merged, later entries win).
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// The file ends before its end magic: the writer was killed, or the copy was cut. Then
+    /// `messages` holds those of the complete chunks.
+    pub truncated: bool,
+}
+
+/// Reads the log at `path` from start to end, checking chunk and section CRCs.
+///
+/// A file that ends early is not an error: every complete chunk and metadata record before the
+/// cut is returned, with `truncated` set. A file that is damaged otherwise is an error.
+pub fn read_log(path: &Path) -> Result<ReadLog, LogError> {
+    let io_err = |source| LogError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let file = File::open(path).map_err(io_err)?;
+    let size = file.metadata().map_err(io_err)?.len();
+    read_from(file, size, path)
+}
+
+/// Reads a log of `size` bytes from `r` (a file, or bytes in memory); `path` names it in errors.
+pub fn read_from(mut r: impl Read, size: u64, path: &Path) -> Result<ReadLog, LogError> {
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            // Whole chunk records: a chunk cut by the end of the file yields nothing.
+            .with_emit_chunks(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            // No record is longer than the file. This also stops a length field that was never
+            // filled in (a chunk placeholder of a writer that seeks back) from being trusted.
+            .with_record_length_limit(usize::try_from(size).unwrap_or(usize::MAX)),
+    );
+    let mut acc = Accumulator {
+        path,
+        log: ReadLog::default(),
+        channels: HashMap::new(),
+    };
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(LinearReadEvent::ReadRequest(n)) => {
+                let buf = reader.insert(n.min(READ_BLOCK));
+                let read = loop {
+                    match r.read(buf) {
+                        Ok(read) => break read,
+                        Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                        Err(source) => {
+                            return Err(LogError::Io {
+                                path: path.to_owned(),
+                                source,
+                            })
+                        }
+                    }
+                };
+                reader.notify_read(read);
+            }
+            Ok(LinearReadEvent::Record { opcode, data }) => {
+                let record = mcap::parse_record(opcode, data).map_err(|e| acc.mcap_err(e))?;
+                acc.record(record)?;
+            }
+            Err(McapError::UnexpectedEof) => {
+                acc.log.truncated = true;
+                break;
+            }
+            Err(McapError::RecordTooLarge { len, .. }) if len > size => {
+                acc.log.truncated = true;
+                break;
+            }
+            Err(e) => return Err(acc.mcap_err(e)),
+        }
+    }
+    Ok(acc.log)
+}
+
+struct Accumulator<'p> {
+    path: &'p Path,
+    log: ReadLog,
+    /// Channel id to (topic, message encoding).
+    channels: HashMap<u16, (String, String)>,
+}
+
+impl Accumulator<'_> {
+    fn mcap_err(&self, source: McapError) -> LogError {
+        LogError::Mcap {
+            path: self.path.to_owned(),
+            source,
+        }
+    }
+
+    fn unsupported(&self, what: String) -> LogError {
+        LogError::Unsupported {
+            path: self.path.to_owned(),
+            what,
+        }
+    }
+
+    fn record(&mut self, record: Record<'_>) -> Result<(), LogError> {
+        match record {
+            Record::Chunk { header, data } => {
+                if !header.compression.is_empty() {
+                    return Err(self.unsupported(format!(
+                        "chunk compressed with {:?}: this reader has no decompressor",
+                        header.compression
+                    )));
+                }
+                // The chunk CRC is checked after its last record: read them all first, so that
+                // a damaged chunk is reported as such rather than as a bad message.
+                let records = mcap::read::ChunkReader::new(header, &data)
+                    .and_then(|chunk| chunk.collect::<Result<Vec<_>, _>>())
+                    .map_err(|e| self.mcap_err(e))?;
+                for inner in records {
+                    self.record(inner)?;
+                }
+            }
+            Record::Channel(channel) => {
+                let value = (channel.topic, channel.message_encoding);
+                match self.channels.get(&channel.id) {
+                    Some(known) if *known != value => {
+                        return Err(self.mcap_err(McapError::ConflictingChannels(value.0)))
+                    }
+                    Some(_) => {}
+                    None => {
+                        self.log.messages.entry(value.0.clone()).or_default();
+                        self.channels.insert(channel.id, value);
+                    }
+                }
+            }
+            Record::Message { header, data } => {
+                let Some((topic, encoding)) = self.channels.get(&header.channel_id) else {
+                    return Err(self.mcap_err(McapError::UnknownChannel(
+                        header.sequence,
+                        header.channel_id,
+                    )));
+                };
+                if encoding != MESSAGE_ENCODING {
+                    return Err(self.unsupported(format!(
+                        "topic {topic:?} has message encoding {encoding:?}, not {MESSAGE_ENCODING:?}"
+                    )));
+                }
+                let value: serde_json::Value =
+                    serde_json::from_slice(&data).map_err(|source| LogError::Decode {
+                        path: self.path.to_owned(),
+                        topic: topic.clone(),
+                        log_time: header.log_time,
+                        source,
+                    })?;
+                let topic = topic.clone();
+                self.log
+                    .messages
+                    .entry(topic)
+                    .or_default()
+                    .push((header.log_time, value));
+            }
+            Record::Metadata(m) => {
+                self.log
+                    .metadata
+                    .entry(m.name)
+                    .or_default()
+                    .extend(m.metadata);
+            }
+            // Schemas (the reader needs none), indexes, statistics, attachments, header,
+            // footer and unknown records.
+            _ => {}
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,478 @@
+//! Writer and reader tests: round trips through forcectl's and the mcap crate's readers,
+//! truncation at every chunk boundary, damage, SIGKILL.
+
+use crate::reader::read_from;
+use crate::*;
+use mcap::records::Metadata;
+use mcap::McapError;
+use serde::Serialize;
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::io::{BufRead, BufReader, Cursor};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+#[derive(Serialize)]
+struct Wrench {
+    force: [f64; 3],
+    torque: [f64; 3],
+}
+
+#[derive(Serialize)]
+struct State {
+    q: Vec<f64>,
+    mode: &'static str,
+}
+
+fn wrench_schema() -> serde_json::Value {
+    json!({
+        "type": "object",
+        "properties": {
+            "force": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+            "torque": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+        },
+        "required": ["force", "torque"]
+    })
+}
+
+fn state_schema() -> serde_json::Value {
+    json!({
+        "type": "object",
+        "properties": {"q": {"type": "array", "items": {"type": "number"}}, "mode": {"type": "string"}},
+        "required": ["q", "mode"]
+    })
+}
+
+/// A fresh path in the temp dir, removed on drop.
+struct TempPath(PathBuf);
+
+impl TempPath {
+    fn new(tag: &str) -> Self {
+        static N: AtomicU32 = AtomicU32::new(0);
+        let n = N.fetch_add(1, Ordering::Relaxed);
+        TempPath(std::env::temp_dir().join(format!(
+            "forcectl-log-test-{}-{tag}-{n}.mcap",
+            std::process::id()
+        )))
+    }
+}
+
+impl Drop for TempPath {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+fn wrench(i: u64) -> Wrench {
+    let x = i as f64;
+    Wrench {
+        force: [x, -x, 0.5 * x],
+        torque: [0.0, x / 8.0, 1.0],
+    }
+}
+
+fn entries(pairs: &[(&str, &str)]) -> BTreeMap<String, String> {
+    pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect()
+}
+
+/// Writes two topics and two metadata records; returns the file bytes and what read_log
+/// must return for them.
+fn write_sample(w: LogWriter<Cursor<Vec<u8>>>, n: u64) -> (Vec<u8>, ReadLog) {
+    let mut w = w;
+    let mut expected = ReadLog::default();
+    let wt = w
+        .add_topic("/wrench", "forcectl.Wrench", &wrench_schema())
+        .unwrap();
+    let st = w
+        .add_topic("/state", "forcectl.State", &state_schema())
+        .unwrap();
+    let run = entries(&[("experiment", "peg_in_hole"), ("seed", "7")]);
+    w.write_metadata("run", &run).unwrap();
+    expected.metadata.insert("run".into(), run);
+    let ws = expected.messages.entry("/wrench".into()).or_default();
+    for i in 0..n {
+        let t = 1_000_000 * i;
+        w.write(wt, t, &wrench(i)).unwrap();
+        ws.push((t, serde_json::to_value(wrench(i)).unwrap()));
+    }
+    let ss = expected.messages.entry("/state".into()).or_default();
+    for i in 0..n / 10 {
+        let t = 10_000_000 * i + 1;
+        let s = State {
+            q: vec![i as f64, 0.25],
+            mode: "admittance",
+        };
+        w.write(st, t, &s).unwrap();
+        ss.push((t, serde_json::to_value(&s).unwrap()));
+    }
+    let end = entries(&[("status", "ok")]);
+    w.write_metadata("end", &end).unwrap();
+    expected.metadata.insert("end".into(), end);
+    let bytes = w.finish().unwrap().into_inner();
+    (bytes, expected)
+}
+
+#[test]
+fn round_trip_file() {
+    let path = TempPath::new("roundtrip");
+    let mut w = LogWriter::create(&path.0).unwrap();
+    let wt = w
+        .add_topic("/wrench", "forcectl.Wrench", &wrench_schema())
+        .unwrap();
+    let st = w
+        .add_topic("/state", "forcectl.State", &state_schema())
+        .unwrap();
+    // Adding a topic again with the same schema is idempotent; another schema conflicts.
+    assert_eq!(
+        w.add_topic("/wrench", "forcectl.Wrench", &wrench_schema())
+            .unwrap(),
+        wt
+    );
+    assert!(matches!(
+        w.add_topic("/wrench", "forcectl.Other", &wrench_schema()),
+        Err(LogError::TopicConflict { .. })
+    ));
+    for i in 0..1000 {
+        w.write(wt, i * 1000, &wrench(i)).unwrap();
+    }
+    w.write(st, 5, &json!({"q": [1.0], "mode": "stop"}))
+        .unwrap();
+    w.write_metadata("run", &entries(&[("k", "v")])).unwrap();
+    assert_eq!(w.messages_written(), 1001);
+    assert_eq!(w.messages_flushed(), 1001);
+    let file = w.finish().unwrap();
+    drop(file);
+
+    let log = read_log(&path.0).unwrap();
+    assert!(!log.truncated);
+    assert_eq!(log.messages["/wrench"].len(), 1000);
+    assert_eq!(
+        log.messages["/wrench"][3],
+        (3000, serde_json::to_value(wrench(3)).unwrap())
+    );
+    assert_eq!(
+        log.messages["/state"],
+        vec![(5, json!({"q": [1.0], "mode": "stop"}))]
+    );
+    assert_eq!(log.metadata["run"], entries(&[("k", "v")]));
+}
+
+#[test]
+fn round_trip_with_mcap_readers() {
+    let w = LogWriter::new(Cursor::new(Vec::new()), 4096).unwrap();
+    let (bytes, expected) = write_sample(w, 500);
+    assert_eq!(
+        read_from(&bytes[..], bytes.len() as u64, Path::new("mem")).unwrap(),
+        expected
+    );
+
+    // mcap's own linear message reader.
+    let mut sequences: BTreeMap<String, Vec<u32>> = BTreeMap::new();
+    let mut count = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        count += 1;
+        assert_eq!(m.channel.message_encoding, "json");
+        let schema = m.channel.schema.as_ref().unwrap();
+        assert_eq!(schema.encoding, "jsonschema");
+        let schema_json: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+        match m.channel.topic.as_str() {
+            "/wrench" => {
+                assert_eq!(schema.name, "forcectl.Wrench");
+                assert_eq!(schema_json, wrench_schema());
+            }
+            "/state" => assert_eq!(schema_json, state_schema()),
+            t => panic!("unexpected topic {t}"),
+        }
+        assert_eq!(m.log_time, m.publish_time);
+        let value: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        let seq = sequences.entry(m.channel.topic.clone()).or_default();
+        assert_eq!(
+            expected.messages[&m.channel.topic][seq.len()],
+            (m.log_time, value)
+        );
+        seq.push(m.sequence);
+    }
+    assert_eq!(count, 550);
+    for seqs in sequences.values() {
+        assert!(seqs.iter().enumerate().all(|(i, &s)| s as usize == i));
+    }
+
+    // The summary section: statistics and indexes, uncompressed chunks.
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("summary");
+    let stats = summary.stats.as_ref().unwrap();
+    assert_eq!(stats.message_count, 550);
+    assert_eq!(stats.channel_count, 2);
+    assert_eq!(stats.schema_count, 2);
+    assert_eq!(stats.metadata_count, 2);
+    assert!(stats.chunk_count > 10, "{} chunks", stats.chunk_count);
+    assert_eq!(summary.chunk_indexes.len(), stats.chunk_count as usize);
+    let mut from_chunks = 0;
+    for (i, ci) in summary.chunk_indexes.iter().enumerate() {
+        assert_eq!(ci.compression, "");
+        assert_eq!(ci.compressed_size, ci.uncompressed_size);
+        // (The first chunk holds only the schema and channel records.)
+        assert_eq!(ci.message_index_offsets.is_empty(), i == 0);
+        for m in summary.stream_chunk(&bytes, ci).unwrap() {
+            m.unwrap();
+            from_chunks += 1;
+        }
+    }
+    assert_eq!(from_chunks, 550);
+    assert_eq!(summary.metadata_indexes.len(), 2);
+    let run = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+    assert_eq!(run.name, "run");
+    assert_eq!(run.metadata, expected.metadata["run"]);
+}
+
+#[test]
+fn truncated_file_keeps_complete_chunks() {
+    let w = LogWriter::new(Cursor::new(Vec::new()), 1024).unwrap();
+    let (bytes, full) = write_sample(w, 400);
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(summary.chunk_indexes.len() > 20);
+
+    // Cut at every chunk boundary and one byte either side of it, inside the summary,
+    // at each end of the file, and every 211 bytes.
+    let mut cuts: Vec<usize> = (0..bytes.len()).step_by(211).collect();
+    for ci in &summary.chunk_indexes {
+        let end = (ci.chunk_start_offset + ci.chunk_length) as usize;
+        cuts.extend([ci.chunk_start_offset as usize, end - 1, end, end + 1]);
+    }
+    for mi in &summary.metadata_indexes {
+        let end = (mi.offset + mi.length) as usize;
+        cuts.extend([end - 1, end]);
+    }
+    cuts.extend([0, 1, 8, bytes.len() - 1, bytes.len()]);
+    cuts.sort_unstable();
+    cuts.dedup();
+
+    // Each chunk's end offset and messages, and each metadata record's end and content.
+    type Messages = Vec<(String, u64, serde_json::Value)>;
+    let chunks: Vec<(u64, Messages)> = summary
+        .chunk_indexes
+        .iter()
+        .map(|ci| {
+            let messages = summary
+                .stream_chunk(&bytes, ci)
+                .unwrap()
+                .map(|m| {
+                    let m = m.unwrap();
+                    let value = serde_json::from_slice(&m.data).unwrap();
+                    (m.channel.topic.clone(), m.log_time, value)
+                })
+                .collect();
+            (ci.chunk_start_offset + ci.chunk_length, messages)
+        })
+        .collect();
+    let metadata: Vec<(u64, Metadata)> = summary
+        .metadata_indexes
+        .iter()
+        .map(|mi| {
+            (
+                mi.offset + mi.length,
+                mcap::read::metadata(&bytes, mi).unwrap(),
+            )
+        })
+        .collect();
+
+    for &cut in &cuts {
+        let got = read_from(&bytes[..cut], cut as u64, Path::new("cut"))
+            .unwrap_or_else(|e| panic!("cut at {cut}: {e}"));
+        let mut expected = ReadLog {
+            truncated: cut < bytes.len(),
+            ..ReadLog::default()
+        };
+        for (_, messages) in chunks.iter().filter(|c| c.0 <= cut as u64) {
+            // Both channels are in the first chunk.
+            for topic in full.messages.keys() {
+                expected.messages.entry(topic.clone()).or_default();
+            }
+            for (topic, t, v) in messages {
+                expected
+                    .messages
+                    .get_mut(topic)
+                    .unwrap()
+                    .push((*t, v.clone()));
+            }
+        }
+        for (_, m) in metadata.iter().filter(|m| m.0 <= cut as u64) {
+            expected.metadata.insert(m.name.clone(), m.metadata.clone());
+        }
+        assert_eq!(got, expected, "cut at {cut} of {}", bytes.len());
+    }
+    assert_eq!(
+        read_from(&bytes[..], bytes.len() as u64, Path::new("whole")).unwrap(),
+        full
+    );
+}
+
+#[test]
+fn placeholder_chunk_length_counts_as_truncation() {
+    // What a killed writer that seeks back to patch chunk headers leaves: a chunk record
+    // whose length is still !0.
+    let w = LogWriter::new(Cursor::new(Vec::new()), 1024).unwrap();
+    let (bytes, _) = write_sample(w, 100);
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let ci = &summary.chunk_indexes[2];
+    let start = ci.chunk_start_offset as usize;
+    let mut cut = bytes[..start + 200].to_vec();
+    cut[start + 1..start + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+    let got = read_from(&cut[..], cut.len() as u64, Path::new("placeholder")).unwrap();
+    assert!(got.truncated);
+    let n: usize = got.messages.values().map(Vec::len).sum();
+    let expected: usize = summary.chunk_indexes[..2]
+        .iter()
+        .map(|ci| summary.stream_chunk(&bytes, ci).unwrap().count())
+        .sum();
+    assert_eq!(n, expected);
+}
+
+#[test]
+fn damaged_chunk_is_an_error_not_truncation() {
+    let w = LogWriter::new(Cursor::new(Vec::new()), 1024).unwrap();
+    let (mut bytes, _) = write_sample(w, 100);
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let ci = &summary.chunk_indexes[1];
+    let inside = (ci.chunk_start_offset + ci.chunk_length - 5) as usize;
+    bytes[inside] ^= 0x55;
+    let err = read_from(&bytes[..], bytes.len() as u64, Path::new("damaged.mcap")).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LogError::Mcap {
+                source: McapError::BadChunkCrc { .. },
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().starts_with("damaged.mcap: "), "{err}");
+}
+
+#[test]
+fn errors_name_the_file() {
+    let missing = Path::new("/nonexistent/dir/log.mcap");
+    let err = read_log(missing).unwrap_err();
+    assert!(matches!(err, LogError::Io { .. }));
+    assert!(
+        err.to_string().contains("/nonexistent/dir/log.mcap"),
+        "{err}"
+    );
+    assert!(LogWriter::create(missing).is_err());
+
+    let path = TempPath::new("garbage");
+    std::fs::write(&path.0, b"not an mcap file at all").unwrap();
+    let err = read_log(&path.0).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LogError::Mcap {
+                source: McapError::BadMagic,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(
+        err.to_string().contains(&*path.0.to_string_lossy()),
+        "{err}"
+    );
+
+    let mut w = LogWriter::new(Cursor::new(Vec::new()), 1024).unwrap();
+    let err = w.write(TopicId(3), 0, &1).unwrap_err();
+    assert!(matches!(err, LogError::UnknownTopic { id: 3, .. }), "{err}");
+    let t = w.add_topic("/x", "X", &json!({})).unwrap();
+    let mut bad = BTreeMap::new();
+    bad.insert(vec![1u8], 2u8); // a map with non-string keys is not JSON
+    assert!(matches!(w.write(t, 0, &bad), Err(LogError::Encode { .. })));
+    // The failed message took no sequence number and the writer still works.
+    w.write(t, 1, &json!({"ok": true})).unwrap();
+    let bytes = w.finish().unwrap().into_inner();
+    let m: Vec<_> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(m.len(), 1);
+    assert_eq!(m[0].sequence, 0);
+}
+
+#[test]
+fn dropped_writer_still_finishes_the_file() {
+    let path = TempPath::new("dropped");
+    let mut w = LogWriter::create(&path.0).unwrap();
+    let t = w.add_topic("/w", "W", &wrench_schema()).unwrap();
+    for i in 0..10 {
+        w.write(t, i, &wrench(i)).unwrap();
+    }
+    drop(w);
+    let log = read_log(&path.0).unwrap();
+    assert!(!log.truncated);
+    assert_eq!(log.messages["/w"].len(), 10);
+}
+
+const CHILD_ENV: &str = "FORCECTL_LOG_SIGKILL_CHILD";
+
+/// The child of `sigkill_leaves_complete_chunks`; does nothing in a normal test run.
+#[test]
+fn sigkill_child() {
+    let Some(path) = std::env::var_os(CHILD_ENV) else {
+        return;
+    };
+    let mut w = LogWriter::new(
+        BufWriter::new(File::create(PathBuf::from(path)).unwrap()),
+        2048,
+    )
+    .unwrap();
+    let t = w
+        .add_topic("/wrench", "forcectl.Wrench", &wrench_schema())
+        .unwrap();
+    for i in 0..1234 {
+        w.write(t, i, &wrench(i)).unwrap();
+    }
+    assert!(w.messages_flushed() < w.messages_written());
+    println!("READY {} {}", w.messages_flushed(), w.messages_written());
+    io::stdout().flush().unwrap();
+    loop {
+        std::thread::sleep(std::time::Duration::from_secs(1));
+    }
+}
+
+#[test]
+fn sigkill_leaves_complete_chunks() {
+    if std::env::var_os(CHILD_ENV).is_some() {
+        return;
+    }
+    let path = TempPath::new("sigkill");
+    let name = module_path!().split_once("::").map_or("", |p| p.1);
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", &format!("{name}::sigkill_child"), "--nocapture"])
+        .env(CHILD_ENV, &path.0)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut flushed = None;
+    for line in BufReader::new(child.stdout.take().unwrap()).lines() {
+        let line = line.unwrap();
+        if let Some(rest) = line.strip_prefix("READY ") {
+            let (f, _written) = rest.split_once(' ').unwrap();
+            flushed = Some(f.parse::<usize>().unwrap());
+            break;
+        }
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    let flushed = flushed.expect("the child did not get ready");
+    let log = read_log(&path.0).unwrap();
+    assert!(log.truncated);
+    assert_eq!(log.messages["/wrench"].len(), flushed);
+    for (i, (t, v)) in log.messages["/wrench"].iter().enumerate() {
+        assert_eq!(*t, i as u64);
+        assert_eq!(*v, serde_json::to_value(wrench(i as u64)).unwrap());
+    }
+}

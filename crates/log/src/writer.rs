@@ -1,0 +1,252 @@
+//! The MCAP writer.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use mcap::records::{MessageHeader, Metadata};
+use mcap::McapError;
+
+use crate::LogError;
+
+/// Chunk size used by [`LogWriter::create`]: the most message data a SIGKILL can lose.
+pub const DEFAULT_CHUNK_SIZE: u64 = 256 * 1024;
+
+/// Message encoding of every channel.
+pub const MESSAGE_ENCODING: &str = "json";
+/// Schema encoding of every schema.
+pub const SCHEMA_ENCODING: &str = "jsonschema";
+
+/// Bytes a message record takes in a chunk besides its payload: opcode (1), record length (8),
+/// channel id (2), sequence (4), log time (8), publish time (8).
+const MESSAGE_RECORD_OVERHEAD: u64 = 31;
+/// Rough size of a schema or channel record besides its strings and data.
+const RECORD_OVERHEAD: u64 = 32;
+/// Stands for the file name in errors of a writer made by [`LogWriter::new`].
+const STREAM_NAME: &str = "<mcap stream>";
+
+/// A topic of a [`LogWriter`], returned by [`LogWriter::add_topic`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct TopicId(pub(crate) u16);
+
+struct Topic {
+    name: String,
+    schema_name: String,
+    schema: Vec<u8>,
+    channel_id: u16,
+    next_sequence: u32,
+}
+
+/// Writes a chunked, uncompressed MCAP log.
+///
+/// Dropping a writer without [`finish`](Self::finish) still completes the file (the MCAP
+/// library finishes it on drop), but errors are then lost.
+pub struct LogWriter<W: Write + Seek> {
+    mcap: mcap::Writer<W>,
+    path: PathBuf,
+    topics: Vec<Topic>,
+    /// Reused serialization buffer.
+    buf: Vec<u8>,
+    chunk_size: u64,
+    /// Approximate bytes in the open chunk.
+    open_chunk_bytes: u64,
+    /// Messages in the open chunk.
+    open_chunk_messages: u64,
+    /// Messages in chunks that were handed to the OS.
+    flushed_messages: u64,
+}
+
+impl LogWriter<BufWriter<File>> {
+    /// Creates (or truncates) the log file at `path`, with [`DEFAULT_CHUNK_SIZE`].
+    pub fn create(path: &Path) -> Result<Self, LogError> {
+        let file = File::create(path).map_err(|source| LogError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::with_name(BufWriter::new(file), DEFAULT_CHUNK_SIZE, path.to_owned())
+    }
+}
+
+impl<W: Write + Seek> LogWriter<W> {
+    /// Starts a log on `w`. A chunk is closed, and handed to `w` and flushed, once it holds
+    /// about `chunk_size` bytes (at least one message each).
+    pub fn new(w: W, chunk_size: u64) -> Result<Self, LogError> {
+        Self::with_name(w, chunk_size, PathBuf::from(STREAM_NAME))
+    }
+
+    fn with_name(w: W, chunk_size: u64, path: PathBuf) -> Result<Self, LogError> {
+        let options = mcap::WriteOptions::new()
+            .compression(None)
+            .library(format!(
+                "{}/{} ({})",
+                env!("CARGO_PKG_NAME"),
+                env!("CARGO_PKG_VERSION"),
+                mcap::LIBRARY_IDENTIFIER
+            ))
+            // This module closes chunks itself, right after the message that fills one, so that
+            // it can flush each chunk as it is done.
+            .chunk_size(None)
+            // Build each chunk in memory and write it whole: the file then never holds a chunk
+            // whose header is still a placeholder, and a kill mid-chunk leaves only complete
+            // chunks (plus, at worst, a prefix of the one being written at that instant).
+            // `w` may still seek: the summary and chunk offsets use `stream_position`.
+            .disable_seeking(true);
+        let mcap = mcap::Writer::with_options(w, options).map_err(|source| LogError::Mcap {
+            path: path.clone(),
+            source,
+        })?;
+        Ok(Self {
+            mcap,
+            path,
+            topics: Vec::new(),
+            buf: Vec::with_capacity(1024),
+            chunk_size,
+            open_chunk_bytes: 0,
+            open_chunk_messages: 0,
+            flushed_messages: 0,
+        })
+    }
+
+    fn mcap_err(&self, source: McapError) -> LogError {
+        LogError::Mcap {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    /// Adds a topic whose messages match `json_schema`. Adding the same topic again with the
+    /// same schema returns the same id; with another schema, it is an error.
+    pub fn add_topic(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        json_schema: &serde_json::Value,
+    ) -> Result<TopicId, LogError> {
+        let schema = serde_json::to_vec(json_schema).map_err(|source| LogError::Encode {
+            path: self.path.clone(),
+            topic: topic.to_owned(),
+            source,
+        })?;
+        if let Some(i) = self.topics.iter().position(|t| t.name == topic) {
+            let t = &self.topics[i];
+            if t.schema_name == schema_name && t.schema == schema {
+                return Ok(TopicId(i as u16));
+            }
+            return Err(LogError::TopicConflict {
+                path: self.path.clone(),
+                topic: topic.to_owned(),
+            });
+        }
+        let index = u16::try_from(self.topics.len())
+            .map_err(|_| self.mcap_err(McapError::TooManyChannels))?;
+        let schema_id = self
+            .mcap
+            .add_schema(schema_name, SCHEMA_ENCODING, &schema)
+            .map_err(|e| self.mcap_err(e))?;
+        let channel_id = self
+            .mcap
+            .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
+            .map_err(|e| self.mcap_err(e))?;
+        self.open_chunk_bytes +=
+            2 * RECORD_OVERHEAD + (schema.len() + schema_name.len() + topic.len()) as u64;
+        self.topics.push(Topic {
+            name: topic.to_owned(),
+            schema_name: schema_name.to_owned(),
+            schema,
+            channel_id,
+            next_sequence: 0,
+        });
+        Ok(TopicId(index))
+    }
+
+    /// Logs `msg` as JSON on `topic`, with log time = publish time = `log_time_ns`. Sequence
+    /// numbers count 0, 1, 2, ... per topic.
+    pub fn write<M: serde::Serialize>(
+        &mut self,
+        topic: TopicId,
+        log_time_ns: u64,
+        msg: &M,
+    ) -> Result<(), LogError> {
+        let Some(t) = self.topics.get_mut(topic.0 as usize) else {
+            return Err(LogError::UnknownTopic {
+                path: self.path.clone(),
+                id: topic.0,
+            });
+        };
+        self.buf.clear();
+        if let Err(source) = serde_json::to_writer(&mut self.buf, msg) {
+            return Err(LogError::Encode {
+                path: self.path.clone(),
+                topic: t.name.clone(),
+                source,
+            });
+        }
+        let header = MessageHeader {
+            channel_id: t.channel_id,
+            sequence: t.next_sequence,
+            log_time: log_time_ns,
+            publish_time: log_time_ns,
+        };
+        if let Err(e) = self.mcap.write_to_known_channel(&header, &self.buf) {
+            return Err(self.mcap_err(e));
+        }
+        t.next_sequence = t.next_sequence.wrapping_add(1);
+        self.open_chunk_messages += 1;
+        self.open_chunk_bytes += MESSAGE_RECORD_OVERHEAD + self.buf.len() as u64;
+        if self.open_chunk_bytes >= self.chunk_size {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Writes a metadata record `name` with `entries`. This closes the open chunk, and the
+    /// record is flushed to the OS at once.
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        entries: &BTreeMap<String, String>,
+    ) -> Result<(), LogError> {
+        let metadata = Metadata {
+            name: name.to_owned(),
+            metadata: entries.clone(),
+        };
+        self.mcap
+            .write_metadata(&metadata)
+            .map_err(|e| self.mcap_err(e))?;
+        self.flush()
+    }
+
+    /// Closes the open chunk, if any, and flushes everything written so far to the OS (not to
+    /// the disk: call `sync_data` on the file for that).
+    pub fn flush(&mut self) -> Result<(), LogError> {
+        self.mcap.flush().map_err(|e| self.mcap_err(e))?;
+        self.flushed_messages += self.open_chunk_messages;
+        self.open_chunk_messages = 0;
+        self.open_chunk_bytes = 0;
+        Ok(())
+    }
+
+    /// Messages written so far.
+    pub fn messages_written(&self) -> u64 {
+        self.flushed_messages + self.open_chunk_messages
+    }
+
+    /// Messages in closed chunks, already handed to the OS: those a reader of the file would
+    /// find if this process were killed now.
+    pub fn messages_flushed(&self) -> u64 {
+        self.flushed_messages
+    }
+
+    /// Closes the last chunk, writes the summary section and footer, flushes, and returns
+    /// the stream.
+    pub fn finish(self) -> Result<W, LogError> {
+        let LogWriter { mut mcap, path, .. } = self;
+        if let Err(source) = mcap.finish() {
+            return Err(LogError::Mcap { path, source });
+        }
+        let mut w = mcap.into_inner();
+        w.flush().map_err(|source| LogError::Io { path, source })?;
+        Ok(w)
+    }
+}
