@@ -52,9 +52,9 @@ step "python package (maturin) and pytest"
 "$PY" -m pytest -q crates/py/tests $(ls -d tests/python 2>/dev/null || true)
 
 step "MCAP log checked with the official Go mcap library"
-cargo run --release --quiet -p forcectl-cli -- run experiments/seed000_icft.toml -o target/seed000_icft.mcap --quiet --json >/dev/null
+cargo run --release --quiet -p forcectl-cli -- run experiments/baptista-predictive/icft.toml -o target/icft.mcap --quiet --json >/dev/null
 if command -v go >/dev/null 2>&1; then
-  (cd tools/mcapcheck && go run . ../../target/seed000_icft.mcap)
+  (cd tools/mcapcheck && go run . ../../target/icft.mcap)
 else
   echo "!!! SKIPPED: go not found, MCAP not checked with the Go library !!!" >&2
 fi

@@ -99,3 +99,68 @@ fn chain_dynamics_allocate_nothing() {
         after - before
     );
 }
+
+/// A whole control period of an experiment: the plant (the simulator), the
+/// fault injector, the supervisor before and after the controller, the
+/// controller, the metrics, the series and the log's serialisation of every
+/// topic (to a sink that encodes each message as the MCAP log does, then
+/// drops it) allocates nothing once the run is under way.
+#[test]
+fn a_whole_control_period_allocates_nothing() {
+    use forcectl::log::NullSink;
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments");
+    let cases = [
+        "baptista-predictive/icft.toml",
+        "baptista-predictive/mpa.toml",
+        "robust-adaptive-impedance/force_p_wall.toml",
+        "llama-pa10/pa10_polish.toml",
+    ];
+    for case in cases {
+        let loaded = forcectl::load_file(&root.join(case), &[]).unwrap();
+        let mut run = forcectl::experiment::build::build(&loaded).unwrap();
+        run.attach_log(Box::new(NullSink::with_capacity(1 << 12)))
+            .unwrap();
+        run.collect_series();
+        // under way: in contact, every topic announced, buffers at size
+        for _ in 0..700 {
+            assert!(run.step().unwrap(), "{case}");
+        }
+        let before = allocations();
+        for _ in 0..1000 {
+            assert!(run.step().unwrap(), "{case}");
+        }
+        let n = allocations() - before;
+        assert_eq!(n, 0, "{case}: 1000 control periods allocated {n} times");
+        let r = run.finish(false).unwrap();
+        assert_eq!(r.metrics.steps, 1700, "{case}");
+        assert_eq!(r.series.len(), 1700, "{case}");
+    }
+}
+
+/// The same periods logged to a real MCAP file in memory: the writer's own
+/// buffers grow as the log does. The mcap crate starts a message index per
+/// channel for every chunk and grows it by doubling: about
+/// channels × log2(messages per chunk) allocations per 256 KiB chunk, some
+/// 70 here, one chunk every ~200 periods. A message that allocated would
+/// make it at least 7000 in 1000 periods; fewer than one per period is the bound.
+#[test]
+fn logging_to_mcap_allocates_only_as_its_buffers_grow() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments");
+    let loaded = forcectl::load_file(&root.join("baptista-predictive/icft.toml"), &[]).unwrap();
+    let mut run = forcectl::experiment::build::build(&loaded).unwrap();
+    let writer =
+        forcectl::log::LogWriter::new(std::io::Cursor::new(Vec::with_capacity(1 << 22)), 1 << 18)
+            .unwrap();
+    run.attach_log(Box::new(writer)).unwrap();
+    for _ in 0..700 {
+        assert!(run.step().unwrap());
+    }
+    let before = allocations();
+    for _ in 0..1000 {
+        assert!(run.step().unwrap());
+    }
+    let n = allocations() - before;
+    println!("1000 periods logged to MCAP (7 messages each): {n} allocations");
+    assert!(n < 1000, "{n} allocations in 1000 periods");
+    run.finish(false).unwrap();
+}

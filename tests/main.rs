@@ -4,6 +4,8 @@ mod alloc;
 mod chains;
 mod experiments;
 mod fuzzy;
+mod layout;
+mod plants;
 mod safety;
 
 /// A global allocator that counts allocations made on the current thread, so

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::{Parser, Subcommand};
 use forcectl::config::overrides;
 use forcectl::experiment::metrics::Metrics;
-use forcectl::experiment::runner::{run, RunOptions};
+use forcectl::experiment::{run, RunOptions};
 use forcectl::load_file;
 
 #[derive(Parser)]

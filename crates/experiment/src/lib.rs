@@ -11,9 +11,12 @@
 //!                               registry)   Replay)      faults)
 //! ```
 //!
-//! - [`schema`]: the TOML file deserialised; kinds are tagged enums.
-//! - [`build`]: the sections built into a run, every value validated once;
-//!   [`robots`] and [`controllers`] hold one module per kind, listed in [`registry`].
+//! - [`schema`] and [`experiment`]: the TOML file deserialised; kinds are
+//!   tagged enums, listed in [`registry`], one module per kind in [`robots`]
+//!   and [`controllers`].
+//! - [`build`]: the sections built into a run, every value validated once
+//!   ([`context`] places the errors; [`parts`] builds what robot kinds share;
+//!   [`robot`] is what a robot kind builds).
 //! - [`plant`]: any core `Plant` as the loop drives it, with the simulator's
 //!   ground truth when it has one; a replay of a log.
 //! - [`runner`]: the loop, stepped period by period ([`runner::Run`]).
@@ -21,10 +24,10 @@
 //! - [`mpa_solver`]: the predictive force problem on its own (Python's `ForceMpa`).
 //!
 //! ```no_run
-//! let result = forcectl_experiment::runner::run_file(
+//! let result = forcectl_experiment::run_file(
 //!     "experiments/baptista-predictive/icft.toml".as_ref(),
 //!     &[("controller.pd.kd".into(), "300".into())],
-//!     forcectl_experiment::runner::RunOptions { log: Some("run.mcap".into()), ..Default::default() },
+//!     forcectl_experiment::RunOptions { log: Some("run.mcap".into()), ..Default::default() },
 //! )?;
 //! println!("{}", result.metrics.force_error_norm);
 //! # Ok::<(), forcectl_experiment::Error>(())
@@ -34,25 +37,105 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod build;
+pub mod context;
 pub mod controllers;
 pub mod error;
+pub mod experiment;
 pub mod metrics;
 pub mod model;
 pub mod mpa_solver;
+pub mod parts;
 pub mod plant;
 pub mod registry;
 pub mod report;
+pub mod robot;
 pub mod robots;
 pub mod runner;
 pub mod schema;
 pub mod trajectory;
 
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use forcectl_log::LogWriter;
+
 pub use error::{ConfigError, Error};
-pub use runner::{run, run_file, Run, RunOptions, RunResult};
-pub use schema::{load_file, load_str, Loaded};
+pub use experiment::{load_file, load_str, Loaded};
+pub use runner::{Run, RunResult};
 
 /// Builds an experiment without running it (`forcectl check`): `Ok` when
 /// every section and value is valid and every file it names can be read.
 pub fn check(loaded: &Loaded) -> Result<(), ConfigError> {
     build::build(loaded).map(|_| ())
+}
+
+/// Options of one run.
+pub struct RunOptions<'a> {
+    /// Where to write the MCAP log (`None`: no log).
+    pub log: Option<PathBuf>,
+    /// Keep the series (for Python and plots; default true).
+    pub series: bool,
+    /// Called every few steps with `(steps done, steps in all)`.
+    pub progress: Option<&'a mut dyn FnMut(usize, usize)>,
+    /// Set to stop the run early (Ctrl-C); the log is still finished.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl Default for RunOptions<'_> {
+    fn default() -> Self {
+        Self {
+            log: None,
+            series: true,
+            progress: None,
+            cancel: None,
+        }
+    }
+}
+
+/// Loads an experiment file and runs it.
+pub fn run_file(
+    path: &Path,
+    overrides: &[(String, String)],
+    opts: RunOptions,
+) -> Result<RunResult, Error> {
+    let loaded = load_file(path, overrides)?;
+    run(&loaded, opts)
+}
+
+/// Builds and runs a loaded experiment.
+pub fn run(loaded: &Loaded, opts: RunOptions) -> Result<RunResult, Error> {
+    let r = build::build(loaded)?;
+    drive(r, opts)
+}
+
+/// Runs a built run to its end.
+pub fn drive(mut r: Box<dyn Run>, mut opts: RunOptions) -> Result<RunResult, Error> {
+    if let Some(p) = &opts.log {
+        r.attach_log(Box::new(LogWriter::create(p)?))?;
+    }
+    if opts.series {
+        r.collect_series();
+    }
+    let total = r.steps();
+    let every = (total / 200).max(1);
+    let mut cancelled = false;
+    let mut k = 0;
+    loop {
+        if opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            cancelled = true;
+            break;
+        }
+        if !r.step()? {
+            break;
+        }
+        if let Some(p) = opts.progress.as_mut() {
+            if k % every == 0 || k + 1 == total {
+                p(k + 1, total);
+            }
+        }
+        k += 1;
+    }
+    let mut result = r.finish(cancelled)?;
+    result.log = opts.log;
+    Ok(result)
 }

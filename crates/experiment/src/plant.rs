@@ -14,7 +14,18 @@ use std::path::Path;
 use forcectl_core::plant::{Command, GroundTruth, Measurement, Plant, Truth, Wrench};
 use forcectl_log::ReadLog;
 use forcectl_sim::{EnvironmentFaults, Never};
-use nalgebra::{SVector, Vector3};
+use nalgebra::{SVector, UnitQuaternion, Vector3};
+
+/// Where the tool is and how it moves, from joint positions and velocities:
+/// the observation of plants without ground truth.
+pub trait Kinematics<const N: usize>: Send {
+    /// Tool point (base frame, m), its velocity (m/s) and orientation.
+    fn tool(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> (Vector3<f64>, Vector3<f64>, Option<UnitQuaternion<f64>>);
+}
 
 /// A plant fault: the run stops with this reason (exit code 3).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

@@ -6,11 +6,10 @@
 use forcectl_config::ConfigError;
 use serde::Deserialize;
 
-use crate::build::{Common, Ctx};
+use crate::context::Ctx;
 use crate::controllers::{self, Context, LoopController};
+use crate::robot::{Assembler, Inputs};
 use crate::robots;
-use crate::runner::Run;
-use crate::schema::{Experiment, Loaded};
 
 /// Declares the robot kinds: `variant(Spec) => build function`, with the
 /// kind's name as `[robot] model` gives it.
@@ -30,15 +29,15 @@ macro_rules! robots {
                 match self { $(RobotSpec::$variant(_) => $name,)* }
             }
 
-            /// Builds the robot's plant and model, then the whole run.
-            pub fn build(
+            /// Builds the robot's plant and model from `inputs`, then
+            /// hands them to `a`, which builds the rest around them.
+            pub fn build<A: Assembler>(
                 &self,
                 cx: &Ctx,
-                exp: &Experiment,
-                common: &Common,
-                loaded: &Loaded,
-            ) -> Result<Box<dyn Run>, ConfigError> {
-                match self { $(RobotSpec::$variant(s) => $build(s, cx, exp, common, loaded),)* }
+                inputs: &Inputs,
+                a: A,
+            ) -> Result<A::Output, ConfigError> {
+                match self { $(RobotSpec::$variant(s) => $build(s, cx, inputs, a),)* }
             }
         }
     };

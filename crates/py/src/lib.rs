@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::Value;
 
-use forcectl::experiment::runner::{self, RunOptions};
+use forcectl::experiment::{self as runner, RunOptions};
 use forcectl::{load_file, load_str, Loaded};
 
 mod mpa;

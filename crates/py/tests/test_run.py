@@ -10,7 +10,7 @@ import pytest
 import forcectl
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
-SEED000 = ROOT / "experiments" / "seed000_icft.toml"
+SEED000 = ROOT / "experiments" / "baptista-predictive" / "icft.toml"
 METRIC_KEYS = {
     "force_error_norm",
     "force_error_max",
@@ -88,7 +88,7 @@ def test_log_reads_with_official_mcap_reader(tmp_path):
     for topic in ("/robot/joint_state", "/robot/ee_pose", "/sensor/wrench", "/reference", "/controller/state"):
         assert counts[topic] == 3000, topic
     assert counts["/metrics"] == 1
-    assert "seed000_icft" in meta["experiment"]["toml"]
+    assert "baptista-predictive/icft" in meta["experiment"]["toml"]
     # the last message of /metrics is the metrics object
     with open(path, "rb") as f:
         last = [json.loads(m.data) for _, _, m in mcap_reader.make_reader(f).iter_messages(topics=["/metrics"])]
@@ -98,7 +98,7 @@ def test_log_reads_with_official_mcap_reader(tmp_path):
 def test_chain_experiment_from_python():
     # the PA10 (6 joints) for 0.3 s: one torque column per joint, the
     # position error the metrics count, and the same numbers as the CLI's
-    r = forcectl.run(str(ROOT / "experiments" / "pa10_polish.toml"), overrides={"run.duration": 0.3})
+    r = forcectl.run(str(ROOT / "experiments" / "llama-pa10" / "pa10_polish.toml"), overrides={"run.duration": 0.3})
     assert r.metrics["steps"] == 300
     assert {f"tau{i}" for i in range(1, 7)} <= set(r.series)
     assert "tau7" not in r.series

@@ -7,8 +7,10 @@ use forcectl_core::safety::{Limits, Reaction, Supervisor};
 use forcectl_sim::faults::{FaultInjector, FaultKind, ScheduledFault};
 use nalgebra::{SVector, Vector3};
 
-use super::{Ctx, Robot};
-use crate::schema::{Axes, BoxSpec, Experiment, FaultKindSpec, FaultSpec, ReactionSpec};
+use crate::context::Ctx;
+use crate::experiment::Experiment;
+use crate::robot::Robot;
+use crate::schema::{Axes, BoxSpec, FaultKindSpec, FaultSpec, ReactionSpec};
 
 /// A box: lower and upper corners.
 type Corners<const N: usize> = (SVector<f64, N>, SVector<f64, N>);

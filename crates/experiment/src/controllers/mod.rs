@@ -23,7 +23,7 @@ use forcectl_core::model::Estimated;
 use forcectl_core::plant::{Command, Measurement};
 use forcectl_core::record::Record;
 
-use crate::build::Ctx;
+use crate::context::Ctx;
 use crate::model::Model;
 use crate::trajectory::Trajectory;
 

@@ -247,7 +247,7 @@ pub fn build<const N: usize>(
                     format!("needs 1 to {MAX_ALTERNATIVES} values, got {}", a.len()),
                 ));
             }
-            c.cx.each(&at("alternatives"), a, crate::build::Ctx::finite)?;
+            c.cx.each(&at("alternatives"), a, crate::context::Ctx::finite)?;
             Alternatives::fixed(a).map_err(|e| c.cx.err(&at("alternatives"), e))?
         }
         (None, Some(l)) => {

@@ -12,11 +12,12 @@ use nalgebra::{Matrix3, Rotation3, SVector, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
 use super::{JointFrictionSpec, PositionInterfaceSpec};
-use crate::build::{self, Common, Ctx, Kinematics, Robot};
+use crate::context::Ctx;
 use crate::model::Model;
-use crate::plant::Simulated;
-use crate::runner::Run;
-use crate::schema::{Axes, EnvironmentSpec, Experiment, Loaded, SurfaceSpec};
+use crate::parts;
+use crate::plant::{Kinematics, Simulated};
+use crate::robot::{Assembler, Inputs, Robot};
+use crate::schema::{Axes, EnvironmentSpec, SurfaceSpec};
 
 /// The `[robot]` keys of a URDF robot.
 #[derive(Debug, Clone, Deserialize)]
@@ -107,14 +108,13 @@ fn size_message(n: usize) -> String {
     )
 }
 
-/// Builds a URDF robot's run.
-pub fn build_urdf(
+/// Builds a URDF robot and its world, and hands them to `a`.
+pub fn build_urdf<A: Assembler>(
     r: &UrdfSpec,
     cx: &Ctx,
-    exp: &Experiment,
-    common: &Common,
-    loaded: &Loaded,
-) -> Result<Box<dyn Run>, ConfigError> {
+    inputs: &Inputs,
+    a: A,
+) -> Result<A::Output, ConfigError> {
     let path = cx.base_dir().join(&r.urdf);
     // load with room to spare, so a chain of the wrong size gets a clear message
     let u = forcectl_sim::urdf::load_file::<8>(&path, &r.base, &r.tip).map_err(|e| {
@@ -128,9 +128,8 @@ pub fn build_urdf(
     let chain = finish(cx, u.chain, &r.joint_friction, r.tool, r.gravity)?;
     build_chain(
         cx,
-        exp,
-        common,
-        loaded,
+        inputs,
+        a,
         LoadedChain {
             chain,
             names: u.joints,
@@ -141,14 +140,13 @@ pub fn build_urdf(
     )
 }
 
-/// Builds a D-H robot's run.
-pub fn build_dh(
+/// Builds a D-H robot and its world, and hands them to `a`.
+pub fn build_dh<A: Assembler>(
     r: &DhSpec,
     cx: &Ctx,
-    exp: &Experiment,
-    common: &Common,
-    loaded: &Loaded,
-) -> Result<Box<dyn Run>, ConfigError> {
+    inputs: &Inputs,
+    a: A,
+) -> Result<A::Output, ConfigError> {
     let convention = match &r.convention {
         Some(c) => c
             .parse::<forcectl_sim::dh::DhConvention>()
@@ -180,9 +178,8 @@ pub fn build_dh(
     let chain = finish(cx, chain, &r.joint_friction, r.tool, r.gravity)?;
     build_chain(
         cx,
-        exp,
-        common,
-        loaded,
+        inputs,
+        a,
         LoadedChain {
             chain,
             names,
@@ -245,23 +242,22 @@ fn finish(
     Ok(out)
 }
 
-fn build_chain(
+fn build_chain<A: Assembler>(
     cx: &Ctx,
-    exp: &Experiment,
-    common: &Common,
-    loaded: &Loaded,
+    inputs: &Inputs,
+    a: A,
     c: LoadedChain,
-) -> Result<Box<dyn Run>, ConfigError> {
+) -> Result<A::Output, ConfigError> {
     match c.chain.dof() {
-        6 => build_n::<6>(cx, exp, common, loaded, c),
-        7 => build_n::<7>(cx, exp, common, loaded, c),
+        6 => build_n::<6, A>(cx, inputs, a, c),
+        7 => build_n::<7, A>(cx, inputs, a, c),
         n => Err(cx.err("robot", size_message(n))),
     }
 }
 
 /// The task frame of an experiment (identity unless `controller.task_frame`).
-fn task_frame(cx: &Ctx, exp: &Experiment) -> Result<Matrix3<f64>, ConfigError> {
-    Ok(match exp.controller.task_frame {
+fn task_frame(cx: &Ctx, inputs: &Inputs) -> Result<Matrix3<f64>, ConfigError> {
+    Ok(match inputs.task_frame {
         Some(f) => {
             cx.each("controller.task_frame", &f, Ctx::finite)?;
             Pose::from_xyz_rpy([0.0; 3], f).rot
@@ -289,13 +285,12 @@ impl<const N: usize> Kinematics<N> for ChainKinematics<N> {
     }
 }
 
-fn build_n<const N: usize>(
+fn build_n<const N: usize, A: Assembler>(
     cx: &Ctx,
-    exp: &Experiment,
-    common: &Common,
-    loaded: &Loaded,
+    inputs: &Inputs,
+    a: A,
     c: LoadedChain,
-) -> Result<Box<dyn Run>, ConfigError> {
+) -> Result<A::Output, ConfigError> {
     let names = c.names;
     let mut chain = Chain::<f64, N>::new(c.chain.joints(), *c.chain.tip())
         .map_err(|e| cx.param(e, &[], "robot"))?;
@@ -338,13 +333,13 @@ fn build_n<const N: usize>(
         }
     }
     let tool0 = chain.forward_kinematics(&q0);
-    let frame = task_frame(cx, exp)?;
-    let trajectory = build::trajectory(cx, &exp.reference, 3, Some(tool0.pos), frame)?;
+    let frame = task_frame(cx, inputs)?;
+    let trajectory = parts::trajectory(cx, inputs.reference, 3, Some(tool0.pos), frame)?;
     let start: Vec<f64> = held.iter().map(|&j| q0[j]).collect();
     let task = TaskChain::redundant(chain, frame, tool0.rot, &held, &start)
         .map_err(|e| cx.param(e, &[], "robot"))?;
 
-    let axis = exp.controller.force_axis.index();
+    let axis = inputs.force_axis.index();
     let mut retract = SVector::<f64, N>::zeros();
     if axis < 3 {
         retract[axis] = -1.0;
@@ -353,17 +348,17 @@ fn build_n<const N: usize>(
     let inertia = SVector::<f64, N>::from_fn(|i, _| m0[(i, i)]);
     let servo = super::servo(cx, c.position_interface, &inertia)?;
     let mut world = ChainWorld::new(chain, q0)
-        .with_substeps(exp.run.substeps as usize)
+        .with_substeps(inputs.substeps)
         .with_joint_losses(true)
-        .with_sensor(build::force_sensor::<6>(
+        .with_sensor(parts::force_sensor::<6>(
             cx,
-            &exp.sensor,
-            common.dt,
+            inputs.sensor,
+            inputs.dt,
             "f_x, f_y, f_z, m_x, m_y, m_z",
         )?)
         .with_servo(servo);
-    if let Some(e) = &exp.environment {
-        let w = workpiece(cx, e, common.duration)?;
+    if let Some(e) = inputs.environment {
+        let w = workpiece(cx, e, inputs.duration)?;
         // away from the surface at the start: minus its normal, in task coordinates
         let n = frame.transpose() * w.shape.query(&tool0.pos).normal;
         retract = SVector::<f64, N>::zeros();
@@ -384,7 +379,6 @@ fn build_n<const N: usize>(
         } else {
             "x, y, z, rx, ry, rz, held joint"
         },
-        channel_names: "f_x, f_y, f_z, m_x, m_y, m_z",
         position_dims: 3,
         frame,
         trajectory,
@@ -393,7 +387,7 @@ fn build_n<const N: usize>(
         retract,
         reaction_weights: weights,
     };
-    build::assemble(cx, exp, common, loaded, robot)
+    a.assemble(robot)
 }
 
 /// The workpiece of `[environment]` for a chain.
@@ -458,7 +452,7 @@ fn workpiece(cx: &Ctx, e: &EnvironmentSpec, duration: f64) -> Result<Workpiece, 
             }
         }
     };
-    let c = build::contact_parts(cx, e, duration)?;
+    let c = parts::contact_parts(cx, e, duration)?;
     let motion = match (&e.offset, &shape) {
         (None, _) => None,
         (Some(_), Shape::Plane { normal, .. }) => Some((*normal, c.offset)),

@@ -79,7 +79,7 @@ mod servo {
     use nalgebra::SVector;
 
     use super::PositionInterfaceSpec;
-    use crate::build::Ctx;
+    use crate::context::Ctx;
 
     const JOINTS: &str = "one per joint";
 

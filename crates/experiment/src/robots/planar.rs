@@ -11,11 +11,12 @@ use nalgebra::{Matrix3, SVector, UnitQuaternion, Vector2, Vector3};
 use serde::Deserialize;
 
 use super::{JointFrictionSpec, PositionInterfaceSpec};
-use crate::build::{self, Common, Ctx, Kinematics, Robot};
+use crate::context::Ctx;
 use crate::model::Model;
-use crate::plant::Simulated;
-use crate::runner::Run;
-use crate::schema::{Axes, Experiment, Loaded, SurfaceSpec};
+use crate::parts;
+use crate::plant::{Kinematics, Simulated};
+use crate::robot::{Assembler, Inputs, Robot};
+use crate::schema::{Axes, SurfaceSpec};
 
 /// Named parameter sets of the planar arm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -119,21 +120,20 @@ fn arm(cx: &Ctx, r: &Spec) -> Result<Planar2Link<f64>, ConfigError> {
     })
 }
 
-/// Builds the planar arm's run.
-pub fn build(
+/// Builds the planar arm and its world, and hands them to `a`.
+pub fn build<A: Assembler>(
     r: &Spec,
     cx: &Ctx,
-    exp: &Experiment,
-    common: &Common,
-    loaded: &Loaded,
-) -> Result<Box<dyn Run>, ConfigError> {
-    if exp.controller.task_frame.is_some() {
+    inputs: &Inputs,
+    a: A,
+) -> Result<A::Output, ConfigError> {
+    if inputs.task_frame.is_some() {
         return Err(cx.err(
             "controller.task_frame",
             "is for chains (URDF, D-H), not the planar arm: its task frame is the base frame",
         ));
     }
-    let trajectory = build::trajectory(cx, &exp.reference, 2, None, Matrix3::identity())?;
+    let trajectory = parts::trajectory(cx, inputs.reference, 2, None, Matrix3::identity())?;
     let arm = arm(cx, r)?;
     let elbow_up = r.elbow == Elbow::Up;
     for (i, p) in trajectory.position.path_points(50).iter().enumerate() {
@@ -187,12 +187,12 @@ pub fn build(
         },
     };
 
-    let axis = exp.controller.force_axis.index();
+    let axis = inputs.force_axis.index();
     let mut retract = SVector::<f64, 2>::zeros();
     if axis < 2 {
         retract[axis] = -1.0;
     }
-    let env = match &exp.environment {
+    let env = match inputs.environment {
         Some(e) => {
             let SurfaceSpec::Line { from, to, inward } = e.surface else {
                 return Err(cx.err(
@@ -217,7 +217,7 @@ pub fn build(
                     "`from` and `to` must differ and `inward` must not be parallel to the surface",
                 )
             })?;
-            let c = build::contact_parts(cx, e, common.duration)?;
+            let c = parts::contact_parts(cx, e, inputs.duration)?;
             retract = -line.normal;
             Some(Environment {
                 line,
@@ -231,17 +231,10 @@ pub fn build(
         }
         None => None,
     };
-    let sensor = build::force_sensor::<2>(cx, &exp.sensor, common.dt, "f_x, f_y")?;
-    let servo = super::servo(cx, &r.position_interface, &build::joint_inertia(&arm, &q0))?;
-    let world = PlanarArmWorld::new(
-        arm,
-        joint_friction,
-        env,
-        sensor,
-        exp.run.substeps as usize,
-        q0,
-    )
-    .with_servo(servo);
+    let sensor = parts::force_sensor::<2>(cx, inputs.sensor, inputs.dt, "f_x, f_y")?;
+    let servo = super::servo(cx, &r.position_interface, &parts::joint_inertia(&arm, &q0))?;
+    let world = PlanarArmWorld::new(arm, joint_friction, env, sensor, inputs.substeps, q0)
+        .with_servo(servo);
     let inf = SVector::repeat(f64::INFINITY);
     let robot = Robot {
         plant: Box::new(Simulated(world)),
@@ -249,7 +242,6 @@ pub fn build(
         kinematics: Box::new(PlanarKinematics(arm)),
         joint_names: vec!["joint1".into(), "joint2".into()],
         axis_names: "x, y",
-        channel_names: "f_x, f_y",
         position_dims: 2,
         frame: Matrix3::identity(),
         trajectory,
@@ -258,5 +250,5 @@ pub fn build(
         retract,
         reaction_weights: SVector::repeat(1.0),
     };
-    build::assemble(cx, exp, common, loaded, robot)
+    a.assemble(robot)
 }

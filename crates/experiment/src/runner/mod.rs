@@ -7,8 +7,7 @@ mod log;
 mod series;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use forcectl_core::model::Manipulator;
@@ -19,19 +18,17 @@ use forcectl_log::topics::{
     Contact, ControllerState, EePose, JointState, ReferenceSample, SafetyEvent, SensorWrench,
     TaskPhase,
 };
-use forcectl_log::{LogWriter, Sink};
+use forcectl_log::Sink;
 use forcectl_sim::faults::FaultInjector;
 use nalgebra::{Matrix3, SVector};
 
-use crate::build::Kinematics;
 use crate::controllers::LoopController;
 use crate::error::Error;
 use crate::metrics::{
     position_axis, position_error, ForceSource, Metrics, MetricsAccumulator, Sample,
 };
 use crate::model::Estimate;
-use crate::plant::LoopPlant;
-use crate::schema::{load_file, Loaded};
+use crate::plant::{Kinematics, LoopPlant};
 use crate::trajectory::Trajectory;
 
 pub use log::{RunLog, Slot};
@@ -581,75 +578,4 @@ impl<const N: usize> Run for Session<N> {
             stopped_by_safety: self.stopped.is_some() && !cancelled,
         })
     }
-}
-
-/// Options of one run.
-pub struct RunOptions<'a> {
-    /// Where to write the MCAP log (`None`: no log).
-    pub log: Option<PathBuf>,
-    /// Keep the series (for Python and plots; default true).
-    pub series: bool,
-    /// Called every few steps with `(steps done, steps in all)`.
-    pub progress: Option<&'a mut dyn FnMut(usize, usize)>,
-    /// Set to stop the run early (Ctrl-C); the log is still finished.
-    pub cancel: Option<&'a AtomicBool>,
-}
-
-impl Default for RunOptions<'_> {
-    fn default() -> Self {
-        Self {
-            log: None,
-            series: true,
-            progress: None,
-            cancel: None,
-        }
-    }
-}
-
-/// Loads an experiment file and runs it.
-pub fn run_file(
-    path: &Path,
-    overrides: &[(String, String)],
-    opts: RunOptions,
-) -> Result<RunResult, Error> {
-    let loaded = load_file(path, overrides)?;
-    run(&loaded, opts)
-}
-
-/// Builds and runs a loaded experiment.
-pub fn run(loaded: &Loaded, opts: RunOptions) -> Result<RunResult, Error> {
-    let r = crate::build::build(loaded)?;
-    drive(r, opts)
-}
-
-/// Runs a built run to its end.
-pub fn drive(mut r: Box<dyn Run>, mut opts: RunOptions) -> Result<RunResult, Error> {
-    if let Some(p) = &opts.log {
-        r.attach_log(Box::new(LogWriter::create(p)?))?;
-    }
-    if opts.series {
-        r.collect_series();
-    }
-    let total = r.steps();
-    let every = (total / 200).max(1);
-    let mut cancelled = false;
-    let mut k = 0;
-    loop {
-        if opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            cancelled = true;
-            break;
-        }
-        if !r.step()? {
-            break;
-        }
-        if let Some(p) = opts.progress.as_mut() {
-            if k % every == 0 || k + 1 == total {
-                p(k + 1, total);
-            }
-        }
-        k += 1;
-    }
-    let mut result = r.finish(cancelled)?;
-    result.log = opts.log;
-    Ok(result)
 }

@@ -1,66 +1,21 @@
-//! The experiment file: TOML deserialised into typed sections. Every table
-//! rejects keys that do not belong to it; a section that has kinds
-//! (`[robot]`, `[controller]`, a surface, a reference, a fault...) is a
-//! tagged enum, so a key of another kind is refused at its place. What the
-//! types cannot say (counts per axis, ranges, relations between keys) is
-//! checked once, when the experiment is built ([`crate::build`]).
-//!
-//! See the README ("Experiments") for every key, and the files under
-//! `experiments/` for documented examples.
+//! The sections of an experiment file that do not depend on a robot or a
+//! controller kind: TOML deserialised into typed values. Every table
+//! rejects keys that do not belong to it; a section that has kinds (a
+//! surface, a reference, a fault, the supervisor's reaction) is a tagged
+//! enum, so a key of another kind is refused at its place. What the types
+//! cannot say (counts per axis, ranges, relations between keys) is checked
+//! once, when the experiment is built ([`crate::build`]). The whole file is
+//! [`crate::experiment::Experiment`].
 
 mod environment;
 mod safety;
 mod values;
 
-use std::path::{Path, PathBuf};
-
-use forcectl_config::tagged::{Keys, Rule};
-use forcectl_config::{offset_of, ConfigError, Locator};
 use serde::Deserialize;
 
 pub use environment::*;
 pub use safety::*;
 pub use values::*;
-
-pub use crate::registry::{LawSpec, RobotSpec};
-
-/// A whole experiment.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Experiment {
-    /// A short name.
-    #[serde(default)]
-    pub name: Option<String>,
-    /// What the experiment reproduces.
-    #[serde(default)]
-    pub description: Option<String>,
-    /// Duration, period, pacing.
-    pub run: RunSpec,
-    /// The robot.
-    pub robot: RobotSpec,
-    /// The surface the robot touches (none: free motion).
-    #[serde(default)]
-    pub environment: Option<EnvironmentSpec>,
-    /// The simulated force sensor.
-    #[serde(default)]
-    pub sensor: SensorSpec,
-    /// Desired force and motion.
-    pub reference: ReferenceSpec,
-    /// The control law.
-    pub controller: ControllerSpec,
-    /// How the metrics are computed.
-    #[serde(default)]
-    pub metrics: MetricsSpec,
-    /// The safety supervisor (on by default, with conservative limits).
-    #[serde(default)]
-    pub safety: SafetySpec,
-    /// Faults injected (`[[faults]]`).
-    #[serde(default)]
-    pub faults: Vec<FaultSpec>,
-    /// Drive the loop from a recorded log instead of the simulator.
-    #[serde(default)]
-    pub replay: Option<ReplaySpec>,
-}
 
 /// The `[run]` table.
 #[derive(Debug, Clone, Deserialize)]
@@ -80,27 +35,6 @@ pub struct RunSpec {
 
 fn default_substeps() -> u32 {
     10
-}
-
-/// The `[controller]` table: what every control law shares (the task it
-/// controls, the model it has of the robot) and, by `kind`, the law.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ControllerSpec {
-    /// The force-controlled task axis (the surface normal, positive into
-    /// the material).
-    #[serde(default)]
-    pub force_axis: Axis,
-    /// Chains: the task frame's orientation in the base frame (roll, pitch,
-    /// yaw), rad (default 0: the base axes). Task coordinates, gains,
-    /// forces and the workspace box are in this frame.
-    #[serde(default)]
-    pub task_frame: Option<[f64; 3]>,
-    /// The controller's estimate of the robot.
-    #[serde(default)]
-    pub model: InnerModelSpec,
-    /// The law (`kind = "..."`), see [`LawSpec`].
-    pub law: LawSpec,
 }
 
 /// `controller.model`: the controller's estimate of the robot (the inner
@@ -166,118 +100,4 @@ impl Default for MetricsSpec {
 pub struct ReplaySpec {
     /// The MCAP log (written by `forcectl run`), relative to the experiment file.
     pub log: String,
-}
-
-/// How the tagged tables of an experiment are read (see
-/// [`forcectl_config::tagged`]): inner tables first.
-const RULES: &[Rule] = &[
-    Rule::new("environment.surface", "kind").infer(surface_kind),
-    Rule::new("environment.stiffness[]", "kind").shared(&["until"], "piece"),
-    Rule::new("environment.offset[]", "kind").shared(&["until"], "piece"),
-    Rule::new("sensor.filter", "kind").or("none"),
-    Rule::new("reference.force", "kind"),
-    Rule::new("reference.position", "kind"),
-    Rule::new("safety.reaction", "kind").or("retract"),
-    Rule::new("faults[]", "kind").shared(&["start", "duration"], "fault"),
-    Rule::new("robot", "model").infer(robot_model),
-    Rule::new("controller", "kind").shared(&["force_axis", "task_frame", "model"], "law"),
-];
-
-/// A planar arm's surface is a line `{ from, to, inward }` without `kind`.
-fn surface_kind(k: &Keys) -> Option<&'static str> {
-    (k.has("from") || k.has("to") || k.has("inward")).then_some("line")
-}
-
-/// The robot model from the keys when `model` is omitted.
-fn robot_model(k: &Keys) -> Option<&'static str> {
-    if k.has("urdf") {
-        Some("urdf")
-    } else if k.has("dh") || k.string("preset") == Some("pa10") {
-        Some("dh")
-    } else if k.string("preset") == Some("puma560_links_2_3") {
-        Some("planar_2link")
-    } else {
-        None
-    }
-}
-
-/// Deserialises an experiment without building it (no file is read, no
-/// value past the types checked).
-pub fn parse_str(text: &str, file: Option<PathBuf>) -> Result<Experiment, ConfigError> {
-    forcectl_config::tagged::from_str(text, file, RULES)
-}
-
-/// An experiment with the text it came from: what the run builds.
-#[derive(Debug, Clone)]
-pub struct Loaded {
-    /// The experiment.
-    pub experiment: Experiment,
-    /// The TOML text after `--set` overrides (what the log stores).
-    pub resolved: String,
-    /// The file it was read from.
-    pub file: Option<PathBuf>,
-    /// The `--set` overrides applied.
-    pub overrides: Vec<(String, String)>,
-}
-
-impl Loaded {
-    /// Finds the places of errors in the resolved text.
-    pub fn locator(&self) -> Locator<'_> {
-        Locator::new(&self.resolved, self.file.clone())
-    }
-
-    /// `e`, reported against the `--set` flag that gave the value it is
-    /// placed in, if one did.
-    pub fn attribute(&self, e: ConfigError) -> ConfigError {
-        attribute(&self.resolved, self.file.as_ref(), &self.overrides, e)
-    }
-}
-
-fn attribute(
-    resolved: &str,
-    file: Option<&PathBuf>,
-    overrides: &[(String, String)],
-    mut e: ConfigError,
-) -> ConfigError {
-    let Some(place) = &e.place else { return e };
-    let offset = offset_of(resolved, place.line, place.column);
-    let locator = Locator::new(resolved, file.cloned());
-    let flag = overrides.iter().find_map(|(k, v)| {
-        locator
-            .span(k)
-            .filter(|s| s.start <= offset && offset < s.end.max(s.start + 1))
-            .map(|_| format!("--set {k}={v}"))
-    });
-    if let Some(flag) = flag {
-        e = ConfigError::new(format!("{flag}: {}", e.message));
-    }
-    e
-}
-
-/// Reads an experiment file and applies `--set` overrides: the
-/// experiment deserialised, not yet built ([`crate::build`] does that, once).
-pub fn load_file(path: &Path, overrides: &[(String, String)]) -> Result<Loaded, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
-        place: None,
-        file: Some(path.to_path_buf()),
-        message: format!("cannot read experiment: {e}"),
-    })?;
-    load_str(&text, Some(path.to_path_buf()), overrides)
-}
-
-/// [`load_file`] for a text (`file` names it in messages).
-pub fn load_str(
-    text: &str,
-    file: Option<PathBuf>,
-    overrides: &[(String, String)],
-) -> Result<Loaded, ConfigError> {
-    let resolved = forcectl_config::overrides::apply(text, overrides)?;
-    let experiment = parse_str(&resolved, file.clone())
-        .map_err(|e| attribute(&resolved, file.as_ref(), overrides, e))?;
-    Ok(Loaded {
-        experiment,
-        resolved,
-        file,
-        overrides: overrides.to_vec(),
-    })
 }

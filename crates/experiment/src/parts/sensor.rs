@@ -5,7 +5,7 @@ use forcectl_core::filter::{Butterworth2, Filter, LowPass1};
 use forcectl_sim::sensor::ForceSensor;
 use forcectl_sim::sensor_model::SampledParams;
 
-use super::Ctx;
+use crate::context::Ctx;
 use crate::schema::{Axes, FilterSpec, SensorSpec};
 
 /// One value per channel, finite (and `>= 0` when `non_negative`).

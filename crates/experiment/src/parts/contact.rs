@@ -6,7 +6,7 @@ use forcectl_config::ConfigError;
 use forcectl_sim::contact::{Friction, NormalLaw};
 use forcectl_sim::profile::{Piece, Profile, Segment};
 
-use super::Ctx;
+use crate::context::Ctx;
 use crate::schema::{EnvironmentSpec, LawKind, PieceKind, ProfileSpec};
 
 /// The contact behaviour of `[environment]`.

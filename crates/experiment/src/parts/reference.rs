@@ -3,7 +3,7 @@
 use forcectl_config::ConfigError;
 use nalgebra::{Matrix3, Vector3};
 
-use super::Ctx;
+use crate::context::Ctx;
 use crate::schema::{ForceRefSpec, PositionRefSpec, ReferenceSpec};
 use crate::trajectory::{ForceRef, PositionRef, Trajectory};
 
