@@ -1,4 +1,4 @@
-//! Control-loop benchmarks: one ICFT step, and the whole seed-000 experiment
+//! Control-loop benchmarks: one ICFT step, and the whole [BaptistaPredictive] experiment
 //! (3 s simulated at 1 kHz with 10 RK4 sub-steps, no log).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -6,13 +6,13 @@ use std::hint::black_box;
 
 use forcectl::core::controller::{Controller, TaskReference};
 use forcectl::core::plant::{Measurement, Wrench};
-use forcectl::core::presets::seed000;
+use forcectl::core::presets::baptista_predictive;
 use forcectl::{load_file, run, RunOptions};
 use nalgebra::{Vector2, Vector3};
 
 fn icft_step(c: &mut Criterion) {
-    let icft = seed000::icft().expect("the paper's ICFT");
-    let meas = seed000::measurement_in_contact();
+    let icft = baptista_predictive::icft().expect("the paper's ICFT");
+    let meas = baptista_predictive::measurement_in_contact();
     let r = TaskReference {
         f_d: 10.0,
         x_d: Vector2::new(0.5, -0.3),
@@ -24,7 +24,7 @@ fn icft_step(c: &mut Criterion) {
     });
 }
 
-fn seed000_run(c: &mut Criterion) {
+fn experiment_runs(c: &mut Criterion) {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/experiments/baptista-predictive/icft.toml"
@@ -32,7 +32,7 @@ fn seed000_run(c: &mut Criterion) {
     let loaded = load_file(path.as_ref(), &[]).expect("experiment");
     let mut g = c.benchmark_group("experiment");
     g.sample_size(20);
-    g.bench_function("seed000_icft_3s_nolog", |b| {
+    g.bench_function("planar_icft_3s_nolog", |b| {
         b.iter(|| {
             run(
                 &loaded,
@@ -119,5 +119,5 @@ fn supervisor_step(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, icft_step, seed000_run, supervisor_step);
+criterion_group!(benches, icft_step, experiment_runs, supervisor_step);
 criterion_main!(benches);

@@ -2,7 +2,7 @@
 //! matrix (CRBA) of a 6-DOF and a 7-DOF chain at a fixed random-looking
 //! state, capacity `N = 7`.
 //!
-//! 6 DOF: seed 003's PA10 from its D-H table (`forcectl_sim::dh::pa10`).
+//! 6 DOF: [LlamaPA10]'s PA10 from its D-H table (`forcectl_sim::dh::pa10`).
 //! 7 DOF: the Franka Panda's modified D-H kinematics (as Franka publishes
 //! them) with assumed link inertias; the cost depends on the joint count
 //! and kinds, not on the numbers.

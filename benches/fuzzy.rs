@@ -1,5 +1,5 @@
-//! Fuzzy inference benchmarks: one evaluation of seed 002's 2-input, 49-rule
-//! Mamdani fuzzy PI at resolution 101, and of seed 001's 2-input, 25-rule
+//! Fuzzy inference benchmarks: one evaluation of [PositionInterface]'s 2-input, 49-rule
+//! Mamdani fuzzy PI at resolution 101, and of [MarquesFuzzyAdaptive]'s 2-input, 25-rule
 //! Sugeno fuzzy inverse model (the 1 kHz-loop case), on self-generated inputs.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -41,11 +41,11 @@ fn bench_eval(c: &mut Criterion, id: &str, sys: &System, xs: &[[f64; 2]]) {
 }
 
 fn fuzzy(c: &mut Criterion) {
-    let pi = load("seed002_fuzzy_pi.toml");
+    let pi = load("position_interface_fuzzy_pi.toml");
     assert_eq!(pi.core().n_rules(), 49);
     assert_eq!(pi.core().operators().resolution, 101);
     bench_eval(c, "fuzzy/mamdani_7x7_r101", &pi, &inputs(0.0167, 0.3333));
-    let inv = load("seed001_inverse.toml");
+    let inv = load("marques_inverse.toml");
     assert_eq!(inv.core().n_rules(), 25);
     bench_eval(c, "fuzzy/sugeno_5x5", &inv, &inputs(4.0, 1.0));
 }

@@ -1,9 +1,9 @@
-//! Branch-and-bound against exhaustive search on seed-000 problems, and one
+//! Branch-and-bound against exhaustive search on [BaptistaPredictive] problems, and one
 //! whole MPA control step.
 //!
 //! `bnb/H{h}_M{m}` and `exhaustive/H{h}_M{m}`: one solve with horizon
 //! `H_p = H_c = h` and `m` alternatives evenly spaced in [−0.05, 0.05] m, on
-//! 64 seed-000 states (1 ms model, k_e = 1000 N/m, ρ_e = 45, references
+//! 64 [BaptistaPredictive] states (1 ms model, k_e = 1000 N/m, ρ_e = 45, references
 //! within ±0.3 N of the current force), cycled. `mpa_step`: eqs (7), (14)-(20)
 //! and the fuzzy scaling machine for the 2-DOF arm, H_p = H_c = 2, M = 3.
 //! The fraction of nodes pruned is printed to stderr once per size.
@@ -14,7 +14,7 @@ use std::hint::black_box;
 use forcectl::core::controller::Controller;
 use forcectl::core::law::mpa::*;
 use forcectl::core::plant::{Measurement, Wrench};
-use forcectl::core::presets::seed000;
+use forcectl::core::presets::baptista_predictive;
 use nalgebra::{Vector2, Vector3};
 
 struct Case<const H: usize> {
@@ -25,10 +25,10 @@ struct Case<const H: usize> {
 }
 
 fn model() -> ForceModel<f64> {
-    seed000::force_model().expect("model")
+    baptista_predictive::force_model().expect("model")
 }
 
-/// Deterministic seed-000 states (a small LCG, no RNG dependency).
+/// Deterministic [BaptistaPredictive] states (a small LCG, no RNG dependency).
 fn cases<const H: usize>() -> Vec<Case<H>> {
     let mut s: u64 = 0x2545_F491_4F6C_DD1D;
     let mut u = move || {
@@ -139,8 +139,8 @@ fn solves(c: &mut Criterion) {
 }
 
 fn mpa_step(c: &mut Criterion) {
-    let arm = seed000::arm();
-    let mpa = seed000::mpa().expect("the paper's MPA");
+    let arm = baptista_predictive::arm();
+    let mpa = baptista_predictive::mpa().expect("the paper's MPA");
     let mut state = ForceMpaState::<f64, 2, 3>::new(0.55);
     let q = arm
         .inverse_kinematics(&Vector2::new(0.509, -0.4), true)

@@ -1,15 +1,15 @@
 //! Control steps, chain dynamics and whole control periods allocate nothing.
 
 use forcectl::core::controller::{Controller, TaskReference};
-use forcectl::core::presets::seed000;
+use forcectl::core::presets::baptista_predictive;
 use nalgebra::Vector2;
 
 use crate::counting::allocations;
 
 #[test]
 fn icft_step_allocates_nothing() {
-    let icft = seed000::icft().unwrap();
-    let mut meas = seed000::measurement_in_contact();
+    let icft = baptista_predictive::icft().unwrap();
+    let mut meas = baptista_predictive::measurement_in_contact();
     let mut state = icft.init(&meas);
     let r = TaskReference {
         f_d: 10.0,
@@ -45,8 +45,8 @@ fn the_counter_counts() {
 #[test]
 fn mpa_step_allocates_nothing() {
     use forcectl::core::law::mpa::MpaReference;
-    let mpa = seed000::mpa().unwrap();
-    let mut meas = seed000::measurement_in_contact();
+    let mpa = baptista_predictive::mpa().unwrap();
+    let mut meas = baptista_predictive::measurement_in_contact();
     let mut state = mpa.init(&meas);
     let r = MpaReference {
         f_d: [10.0, 10.0],
@@ -75,7 +75,7 @@ fn mpa_step_allocates_nothing() {
 #[test]
 fn chain_dynamics_allocate_nothing() {
     use nalgebra::SVector;
-    // the 6-DOF PA10 of seed 003 in a 7-joint capacity
+    // the 6-DOF PA10 of [LlamaPA10] in a 7-joint capacity
     let chain = forcectl::sim::dh::pa10::<7>().unwrap();
     let mut q = SVector::<f64, 7>::zeros();
     let qd = SVector::<f64, 7>::from_fn(|i, _| 0.1 * i as f64);

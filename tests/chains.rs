@@ -1,4 +1,4 @@
-//! Experiments on 6-joint chains (issue 5): the PA10 of seed 003 from its
+//! Experiments on 6-joint chains (issue 5): the PA10 of [LlamaPA10] from its
 //! D-H table and from a URDF, in a 6-D task space, with faults and bad input.
 
 use std::path::PathBuf;
@@ -247,7 +247,7 @@ fn a_chain_workpiece_follows_its_stiffness_profile_and_faults() {
 
 #[test]
 fn sensor_quantisation_rate_and_delay_reach_the_controller() {
-    // seed 000's planar run with a 250 Hz sensor of 0.5 N steps ...
+    // [BaptistaPredictive]'s planar run with a 250 Hz sensor of 0.5 N steps ...
     let text =
         std::fs::read_to_string(root().join("experiments/baptista-predictive/icft.toml")).unwrap();
     let r = run_text(
@@ -292,7 +292,7 @@ fn sensor_quantisation_rate_and_delay_reach_the_controller() {
 
 #[test]
 fn a_contour_workpiece_with_a_flat_top_acts_as_the_plane() {
-    // seed 004's kind of workpiece: a closed contour of segments and an arc
+    // [RobustAdaptiveImpedance]'s kind of workpiece: a closed contour of segments and an arc
     // (corners sharp), stood up in the base xz plane (rpy: local y is base
     // z) and extruded along y. Its flat top is the slab's top at z = 0.248 m,
     // so where the tool slides (x = 0.60-0.70 m) the run is the plane's.
@@ -328,7 +328,7 @@ fn a_contour_workpiece_with_a_flat_top_acts_as_the_plane() {
 }
 
 /// The 7-DOF PA10-7CE (modified D-H, joint S3 = joint3 between shoulder and
-/// elbow), with ASSUMED point-mass-like inertias, holding S3 as seed 003 locks it.
+/// elbow), with ASSUMED point-mass-like inertias, holding S3 as [LlamaPA10] locks it.
 fn pa10_7ce_text() -> String {
     let rows = "dh = [\
         [0.0, 0.0, 0.317, 0.0, 0.0, 9.78, 0.0, 0.0, -0.09, 0.15, 0.15, 0.05, 0.0, 0.0, 0.0],\

@@ -16,15 +16,15 @@ fn tmp(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-fn seed000_icft() -> PathBuf {
+fn icft() -> PathBuf {
     root().join("experiments/baptista-predictive/icft.toml")
 }
 
 #[test]
-fn seed000_icft_end_to_end_to_mcap() {
-    let log = tmp("seed000_icft.mcap");
+fn the_papers_icft_end_to_end_to_mcap() {
+    let log = tmp("icft.mcap");
     let r = run_file(
-        &seed000_icft(),
+        &icft(),
         &[],
         RunOptions {
             log: Some(log.clone()),
@@ -146,9 +146,9 @@ fn steady_state_force_of_eq11_on_a_linear_wall() {
 #[test]
 fn overrides_change_the_run_and_are_logged() {
     let log = tmp("override.mcap");
-    let a = run_file(&seed000_icft(), &[], RunOptions::default()).unwrap();
+    let a = run_file(&icft(), &[], RunOptions::default()).unwrap();
     let b = run_file(
-        &seed000_icft(),
+        &icft(),
         &[(
             "controller.impedance.stiffness".into(),
             "[400.0, 2500.0]".into(),
@@ -224,14 +224,14 @@ fn missing_file_is_named() {
 
 #[test]
 fn bad_override_names_the_flag() {
-    let e = load_file(&seed000_icft(), &[("run.duration".into(), "-3".into())])
+    let e = load_file(&icft(), &[("run.duration".into(), "-3".into())])
         .and_then(|l| check(&l))
         .unwrap_err();
     assert_eq!(
         e.to_string(),
         "--set run.duration=-3: `run.duration`: must be greater than zero, got -3"
     );
-    let e = load_file(&seed000_icft(), &[("controller.gain".into(), "3".into())]).unwrap_err();
+    let e = load_file(&icft(), &[("controller.gain".into(), "3".into())]).unwrap_err();
     assert!(e.to_string().contains("unknown field `gain`"), "{e}");
 }
 
@@ -247,13 +247,13 @@ fn missing_required_values_are_named() {
 }
 
 #[test]
-fn seed000_mpa_beats_icft_as_table1_claims() {
+fn the_mpa_beats_icft_as_table1_claims() {
     // Table 1: the MPA with the fuzzy scaling machine cuts the force error
     // norm from 60.426 N to 0.8021 N and the maximum from 4.420 N to 0.064 N,
     // with the same position error (0.041 m). The claim checked: force error
     // norm and maximum at least 10x below ICFT's, position error no more than
     // 10 % worse.
-    let icft = run_file(&seed000_icft(), &[], RunOptions::default()).unwrap();
+    let icft = run_file(&icft(), &[], RunOptions::default()).unwrap();
     let mpa = run_file(
         &root().join("experiments/baptista-predictive/mpa.toml"),
         &[],

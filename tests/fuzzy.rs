@@ -1,4 +1,4 @@
-//! Fuzzy systems through the facade: the seed systems, parity vectors from
+//! Fuzzy systems through the facade: the papers' systems, parity vectors from
 //! scikit-fuzzy and pyfuzzylite, FLL and .fis import, errors with places.
 
 use std::path::{Path, PathBuf};
@@ -74,8 +74,8 @@ fn parity_with_scikit_fuzzy_and_fuzzylite() {
 }
 
 #[test]
-fn seed_systems_load_and_behave() {
-    let mut pi = load("seed002_fuzzy_pi.toml");
+fn the_papers_systems_load_and_behave() {
+    let mut pi = load("position_interface_fuzzy_pi.toml");
     assert_eq!(pi.core().n_rules(), 49);
     assert!(pi.eval(&[0.0, 0.0]).unwrap().abs() < 1e-15);
     // antisymmetric table and symmetric sets: u(−e, −de) = −u(e, de)
@@ -89,20 +89,20 @@ fn seed_systems_load_and_behave() {
     let big = pi.eval(&[100.0, 0.0]).unwrap();
     assert!(big > 0.8 * 0.009 && big < 0.009, "{big}");
 
-    let mut d = load("seed001_direct.toml");
+    let mut d = load("marques_direct.toml");
     assert_eq!(d.core().n_rules(), 9);
     assert!(d.eval(&[0.0, 0.0]).unwrap().abs() < 1e-15);
     let up = d.eval(&[0.1, 0.2]).unwrap();
     assert!(up > 0.0);
     assert!(!d.fired().is_empty());
-    let inv = load("seed001_inverse.toml");
+    let inv = load("marques_inverse.toml");
     assert_eq!(inv.core().n_rules(), 25);
 }
 
 #[test]
 fn self_organising_shift_of_fired_rules() {
-    // seed 001 eq. (10): shift the consequents of the rules that fired.
-    let mut d = load("seed001_direct.toml");
+    // [MarquesFuzzyAdaptive] eq. (10): shift the consequents of the rules that fired.
+    let mut d = load("marques_direct.toml");
     let before = d.eval(&[0.05, 0.0]).unwrap();
     let fired: Vec<usize> = d.fired().iter().map(|&(r, _)| r).collect();
     assert_eq!(fired.len(), 9); // Gaussians: every rule fires a little
@@ -122,8 +122,8 @@ fn self_organising_shift_of_fired_rules() {
 
 #[test]
 fn evaluation_allocates_nothing() {
-    let pi = load("seed002_fuzzy_pi.toml");
-    let d = load("seed001_direct.toml");
+    let pi = load("position_interface_fuzzy_pi.toml");
+    let d = load("marques_direct.toml");
     let mut firing = FisFiring::new();
     let before = crate::counting::allocations();
     let mut acc = 0.0;
@@ -137,10 +137,10 @@ fn evaluation_allocates_nothing() {
 
 #[test]
 fn fll_exported_by_pyfuzzylite_matches_the_toml_system() {
-    // The FLL file is seed 002's PI at resolution 129 as pyfuzzylite exports it
+    // The FLL file is [PositionInterface]'s PI at resolution 129 as pyfuzzylite exports it
     // (no gains in FLL; fuzzylite's midpoint grid over the widened range).
-    let mut fll = load("seed002_fuzzy_pi.fll");
-    let text = std::fs::read_to_string(fixture("seed002_fuzzy_pi.toml")).unwrap();
+    let mut fll = load("position_interface_fuzzy_pi.fll");
+    let text = std::fs::read_to_string(fixture("position_interface_fuzzy_pi.toml")).unwrap();
     let mut toml =
         System::from_toml(&text.replace("resolution = 101", "resolution = 129")).unwrap();
     assert_eq!(fll.core().n_rules(), 49);
@@ -155,8 +155,8 @@ fn fll_exported_by_pyfuzzylite_matches_the_toml_system() {
 
 #[test]
 fn hand_written_fis_matches_the_toml_system() {
-    let mut fis = load("seed001_direct.fis");
-    let mut toml = load("seed001_direct.toml");
+    let mut fis = load("marques_direct.fis");
+    let mut toml = load("marques_direct.toml");
     for [e, de] in square(41) {
         let a = 0.012 * fis.eval(&[4.0 * e, de]).unwrap();
         let b = toml.eval(&[e, de]).unwrap();
@@ -305,7 +305,7 @@ cells = [["NB", "-"], ["PB", "NB"]]
 
 #[test]
 fn fll_and_fis_errors_name_the_line() {
-    let fll = std::fs::read_to_string(fixture("seed002_fuzzy_pi.fll")).unwrap();
+    let fll = std::fs::read_to_string(fixture("position_interface_fuzzy_pi.fll")).unwrap();
     let err = |t: &str| {
         System::from_fll(t, Some("s.fll".into()))
             .map(|_| ())
@@ -336,7 +336,7 @@ fn fll_and_fis_errors_name_the_line() {
         "{e}"
     );
 
-    let fis = std::fs::read_to_string(fixture("seed001_direct.fis")).unwrap();
+    let fis = std::fs::read_to_string(fixture("marques_direct.fis")).unwrap();
     let err = |t: &str| {
         System::from_fis(t, Some("s.fis".into()))
             .map(|_| ())
@@ -367,7 +367,7 @@ fn fll_and_fis_errors_name_the_line() {
 
 #[test]
 fn eval_checks_arity_and_handles_nan() {
-    let mut d = load("seed001_direct.toml");
+    let mut d = load("marques_direct.toml");
     assert!(d.eval(&[1.0]).is_err());
     assert_eq!(d.eval(&[f64::NAN, 0.0]).unwrap(), 0.0);
     assert!(d.fired().is_empty());

@@ -401,11 +401,11 @@ def parity_systems(seed_dir):
         s = _base("sugeno")
         s["and"], s["or"] = a, o
         out.append((f"sugeno_{a}_{o}", s, ["skfuzzy", "fuzzylite"]))
-    for f in ["seed002_fuzzy_pi", "seed001_direct", "seed001_inverse"]:
+    for f in ["position_interface_fuzzy_pi", "marques_direct", "marques_inverse"]:
         with open(f"{seed_dir}/{f}.toml", "rb") as fh:
             s = tomllib.load(fh)
         out.append((f, s, ["skfuzzy"] + (["fuzzylite"] if s.get("resolution", 101) != 101 or s.get("kind") == "sugeno" else [])))
-        if f == "seed002_fuzzy_pi":
+        if f == "position_interface_fuzzy_pi":
             s2 = dict(s, resolution=129)
             out.append((f + "_r129", s2, ["skfuzzy", "fuzzylite"]))
     return out

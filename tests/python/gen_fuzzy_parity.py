@@ -1,7 +1,7 @@
 """Writes tests/fuzzy/parity.json: systems, random inputs and the outputs of
 scikit-fuzzy and pyfuzzylite (see fuzzy_refs.py), which the Rust integration
 test tests/fuzzy.rs checks forcectl against (to 1e-9) without Python; and
-tests/fuzzy/seed002_fuzzy_pi.fll, exported by pyfuzzylite.
+tests/fuzzy/position_interface_fuzzy_pi.fll, exported by pyfuzzylite.
 
     python tests/python/gen_fuzzy_parity.py [N_PER_SYSTEM]
 """
@@ -43,20 +43,20 @@ def main():
         json.dump({"generator": "tests/python/gen_fuzzy_parity.py", "tolerance": 1e-9, "cases": cases}, f)
     print(f"{path}: {len(cases)} systems x {n} inputs")
 
-    # An FLL file exported by pyfuzzylite: seed 002's fuzzy PI at resolution 129
+    # An FLL file exported by pyfuzzylite: [PositionInterface]'s fuzzy PI at resolution 129
     # (fuzzylite's midpoint grid over the widened range = forcectl's grid).
     import tomllib
 
     import fuzzylite as fl
 
-    with open(os.path.join(FIXTURES, "seed002_fuzzy_pi.toml"), "rb") as f:
+    with open(os.path.join(FIXTURES, "position_interface_fuzzy_pi.toml"), "rb") as f:
         spec = tomllib.load(f)
     spec["resolution"] = 129
     fl.settings.decimals = 17
     eng = R.fuzzylite_engine(spec)
-    eng.name = "seed002_fuzzy_pi"
+    eng.name = "position_interface_fuzzy_pi"
     text = fl.FllExporter().to_string(eng)
-    with open(os.path.join(FIXTURES, "seed002_fuzzy_pi.fll"), "w") as f:
+    with open(os.path.join(FIXTURES, "position_interface_fuzzy_pi.fll"), "w") as f:
         f.write(text + "\n")
 
 

@@ -125,7 +125,7 @@ def test_forward_dynamics_and_coriolis_consistent():
 
 def test_pa10_dh_matches_urdf():
     h = np.pi / 2
-    # seed 003 Table 7.2 with the inertias of crates/sim/tests/data/pa10.urdf (assumed values)
+    # [LlamaPA10] Table 7.2 with the inertias of crates/sim/tests/data/pa10.urdf (assumed values)
     rows = [
         [0.0, 0.0, 0.317, 0.0, 0.0, 9.78, 0.0, 0.01, -0.09, 0.15, 0.15, 0.05, 0.0, 0.002, 0.0],
         [0.0, -h, 0.0, -h, 0.0, 8.41, 0.2, 0.0, 0.03, 0.035, 0.29, 0.28, 0.002, 0.0, 0.001],

@@ -3,7 +3,7 @@
 For every membership function, both kinds (Mamdani, zero-order Sugeno), every
 operator (and = min|product, or = max|probsum, implication min|product,
 aggregation max|sum) and every defuzzifier (centroid, bisector, mom, som, lom,
-weighted_average), plus seed 002's 7x7 Mamdani fuzzy PI and seed 001's
+weighted_average), plus [PositionInterface]'s 7x7 Mamdani fuzzy PI and [MarquesFuzzyAdaptive]'s
 Gaussian direct controller and inverse model: forcectl agrees with the
 references to 1e-9 on thousands of random inputs (10 % beyond each range end,
 so clamping is exercised too).
@@ -76,7 +76,7 @@ def test_parity(name, spec, refs):
 @pytest.mark.parametrize("ext", ["toml", "fis"])
 def test_files_load_by_extension(ext):
     System = binding()
-    name = "seed001_direct"
+    name = "marques_direct"
     a = System.from_file(os.path.join(FIXTURES, f"{name}.{ext}"))
     b = System.from_toml(open(os.path.join(FIXTURES, f"{name}.toml")).read())
     x = R.inputs_for(R.parity_systems(FIXTURES)[-2][1], 200, 3)
@@ -96,7 +96,7 @@ def test_fll_exported_by_pyfuzzylite():
 
     import fuzzylite as fl
 
-    with open(os.path.join(FIXTURES, "seed002_fuzzy_pi.toml"), "rb") as f:
+    with open(os.path.join(FIXTURES, "position_interface_fuzzy_pi.toml"), "rb") as f:
         spec = tomllib.load(f)
     spec["resolution"] = 129
     fl.settings.decimals = 17
@@ -140,11 +140,11 @@ def test_committed_vectors_are_what_the_libraries_compute():
 
 
 def test_eval_many_speed_beside_scikit_fuzzy(capsys):
-    """Times eval_many on 10^5 points of seed 002's PI beside the scikit-fuzzy evaluation."""
+    """Times eval_many on 10^5 points of [PositionInterface]'s PI beside the scikit-fuzzy evaluation."""
     System = binding()
     import tomllib
 
-    with open(os.path.join(FIXTURES, "seed002_fuzzy_pi.toml"), "rb") as f:
+    with open(os.path.join(FIXTURES, "position_interface_fuzzy_pi.toml"), "rb") as f:
         spec = tomllib.load(f)
     fis = System.from_dict(spec)
     x = R.inputs_for(spec, 100_000, 5)

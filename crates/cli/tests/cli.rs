@@ -179,7 +179,7 @@ fn fuzzy_fixture(name: &str) -> PathBuf {
 #[test]
 fn fuzzy_eval_prints_what_the_facade_computes() {
     let dir = workdir("fuzzy-eval");
-    let file = fuzzy_fixture("seed002_fuzzy_pi.toml");
+    let file = fuzzy_fixture("position_interface_fuzzy_pi.toml");
     let mut sys = forcectl::fuzzy::System::from_file(&file).unwrap();
     for (e, de) in [(0.3, -0.2), (-12.5, 1.75), (0.0, 0.0), (100.0, -100.0)] {
         let (a, b) = (e.to_string(), de.to_string());
@@ -210,7 +210,7 @@ fn fuzzy_eval_prints_what_the_facade_computes() {
         "{out}"
     );
     // the MATLAB .fis loads by extension
-    let fis = fuzzy_fixture("seed001_direct.fis");
+    let fis = fuzzy_fixture("marques_direct.fis");
     let o = forcectl(
         &["fuzzy", "eval", fis.to_str().unwrap(), "0.1", "0.2"],
         &dir,
@@ -227,7 +227,7 @@ fn fuzzy_eval_prints_what_the_facade_computes() {
 #[test]
 fn fuzzy_eval_bad_input_exits_2() {
     let dir = workdir("fuzzy-eval-bad");
-    let file = fuzzy_fixture("seed002_fuzzy_pi.toml");
+    let file = fuzzy_fixture("position_interface_fuzzy_pi.toml");
     let f = file.to_str().unwrap();
     // wrong number of inputs
     let o = forcectl(&["fuzzy", "eval", f, "0.3"], &dir);
@@ -260,7 +260,7 @@ fn fuzzy_eval_bad_input_exits_2() {
         "{err}"
     );
     // a rule naming an unknown set, in a .fll
-    let fll = std::fs::read_to_string(fuzzy_fixture("seed002_fuzzy_pi.fll")).unwrap();
+    let fll = std::fs::read_to_string(fuzzy_fixture("position_interface_fuzzy_pi.fll")).unwrap();
     let i = fll.find("rule:").unwrap();
     let broken = format!(
         "{}rule: if e is Nowhere and de is Zero then u is Zero\n{}",
@@ -280,7 +280,7 @@ fn fuzzy_eval_bad_input_exits_2() {
 #[test]
 fn fuzzy_plot_writes_png_and_svg() {
     let dir = workdir("fuzzy-plot");
-    let file = fuzzy_fixture("seed002_fuzzy_pi.toml");
+    let file = fuzzy_fixture("position_interface_fuzzy_pi.toml");
     let f = file.to_str().unwrap();
     let o = forcectl(
         &["fuzzy", "plot", f, "-o", "surface.png", "--grid", "41"],
@@ -295,7 +295,7 @@ fn fuzzy_plot_writes_png_and_svg() {
         &[
             "fuzzy",
             "plot",
-            fuzzy_fixture("seed001_direct.fis").to_str().unwrap(),
+            fuzzy_fixture("marques_direct.fis").to_str().unwrap(),
             "-o",
             "direct.svg",
             "--grid",

@@ -9,11 +9,11 @@
 //!
 //! ```
 //! use forcectl_core::controller::{Controller, TaskReference};
-//! use forcectl_core::presets::seed000;
+//! use forcectl_core::presets::baptista_predictive;
 //! use forcectl_core::nalgebra::Vector2;
 //!
-//! let icft = seed000::icft()?;                       // parameters, validated once
-//! let meas = seed000::measurement_in_contact();
+//! let icft = baptista_predictive::icft()?;                       // parameters, validated once
+//! let meas = baptista_predictive::measurement_in_contact();
 //! let mut state = icft.init(&meas);                  // x_v at the surface estimate
 //! let r = TaskReference { f_d: 10.0, x_d: Vector2::new(0.5, -0.3), xd_d: Vector2::zeros() };
 //! let out = icft.update(&mut state, &meas, &r);      // never fails, never allocates

@@ -34,7 +34,7 @@ pub trait Manipulator<T: Real, const N: usize> {
 
 /// The controller's estimate of a real manipulator: the inertia scaled by
 /// `inertia_scale`, gravity by `gravity_scale`, Coriolis terms kept or
-/// dropped. Kinematics are the model's own. Seed 000 uses 0.8, 0.8 and no
+/// dropped. Kinematics are the model's own. [BaptistaPredictive] uses 0.8, 0.8 and no
 /// Coriolis for the inner loop of eq. (16).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimated<M> {

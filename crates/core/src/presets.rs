@@ -1,6 +1,6 @@
 //! The papers' controllers with their published parameters, ready made.
 //!
-//! [BaptistaPredictive], section 5 ([`seed000`]): the PUMA 560 links 2-3 arm, `M_d = diag(2.5, 2.5)`,
+//! [BaptistaPredictive], section 5 ([`baptista_predictive`]): the PUMA 560 links 2-3 arm, `M_d = diag(2.5, 2.5)`,
 //! `K_d = diag(250, 2500)`, `B_d` critically damped, `K_P = diag(5000, 5000)`,
 //! `K_D = diag(500, 500)`, the inner model with inertia and gravity 20 % low
 //! and no Coriolis term, the wall estimated at `x_e = 0.5 m`, `k_e` unknown
@@ -11,17 +11,17 @@
 //! and the scaling criteria's trapezoids.
 //!
 //! ```
-//! use forcectl_core::presets::seed000;
-//! let icft = seed000::icft()?;
-//! let mpa = seed000::mpa()?;
-//! let model = seed000::inner_model();
+//! use forcectl_core::presets::baptista_predictive;
+//! let icft = baptista_predictive::icft()?;
+//! let mpa = baptista_predictive::mpa()?;
+//! let model = baptista_predictive::inner_model();
 //! # let _ = (icft, mpa, model);
 //! # Ok::<(), forcectl_core::ParamError>(())
 //! ```
 
 /// [BaptistaPredictive] (Baptista, Sousa, Sá da Costa, "Predictive force
 /// control of robot manipulators in nonrigid environments"), section 5.
-pub mod seed000 {
+pub mod baptista_predictive {
     use nalgebra::{Vector2, Vector3};
 
     use crate::filter::LowPass1;
@@ -131,7 +131,7 @@ pub mod seed000 {
         })
     }
 
-    /// A measurement from the middle of the seed-000 run, to try a
+    /// A measurement from the middle of the [BaptistaPredictive] run, to try a
     /// controller on: the tool at `(0.505, −0.3)` m (5 mm into the wall
     /// estimated at 0.5 m), elbow up, `q̇ = (0.1, −0.2)` rad/s, measured
     /// force `(5, 1)` N.
@@ -151,13 +151,13 @@ pub mod seed000 {
 
 #[cfg(test)]
 mod tests {
-    use super::seed000;
+    use super::baptista_predictive;
     use crate::model::Manipulator;
 
     #[test]
     fn the_sample_measurement_is_where_it_says() {
-        let m = seed000::measurement_in_contact();
-        let x = seed000::arm().position(&m.q);
+        let m = baptista_predictive::measurement_in_contact();
+        let x = baptista_predictive::arm().position(&m.q);
         assert!(
             (x[0] - 0.505).abs() < 1e-12 && (x[1] + 0.3).abs() < 1e-12,
             "{x}"

@@ -320,7 +320,7 @@ impl System {
     }
 
     /// The core engine, mutable: shift output sets and rule consequents
-    /// (seed 001 eq. (10)) without rebuilding.
+    /// ([MarquesFuzzyAdaptive] eq. (10)) without rebuilding.
     pub fn core_mut(&mut self) -> &mut Fis<f64> {
         &mut self.fis
     }

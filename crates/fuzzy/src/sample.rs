@@ -4,7 +4,7 @@
 //! `forcectl fuzzy plot` draws this; Python can use it too.
 //!
 //! ```
-//! let mut fis = forcectl_fuzzy::System::from_file("../../tests/fuzzy/seed002_fuzzy_pi.toml".as_ref())?;
+//! let mut fis = forcectl_fuzzy::System::from_file("../../tests/fuzzy/position_interface_fuzzy_pi.toml".as_ref())?;
 //! let plot = forcectl_fuzzy::sample::plot(&mut fis, "fuzzy PI", 11);
 //! let s = plot.surface.as_ref().unwrap();
 //! assert_eq!(s.z.len(), 11 * 11);

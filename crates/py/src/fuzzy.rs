@@ -91,7 +91,7 @@ fn py_to_json(v: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
 /// INTERFACE.md as a dict or TOML text, or from a .toml, .fll (fuzzylite) or
 /// .fis (MATLAB) file.
 ///
-///     fis = System.from_file("tests/fuzzy/seed002_fuzzy_pi.toml")
+///     fis = System.from_file("tests/fuzzy/position_interface_fuzzy_pi.toml")
 ///     fis.eval([0.1, -0.2])         # -> float (the first output)
 ///     fis.eval_many(x)              # x: ndarray (n, k) -> ndarray (n,)
 ///     fis.fired()                   # [(rule index, strength), ...] of the last evaluation
@@ -209,7 +209,7 @@ impl PySystem {
     }
 
     /// shift_output_set(output, set, delta): moves an output set (by names)
-    /// by delta, in place (seed 001 eq. (10)).
+    /// by delta, in place ([MarquesFuzzyAdaptive] eq. (10)).
     fn shift_output_set(&mut self, output: &str, set: &str, delta: f64) -> PyResult<()> {
         self.inner
             .shift_output_set(output, set, delta)

@@ -14,7 +14,7 @@ from forcectl.fuzzy import System
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 FIXTURES = ROOT / "tests" / "fuzzy"
-PI = FIXTURES / "seed002_fuzzy_pi.toml"
+PI = FIXTURES / "position_interface_fuzzy_pi.toml"
 
 SUGENO = {
     "kind": "sugeno",

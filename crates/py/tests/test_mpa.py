@@ -7,7 +7,7 @@ import pytest
 from forcectl.mpa import ForceMpa
 
 
-def test_defaults_are_seed000():
+def test_defaults_are_the_papers():
     p = ForceMpa().params
     assert p["horizon"] == 2 and p["control_horizon"] == 2
     assert p["alternatives"] == [-0.05, 0.0, 0.05]

@@ -10,7 +10,7 @@ import pytest
 import forcectl
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
-SEED000 = ROOT / "experiments" / "baptista-predictive" / "icft.toml"
+ICFT = ROOT / "experiments" / "baptista-predictive" / "icft.toml"
 METRIC_KEYS = {
     "force_error_norm",
     "force_error_max",
@@ -24,7 +24,7 @@ METRIC_KEYS = {
 
 
 def test_run_returns_metrics_and_series(tmp_path):
-    r = forcectl.run(str(SEED000), output=str(tmp_path / "run.mcap"))
+    r = forcectl.run(str(ICFT), output=str(tmp_path / "run.mcap"))
     assert METRIC_KEYS <= set(r.metrics)
     assert r.metrics["steps"] == 3000
     assert r.metrics["stopped"] is None
@@ -42,9 +42,9 @@ def test_run_returns_metrics_and_series(tmp_path):
 
 
 def test_overrides_accept_python_values():
-    base = forcectl.run(str(SEED000))
+    base = forcectl.run(str(ICFT))
     r = forcectl.run(
-        str(SEED000),
+        str(ICFT),
         overrides={"controller.pd.kd": 300, "run.duration": 1.0, "sensor.noise_std": [0.1, 0.0]},
     )
     assert r.metrics["steps"] == 1000
@@ -53,28 +53,28 @@ def test_overrides_accept_python_values():
 
 def test_invalid_input_raises_value_error_with_cli_message():
     with pytest.raises(ValueError, match=r"^--set run.duration=-1: `run.duration`: must be greater than zero"):
-        forcectl.run(str(SEED000), overrides={"run.duration": -1})
+        forcectl.run(str(ICFT), overrides={"run.duration": -1})
     with pytest.raises(ValueError, match="cannot read experiment"):
         forcectl.run("no/such.toml")
-    text = SEED000.read_text().replace("control_period", "control_perod")
+    text = ICFT.read_text().replace("control_period", "control_perod")
     with pytest.raises(ValueError, match=r"^<experiment>:\d+:1: unknown field `control_perod`"):
         forcectl.run_toml(text)
     with pytest.raises(ValueError):
-        forcectl.check(str(SEED000), overrides={"controller.kind": "pid"})
-    forcectl.check(str(SEED000))
+        forcectl.check(str(ICFT), overrides={"controller.kind": "pid"})
+    forcectl.check(str(ICFT))
 
 
 def test_run_toml_matches_run():
-    a = forcectl.run(str(SEED000))
-    b = forcectl.run_toml(SEED000.read_text())
+    a = forcectl.run(str(ICFT))
+    b = forcectl.run_toml(ICFT.read_text())
     assert a.metrics == b.metrics
     assert b.log is None
 
 
 def test_log_reads_with_official_mcap_reader(tmp_path):
     mcap_reader = pytest.importorskip("mcap.reader")
-    path = tmp_path / "seed000.mcap"
-    r = forcectl.run(str(SEED000), output=str(path))
+    path = tmp_path / "icft.mcap"
+    r = forcectl.run(str(ICFT), output=str(path))
     counts = {}
     with open(path, "rb") as f:
         reader = mcap_reader.make_reader(f, validate_crcs=True)

@@ -1,6 +1,6 @@
 //! Any serial chain (URDF, D-H) in contact with a workpiece.
 //!
-//! Dynamics: `M(q)·q̈ + C(q, q̇)·q̇ + g(q) + d(q̇) = τ − J_vᵀ·f_e` (seed 003
+//! Dynamics: `M(q)·q̈ + C(q, q̇)·q̇ + g(q) + d(q̇) = τ − J_vᵀ·f_e` ([LlamaPA10]
 //! eq. 7.4, with the sign of `f_e` the force the tool exerts on the
 //! environment), `d(q̇)` the joint damping and smoothed Coulomb friction read
 //! from the model's [`JointLimits`](forcectl_core::chain::JointLimits),

@@ -6,7 +6,7 @@
 /// without penetration and never pulls (`f_n >= 0`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum NormalLaw {
-    /// Seed 000, eq. (3) (Marhefka & Orin): `f_n = k_e·δ + ρ_e·δ·δ̇`, with
+    /// [BaptistaPredictive], eq. (3) (Marhefka & Orin): `f_n = k_e·δ + ρ_e·δ·δ̇`, with
     /// `ρ_e` in N·s/m².
     MarhefkaOrin {
         /// Damping coefficient `ρ_e`, N·s/m².
@@ -35,7 +35,7 @@ impl NormalLaw {
             return 0.0;
         }
         let f = match *self {
-            // seed 000, eq. (3): f_n = k_e δx + ρ_e(δx) ẋ, with ρ_e(δx) = ρ_e·δx
+            // [BaptistaPredictive], eq. (3): f_n = k_e δx + ρ_e(δx) ẋ, with ρ_e(δx) = ρ_e·δx
             NormalLaw::MarhefkaOrin { rho } => k_e * delta + rho * delta * delta_dot,
             NormalLaw::HuntCrossley { exponent, lambda } => {
                 let dn = delta.powf(exponent);
@@ -50,7 +50,7 @@ impl NormalLaw {
 /// Dry (Coulomb) plus viscous friction along the sliding direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction {
-    /// Dry friction coefficient `μ` (seed 000 eq. 4).
+    /// Dry friction coefficient `μ` ([BaptistaPredictive] eq. 4).
     pub mu: f64,
     /// Viscous friction, N·s/m.
     pub viscous: f64,
@@ -66,7 +66,7 @@ impl Friction {
     }
 
     /// The tangential force the tool exerts on the surface when it slides at
-    /// `v` (m/s) under normal force `f_n`: seed 000 eq. (4),
+    /// `v` (m/s) under normal force `f_n`: [BaptistaPredictive] eq. (4),
     /// `f_t = μ·|f_n|·sgn(v)`, plus `viscous·v` while in contact.
     #[inline]
     pub fn force(&self, f_n: f64, v: f64) -> f64 {

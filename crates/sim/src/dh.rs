@@ -3,13 +3,13 @@
 //!
 //! A row is `[a, α, d, θ]` (m, rad, m, rad) in that order in both
 //! conventions, optionally followed by `σ` (0 revolute, 1 prismatic, the
-//! HEMERO/Robotics-Toolbox column of seed 003) and optionally by the link's
+//! HEMERO/Robotics-Toolbox column of [LlamaPA10]) and optionally by the link's
 //! inertial parameters `m, c_x, c_y, c_z, I_xx, I_yy, I_zz, I_xy, I_yz, I_xz`
 //! (kg, m, kg·m²: centre of mass and inertia about it in link frame `i`).
 //! Accepted lengths: 4, 5, 14 (4 + inertia) and 15. For a revolute joint `θ`
 //! is an offset added to `q_i`; for a prismatic one `d` is.
 //!
-//! - Modified (Craig 2005, eq. 3.6; seed 003): the row holds `a_{i−1}, α_{i−1},
+//! - Modified (Craig 2005, eq. 3.6; [LlamaPA10]): the row holds `a_{i−1}, α_{i−1},
 //!   d_i, θ_i` and `ⁱ⁻¹T_i = Rx(α_{i−1})·Tx(a_{i−1})·Rz(θ_i)·Tz(d_i)`; joint `i`
 //!   moves about/along `z_i`; the tip is frame `n`.
 //! - Standard (Spong et al. 2006, eq. 3.10): `ⁱ⁻¹T_i = Rz(θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i)`;
@@ -261,13 +261,13 @@ pub fn chain_from_rows<const N: usize, R: AsRef<[f64]>>(
     chain(&parse_rows(rows)?, convention)
 }
 
-/// The 6-DOF reduced Mitsubishi PA10-7CE of seed 003, Table 7.2 (modified,
+/// The 6-DOF reduced Mitsubishi PA10-7CE of [LlamaPA10], Table 7.2 (modified,
 /// Craig convention; joint S3 of the 7-DOF arm locked), 15-column rows.
 ///
 /// Kinematics are the table's, with one correction: the table prints row 3's
 /// angle as `q_2 + π/2`; read as `q_3 + π/2` (each row has its own joint).
 ///
-/// Inertial parameters: seed 003 omits the dynamic model (it points to
+/// Inertial parameters: [LlamaPA10] omits the dynamic model (it points to
 /// Salinas 2011). The masses, centres of mass and inertias here are
 /// **assumed** values of plausible magnitude for a 40 kg arm of this
 /// geometry, for simulation; they are not identified parameters.

@@ -1,7 +1,7 @@
 //! Environment geometry: where a tool point is relative to a workpiece.
 //!
 //! Point queries go through parry (`parry3d-f64`): a half-space for planes
-//! (horizontal or inclined, seed 002), a cuboid for boxes, segments for the
+//! (horizontal or inclined, [PositionInterface]), a cuboid for boxes, segments for the
 //! straight pieces of a 2-D contour. Circular arcs of a contour are exact
 //! (not tessellated). Each query returns a [`Proximity`]: the penetration
 //! depth (positive inside the material), the unit normal pointing into the
@@ -131,7 +131,7 @@ impl Shape {
     }
 
     /// An inclined plane through `point`: the floor tilted by `angle` (rad)
-    /// about the base y axis (seed 002's inclined surface), material below.
+    /// about the base y axis ([PositionInterface]'s inclined surface), material below.
     pub fn inclined_plane(point: Vector3<f64>, angle: f64) -> Self {
         let r = Pose::<f64>::rot_y(angle).rot;
         Self::Plane {

@@ -5,7 +5,7 @@
 //! sensor model, integrated with fixed-step RK4.
 //!
 //! - [`profile`]: piecewise time profiles (stiffness `k_e(t)`, wall location).
-//! - [`contact`]: normal-force laws (seed 000 eq. 3, Hunt-Crossley, linear) and
+//! - [`contact`]: normal-force laws ([BaptistaPredictive] eq. 3, Hunt-Crossley, linear) and
 //!   dry friction (eq. 4) with a smooth sign.
 //! - [`surface`]: a planar surface (a line in the arm's plane) with penetration,
 //!   normal and sliding direction.

@@ -17,7 +17,7 @@
 //! (or polished aluminium) tip on the material, dry, from common engineering
 //! tables (glass 0.2-0.5, steel 0.4-0.8 dry, wood 0.2-0.6, rubber 0.6-1.0,
 //! foams 0.5-0.7): a middle value is taken. The sponge, polystyrene, wood
-//! and glass presets are the four surfaces of seed 003 (Fig. 7.17).
+//! and glass presets are the four surfaces of [LlamaPA10] (Fig. 7.17).
 
 use crate::contact::{Friction, NormalLaw};
 

@@ -1,4 +1,4 @@
-//! Piecewise time profiles: `k_e(t)` of seed 000 eq. (29), a moving wall.
+//! Piecewise time profiles: `k_e(t)` of [BaptistaPredictive] eq. (29), a moving wall.
 
 /// One piece of a [`Profile`]. Time `t` is the simulation time in seconds.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,9 +106,9 @@ impl Profile {
         }
     }
 
-    /// Seed 000, eq. (29) with the amplitude of the sine as printed (1 N/m):
+    /// [BaptistaPredictive], eq. (29) with the amplitude of the sine as printed (1 N/m):
     /// `k_e = 1000 + sin(πt/2)` for `t < 2`, `1000·exp(−0.25(t − 2))` after.
-    pub fn seed000_stiffness() -> Self {
+    pub fn baptista_stiffness() -> Self {
         Profile::Piecewise(vec![
             Segment {
                 until: Some(2.0),
@@ -146,7 +146,7 @@ mod tests {
 
     #[test]
     fn eq29_values() {
-        let k = Profile::seed000_stiffness();
+        let k = Profile::baptista_stiffness();
         assert_eq!(k.eval(0.0), 1000.0);
         assert!((k.eval(1.0) - 1001.0).abs() < 1e-12);
         assert!((k.eval(2.0) - 1000.0).abs() < 1e-12);

@@ -129,7 +129,7 @@ mod tests {
 
     #[test]
     fn inclined_wall_penetration() {
-        // seed 000's wall: from (0.5, −0.2) to (0.512, −0.6), material at +x
+        // [BaptistaPredictive]'s wall: from (0.5, −0.2) to (0.512, −0.6), material at +x
         let line = Line::through(
             Vector2::new(0.5, -0.2),
             Vector2::new(0.512, -0.6),

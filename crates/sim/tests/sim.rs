@@ -1,5 +1,5 @@
 //! Integration tests of forcectl-sim's serial chains: URDF against D-H for
-//! seed 003's PA10, bad URDF input, energy conservation and contact passivity.
+//! [LlamaPA10]'s PA10, bad URDF input, energy conservation and contact passivity.
 
 use forcectl_core::chain::Chain;
 use forcectl_core::plant::{Command, Plant};

@@ -14,14 +14,15 @@
 //! `p`, `R` are the tip's position and orientation, `R_ref` the orientation
 //! to hold, `J_v`, `J_ω` the rows of the geometric Jacobian. `φ̇ = ω` only to
 //! first order in `φ`: the orientation part is a small-angle model, right for
-//! holding a tool orientation against disturbances (the task of seeds 000 and
-//! 003) and increasingly approximate past a few tenths of a radian.
+//! holding a tool orientation against disturbances (the task of
+//! [BaptistaPredictive] and [LlamaPA10]) and increasingly approximate past a
+//! few tenths of a radian.
 //!
 //! A chain of `N > 6` joints is redundant for that task. [`TaskChain::redundant`]
 //! completes the task with the angles of `N − 6` chosen joints, measured from
 //! their start (`x_{6+k} = q_{j_k} − q_{j_k}(0)`, Jacobian row `e_{j_k}ᵀ`): the
 //! augmented (extended) task space of Egeland (1987) and Baillieul (1985).
-//! Holding joint S3 of the 7-DOF PA10-7CE this way is the 6-DOF arm seed 003
+//! Holding joint S3 of the 7-DOF PA10-7CE this way is the 6-DOF arm [LlamaPA10]
 //! uses; a Panda holds its joint 3 likewise.
 
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector3};

@@ -4,7 +4,7 @@
 //!
 //! Parameters follow `INTERFACE.md` ("Fuzzy systems"), which differs from
 //! MATLAB only for the Gaussians: `gaussian [mean, sigma]` where MATLAB writes
-//! `gaussmf [sigma, c]`. The Gaussian is `exp(−(x − m)² / (2σ²))`; seed 003
+//! `gaussmf [sigma, c]`. The Gaussian is `exp(−(x − m)² / (2σ²))`; [LlamaPA10]
 //! (sec. 7.1.2.2) writes `exp(−((x − ρ)/σ)²)`, i.e. its σ is this σ·√2.
 
 use super::FuzzyError;
@@ -226,7 +226,7 @@ impl<T: Real> Mf<T> {
     /// The centre: the peak of a triangle, the middle of a trapezoid's top,
     /// the mean of a Gaussian (the middle of a `gaussian2`'s plateau), the
     /// centre of a sigmoid or bell, the value of a constant. This is the `y^l`
-    /// of the centre-average defuzzifier (seed 001 eq. (12), seed 003 eq. (7.3)).
+    /// of the centre-average defuzzifier ([MarquesFuzzyAdaptive] eq. (12), [LlamaPA10] eq. (7.3)).
     pub fn centre(&self) -> T {
         let half = c::<T>(0.5);
         match self.shape {
@@ -240,7 +240,7 @@ impl<T: Real> Mf<T> {
     }
 
     /// The same shape moved by `delta` along x (every location parameter plus
-    /// `delta`; widths and slopes unchanged). Seed 001 eq. (10) moves
+    /// `delta`; widths and slopes unchanged). [MarquesFuzzyAdaptive] eq. (10) moves
     /// consequent centres this way.
     pub fn shifted(&self, delta: T) -> Self {
         let d = delta;

@@ -1,10 +1,10 @@
 //! Fuzzy inference: Mamdani and zero-order Sugeno systems, allocation-free.
 //!
-//! One engine serves every fuzzy system of the papers: seed 000's fuzzy
-//! scaling machine, seed 001's direct fuzzy controller and fuzzy inverse model
+//! One engine serves every fuzzy system of the papers: [BaptistaPredictive]'s fuzzy
+//! scaling machine, [MarquesFuzzyAdaptive]'s direct fuzzy controller and fuzzy inverse model
 //! (Gaussian sets, product inference, centre-average defuzzifier, eqs
-//! (11)-(13); consequent centres shifted by eq. (10)), seed 002's 7×7 Mamdani
-//! fuzzy PI (eqs (8)-(11)) and seed 003's gain supervisor (eqs (7.2), (7.3),
+//! (11)-(13); consequent centres shifted by eq. (10)), [PositionInterface]'s 7×7 Mamdani
+//! fuzzy PI (eqs (8)-(11)) and [LlamaPA10]'s gain supervisor (eqs (7.2), (7.3),
 //! (7.27)). The semantics are those of `INTERFACE.md` ("Fuzzy systems"), as
 //! MATLAB's Fuzzy Logic Toolbox computes them.
 //!
@@ -21,7 +21,7 @@
 //!
 //! ```
 //! use forcectl_core::fuzzy::*;
-//! // seed 003 eq. (7.27): one input, Gaussian sets, singleton consequents.
+//! // [LlamaPA10] eq. (7.27): one input, Gaussian sets, singleton consequents.
 //! let mut fis = Fis::<f64>::new(Kind::Sugeno, Operators::sugeno())?;
 //! let e = fis.add_input(0.0, 100.0, 1.0)?;
 //! let small = fis.add_input_set(e, Mf::gaussian(0.0, 20.0)?)?;
@@ -59,8 +59,8 @@ pub(crate) fn is_nan<T: PartialEq + Copy>(x: T) -> bool {
 }
 
 /// A fuzzy system with the default capacity: 4 inputs, 2 outputs, 11 sets
-/// per variable, 128 rules (enough for every system of the papers: seed
-/// 002's 7×7 table is 49 rules).
+/// per variable, 128 rules (enough for every system of the papers:
+/// [PositionInterface]'s 7×7 table is 49 rules).
 pub type Fis<T = f64> = FuzzySystem<T, 4, 2, 11, 128>;
 
 /// The firing record that goes with [`Fis`].

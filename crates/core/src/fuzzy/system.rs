@@ -124,8 +124,8 @@ impl Operators {
         }
     }
 
-    /// Product inference with the centre-average defuzzifier (seed 001 eq.
-    /// (12), seed 003 eq. (7.3)): product `and`, probabilistic `or`, weighted average.
+    /// Product inference with the centre-average defuzzifier ([MarquesFuzzyAdaptive] eq.
+    /// (12), [LlamaPA10] eq. (7.3)): product `and`, probabilistic `or`, weighted average.
     pub const fn sugeno() -> Self {
         Self {
             and: AndOp::Product,
@@ -275,7 +275,7 @@ impl<T: Real, const NI: usize, const NO: usize> Rule<T, NI, NO> {
         &self.consequents
     }
     /// How far this rule's consequent on each output is shifted from its set
-    /// (seed 001 eq. (10); see [`FuzzySystem::shift_rule_output`]).
+    /// ([MarquesFuzzyAdaptive] eq. (10); see [`FuzzySystem::shift_rule_output`]).
     pub fn offsets(&self) -> &[T; NO] {
         &self.offsets
     }
@@ -292,7 +292,7 @@ impl<T: Real, const NI: usize, const NO: usize> Rule<T, NI, NO> {
 /// Which rules fired in the last evaluation and how strongly: `(rule index,
 /// strength)` for every rule with strength > 0, in rule order. The strength
 /// is the antecedents combined by `and`/`or`, times the weight — the `a_l` of
-/// seed 001 eq. (10).
+/// [MarquesFuzzyAdaptive] eq. (10).
 #[derive(Debug, Clone, Copy)]
 pub struct Firing<T, const NR: usize> {
     entries: [(usize, T); NR],
@@ -611,7 +611,7 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
     }
 
     /// Moves the consequent of rule `r` on output `o` by `delta`, in place,
-    /// for this rule alone: seed 001 eq. (10), `c_l(t) = c_l(t − T) + δ` for
+    /// for this rule alone: [MarquesFuzzyAdaptive] eq. (10), `c_l(t) = c_l(t − T) + δ` for
     /// the rules with `a_l > 0` one step before (take them from
     /// [`Firing::as_slice`]). The set itself stays where it is; the rule now
     /// uses it shifted by the accumulated offset.
@@ -777,7 +777,7 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
         Some((s, *rule.offsets.get(o)?))
     }
 
-    /// Sugeno, seed 001 eq. (12) / seed 003 eq. (7.3): Σ w_r·z_r / Σ w_r over
+    /// Sugeno, [MarquesFuzzyAdaptive] eq. (12) / [LlamaPA10] eq. (7.3): Σ w_r·z_r / Σ w_r over
     /// the fired rules with a consequent on `o`, rule by rule.
     fn weighted_average(
         &self,
@@ -1104,7 +1104,7 @@ mod tests {
         // clamped: 3·2 = 6 -> 1: only P fires, output .5·10
         close(f.eval(&[3.0]).first(), 5.0);
         close(f.eval(&[f64::INFINITY]).first(), 5.0);
-        // seed 001 eq. (10): shift the consequent of the rules that fired.
+        // [MarquesFuzzyAdaptive] eq. (10): shift the consequent of the rules that fired.
         for &(r, _) in firing.as_slice() {
             f.shift_rule_output(r, u, 0.1).unwrap();
         }

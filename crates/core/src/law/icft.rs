@@ -48,7 +48,7 @@ pub struct LoopReference<T: Real, const N: usize> {
     pub xd_d: SVector<T, N>,
     /// Virtual position `x_v` on the force axis, m.
     pub x_v: T,
-    /// Virtual velocity `ẋ_v`, m/s (seed 000 takes it as zero).
+    /// Virtual velocity `ẋ_v`, m/s ([BaptistaPredictive] takes it as zero).
     pub xd_v: T,
 }
 
@@ -110,7 +110,7 @@ impl<T: Real, const N: usize> ImpedanceLoop<T, N> {
     }
 
     /// [`update_with`](Self::update_with) with `x_v` held over the period:
-    /// `ẋ_v = 0`, as seed 000 takes it (a measured `ẋ_v` would be mostly
+    /// `ẋ_v = 0`, as [BaptistaPredictive] takes it (a measured `ẋ_v` would be mostly
     /// sensor noise), in ICFT and in the predictive controller's model alike.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn update_held<M: Manipulator<T, N>>(

@@ -1,7 +1,7 @@
 """forcectl.fuzzy: Mamdani and zero-order Sugeno fuzzy systems.
 
     >>> from forcectl.fuzzy import System
-    >>> fis = System.from_file("tests/fuzzy/seed002_fuzzy_pi.toml")  # .toml, .fll or .fis
+    >>> fis = System.from_file("tests/fuzzy/position_interface_fuzzy_pi.toml")  # .toml, .fll or .fis
     >>> fis.eval([0.1, -0.2])            # one value per input -> the first output
     >>> fis.eval_many(x)                 # ndarray (n, k) -> ndarray (n,), GIL released
     >>> fis.fired()                      # [(rule index, strength)] of the last evaluation

@@ -197,7 +197,7 @@ impl<T: Real> ForceModel<T> {
         self.x_e
     }
 
-    /// Seed 000 eq. (3), the model's contact force at position `x`, velocity `v`.
+    /// [BaptistaPredictive] eq. (3), the model's contact force at position `x`, velocity `v`.
     #[inline(always)]
     pub fn force(&self, x: T, v: T) -> T {
         let d = x - self.x_e;

@@ -224,8 +224,8 @@ fn constraints_prune_and_infeasible_is_reported() {
 }
 
 #[test]
-fn interval_bound_prunes_more_than_zero_on_seed000_problems() {
-    // The seed-000 problem: 1 ms steps, so every sequence predicts nearly the
+fn interval_bound_prunes_more_than_zero_on_the_papers_problems() {
+    // The [BaptistaPredictive] problem: 1 ms steps, so every sequence predicts nearly the
     // same forces; the zero bound can hardly prune, the interval bound can.
     let model = ForceModel::new(2.5, 50.0, 250.0, 1000.0, 45.0, 0.5, 1e-3, 1).unwrap();
     let p = Problem::new(
