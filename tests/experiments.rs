@@ -236,6 +236,17 @@ fn bad_override_names_the_flag() {
 }
 
 #[test]
+fn a_force_axis_out_of_the_material_is_refused() {
+    // the material on the −x side: pushing along +x would pull off it
+    let e = err_of(&LINEAR_WALL.replace("inward = [1.0, 0.0]", "inward = [-1.0, 0.0]"));
+    assert!(
+        e.contains("`controller.force_axis`: must point into the material"),
+        "{e}"
+    );
+    assert!(e.contains("[-1.000, 0.000, 0.000]"), "{e}");
+}
+
+#[test]
 fn missing_required_values_are_named() {
     let e = err_of(&LINEAR_WALL.replace("law = \"linear\"", "law = \"marhefka_orin\""));
     assert!(e.contains("`environment.rho`: is required"), "{e}");

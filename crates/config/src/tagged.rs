@@ -71,6 +71,13 @@ impl Rule {
         self
     }
 
+    /// The kind when the table is empty (a table with keys but no tag
+    /// needs the tag: its keys say it is not the default).
+    pub const fn or_if_empty(mut self, kind: &'static str) -> Self {
+        self.missing = Missing::DefaultIfEmpty(kind);
+        self
+    }
+
     /// The kind when the tag is missing, inferred from the other keys.
     pub const fn infer(mut self, f: fn(&Keys<'_, '_>) -> Option<&'static str>) -> Self {
         self.missing = Missing::Infer(f);
@@ -93,6 +100,8 @@ pub enum Missing {
     Required,
     /// This kind.
     Default(&'static str),
+    /// This kind when the table is empty; else required.
+    DefaultIfEmpty(&'static str),
     /// Inferred from the other keys (`None`: required after all).
     Infer(fn(&Keys<'_, '_>) -> Option<&'static str>),
 }
@@ -206,6 +215,7 @@ fn retag(value: &mut Spanned<DeValue<'_>>, rule: &Rule) -> Result<(), Failure> {
             let inferred = match rule.missing {
                 Missing::Required => None,
                 Missing::Default(k) => Some(k),
+                Missing::DefaultIfEmpty(k) => table.is_empty().then_some(k),
                 Missing::Infer(f) => f(&Keys { table }),
             };
             match inferred {
@@ -302,7 +312,7 @@ mod tests {
     const RULES: &[Rule] = &[
         Rule::new("controller", "kind").shared(&["axis"], "law"),
         Rule::new("faults[]", "kind"),
-        Rule::new("filter", "kind").or("none"),
+        Rule::new("filter", "kind").or_if_empty("none"),
     ];
 
     fn load(text: &str) -> Result<Doc, String> {
@@ -356,6 +366,14 @@ mod tests {
             .unwrap_err();
         assert!(
             e.contains("missing `kind`: expected `spike` or `nan`"),
+            "{e}"
+        );
+        // a default kind only for an empty table: keys of another kind need the tag
+        let e =
+            load("run = 1\nfilter = { cutoff = 5 }\n[controller]\nkind = \"mpa\"\nhorizon = 2\n")
+                .unwrap_err();
+        assert!(
+            e.contains("missing `kind`: expected `none` or `first_order`"),
             "{e}"
         );
         // a tag that is not a string

@@ -9,7 +9,10 @@
 //! use forcectl_core::plant::Wrench;
 //! use forcectl_core::nalgebra::{Matrix3, Vector3};
 //!
-//! let tool = ToolGravity { mass: 0.5, com: Vector3::new(0.0, 0.0, 0.05) };
+//! let tool = ToolGravity { mass: 0.5_f64, com: Vector3::new(0.0, 0.0, 0.05) };
+//! // the sensor pointing up: holding the tool, the robot pushes it up with m·g
+//! let up = tool.load(&Matrix3::identity(), &Vector3::new(0.0, 0.0, -9.81));
+//! assert!((up.force.z - 4.905).abs() < 1e-12);
 //! let g = Vector3::new(0.0, 0.0, -9.81);
 //! let r = Matrix3::identity();                          // sensor orientation in the base frame
 //! let idle = tool.load(&r, &g);                         // what it reads without contact
@@ -80,11 +83,13 @@ pub struct ToolGravity<T: Real> {
 }
 
 impl<T: Real> ToolGravity<T> {
-    /// The wrench the tool's weight puts on the sensor (sensor frame) when
-    /// the sensor's orientation in the base frame is `r` and gravity is `g`
-    /// (base frame): `F = m·Rᵀg`, `T = c × F`.
+    /// What the tool's weight adds to the sensor's reading (sensor frame)
+    /// when the sensor's orientation in the base frame is `r` and gravity is
+    /// `g` (base frame). A reading is the force the robot exerts on what is
+    /// beyond the sensor ([`Wrench`]): holding the tool up, that is minus
+    /// its weight, `F = −m·Rᵀg`, `T = c × F`.
     pub fn load(&self, r: &Matrix3<T>, g: &Vector3<T>) -> Wrench<T> {
-        let f = r.transpose() * g * self.mass;
+        let f = -(r.transpose() * g * self.mass);
         Wrench {
             force: f,
             torque: self.com.cross(&f),
@@ -168,7 +173,8 @@ mod tests {
             FtCalibration::new(Matrix6::zeros(), c_o).unwrap_err(),
             ParamError::singular("M_T")
         );
-        // tool of 0.5 kg, 5 cm below the sensor, sensor pointing down then tilted
+        // tool of 0.5 kg, 5 cm below the sensor, sensor pointing down then
+        // tilted; the robot presses on a surface with `contact` (sensor frame)
         let tool = ToolGravity {
             mass: 0.5,
             com: Vector3::new(0.0, 0.0, 0.05),
@@ -187,6 +193,16 @@ mod tests {
         let contact = Wrench::from_array([0.0, 0.0, 20.0, 0.0, 0.0, 0.0]);
         let got = tool.compensate(&tare.apply(&reading(&tilted, &contact)), &tilted, &g);
         assert!(amax(&sub(&got, &contact)) < 1e-12);
-        assert!((tool.load(&down, &g).force.z - 0.5 * 9.81).abs() < 1e-12);
+        // pointing down (sensor z = base −z), the robot holds the tool up:
+        // along base +z, the sensor's −z
+        assert!((tool.load(&down, &g).force.z + 0.5 * 9.81).abs() < 1e-12);
+        // and the torque of an off-axis tool is c × F
+        let side = ToolGravity {
+            mass: 1.0,
+            com: Vector3::new(0.1, 0.0, 0.0),
+        };
+        let up = Matrix3::identity();
+        let l = side.load(&up, &g);
+        assert!((l.force.z - 9.81).abs() < 1e-12 && (l.torque.y + 0.981).abs() < 1e-12);
     }
 }

@@ -34,12 +34,23 @@ impl<'a> Ctx<'a> {
                 // an element of an array as written; a number given for every
                 // axis is reported at its key
                 let path = match e.index() {
-                    Some(i) if self.loc.has(&format!("{path}[{i}]")) => format!("{path}[{i}]"),
-                    _ => path.to_string(),
+                    Some(i) => self.element(path, i),
+                    None => path.to_string(),
                 };
                 self.err(&path, e.reason())
             }
             None => self.err(fallback, e),
+        }
+    }
+
+    /// `path[i]` when the text has an array there, else `path` (one number
+    /// given for every axis).
+    pub fn element(&self, path: &str, i: usize) -> String {
+        let at = format!("{path}[{i}]");
+        if self.loc.has(&at) {
+            at
+        } else {
+            path.to_string()
         }
     }
 
@@ -97,6 +108,27 @@ impl<'a> Ctx<'a> {
                 ),
             )
         })
+    }
+
+    /// [`axes_n`](Self::axes_n) with each value checked by `f`, placed at
+    /// `path` when one number was given for all, else at `path[i]`.
+    pub fn axes_checked(
+        &self,
+        path: &str,
+        a: &Axes,
+        n: usize,
+        names: &str,
+        f: impl Fn(&str, f64) -> Result<f64, ConfigError>,
+    ) -> Result<Vec<f64>, ConfigError> {
+        let v = self.axes_n(path, a, n, names)?;
+        if a.is_splat() {
+            f(path, v[0])?;
+        } else {
+            for (i, x) in v.iter().enumerate() {
+                f(&format!("{path}[{i}]"), *x)?;
+            }
+        }
+        Ok(v)
     }
 
     /// Exactly `n` finite values.

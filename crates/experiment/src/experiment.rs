@@ -82,7 +82,7 @@ const RULES: &[Rule] = &[
     Rule::new("environment.surface", "kind").infer(surface_kind),
     Rule::new("environment.stiffness[]", "kind").shared(&["until"], "piece"),
     Rule::new("environment.offset[]", "kind").shared(&["until"], "piece"),
-    Rule::new("sensor.filter", "kind").or("none"),
+    Rule::new("sensor.filter", "kind").or_if_empty("none"),
     Rule::new("reference.force", "kind"),
     Rule::new("reference.position", "kind"),
     Rule::new("safety.reaction", "kind").or("retract"),

@@ -3,6 +3,8 @@
 
 use std::collections::BTreeMap;
 
+use nalgebra::Matrix3;
+
 use forcectl_core::record::{Record, Visitor};
 use forcectl_log::json::Json;
 use serde::{Deserialize, Serialize, Serializer};
@@ -232,6 +234,91 @@ impl MetricsAccumulator {
             force_source,
             extra: BTreeMap::new(),
         }
+    }
+}
+
+/// What the metrics of a run need besides its samples: written in the
+/// log's `experiment` metadata record by the run, read back by the report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunInfo {
+    /// Control period, s.
+    pub dt: f64,
+    /// Evaluation window, s.
+    pub window: (f64, f64),
+    /// The force-controlled task axis.
+    pub force_axis: usize,
+    /// Position coordinates (2 or 3).
+    pub position_dims: usize,
+    /// The task frame in the base frame.
+    pub frame: Matrix3<f64>,
+    /// A desired force above this requires contact, N.
+    pub contact_threshold: f64,
+    /// The force the errors are computed from.
+    pub force_source: ForceSource,
+}
+
+impl RunInfo {
+    /// Adds the entries to a metadata record (numbers in their shortest
+    /// exact form, so they read back to the bit).
+    pub fn to_metadata(&self, meta: &mut BTreeMap<String, String>) {
+        let mut put = |k: &str, v: String| {
+            meta.insert(k.to_string(), v);
+        };
+        put("control_period", format!("{:?}", self.dt));
+        put("window", format!("{:?},{:?}", self.window.0, self.window.1));
+        put("force_axis", self.force_axis.to_string());
+        put("position_dims", self.position_dims.to_string());
+        put(
+            "task_frame",
+            (0..9)
+                .map(|i| format!("{:?}", self.frame[(i / 3, i % 3)]))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        put("contact_threshold", format!("{:?}", self.contact_threshold));
+        put("force_source", self.force_source.name().to_string());
+    }
+
+    /// Reads the entries of [`to_metadata`](Self::to_metadata) back.
+    pub fn from_metadata(m: &BTreeMap<String, String>) -> Result<Self, String> {
+        let get = |k: &str| m.get(k).ok_or_else(|| format!("no `{k}`"));
+        let num = |k: &str| -> Result<f64, String> {
+            get(k)?
+                .parse::<f64>()
+                .map_err(|_| format!("`{k}` is not a number"))
+        };
+        let nums = |k: &str, n: usize| -> Result<Vec<f64>, String> {
+            let v: Result<Vec<f64>, _> = get(k)?.split(',').map(str::parse::<f64>).collect();
+            match v {
+                Ok(v) if v.len() == n => Ok(v),
+                _ => Err(format!("`{k}` is not {n} numbers")),
+            }
+        };
+        let w = nums("window", 2)?;
+        let f = nums("task_frame", 9)?;
+        let count = |k: &str| -> Result<usize, String> {
+            get(k)?
+                .parse::<usize>()
+                .map_err(|_| format!("`{k}` is not a count"))
+        };
+        let force_axis = count("force_axis")?;
+        let position_dims = count("position_dims")?;
+        if !(position_dims == 2 || position_dims == 3) || force_axis >= position_dims {
+            return Err("`position_dims` or `force_axis` out of range".into());
+        }
+        Ok(Self {
+            dt: num("control_period")?,
+            window: (w[0], w[1]),
+            force_axis,
+            position_dims,
+            frame: Matrix3::from_row_slice(&f),
+            contact_threshold: num("contact_threshold")?,
+            force_source: match get("force_source")?.as_str() {
+                "true" => ForceSource::True,
+                "measured" => ForceSource::Measured,
+                other => return Err(format!("unknown `force_source` {other:?}")),
+            },
+        })
     }
 }
 

@@ -101,8 +101,9 @@ where
 }
 
 /// A plant that plays back the measurements of a recorded log (its
-/// `/robot/joint_state` and `/sensor/wrench`), one per period, whatever it
-/// is commanded: the controller runs open loop on recorded data. What it
+/// `/robot/joint_state` and `/sensor/wrench`, as the recorded controller saw
+/// them: faults included, with their time stamps), one per period, whatever
+/// it is commanded: the controller runs open loop on recorded data. What it
 /// was commanded is kept ([`commands`](Self::commands)).
 #[derive(Debug, Clone)]
 pub struct Replay<const N: usize> {
@@ -134,10 +135,24 @@ impl<const N: usize> Replay<N> {
                 path.display()
             ));
         }
-        let n = joints.len().min(wrenches.len());
-        let mut samples = Vec::with_capacity(n);
-        for i in 0..n {
-            let (js, w) = (&joints[i].1, &wrenches[i].1);
+        if joints.len() != wrenches.len() {
+            return Err(format!(
+                "{}: {} /robot/joint_state messages but {} /sensor/wrench ones",
+                path.display(),
+                joints.len(),
+                wrenches.len()
+            ));
+        }
+        let mut samples = Vec::with_capacity(joints.len());
+        for (i, ((tj, js), (tw, w))) in joints.iter().zip(wrenches).enumerate() {
+            if tj != tw {
+                return Err(format!(
+                    "{}: message {i} of /robot/joint_state (t = {} ns) and of /sensor/wrench (t = {} ns) are not of one period",
+                    path.display(),
+                    tj,
+                    tw
+                ));
+            }
             let nums = |v: &serde_json::Value, k: &str| -> Vec<f64> {
                 v.get(k)
                     .and_then(|a| a.as_array())
@@ -159,8 +174,10 @@ impl<const N: usize> Replay<N> {
                     path.display()
                 ));
             }
+            let time = |k: &str| js.get(k).and_then(|t| t.as_f64());
             samples.push(Measurement {
-                time: js.get("t").and_then(|t| t.as_f64()).unwrap_or(f64::NAN),
+                // the sample's own stamp (late under a recorded delay), else the period's time
+                time: time("stamp").or_else(|| time("t")).unwrap_or(f64::NAN),
                 q: SVector::from_column_slice(&q),
                 qd: SVector::from_column_slice(&qd),
                 wrench: Wrench {

@@ -3,15 +3,13 @@
 //! in its `experiment` metadata record: the period, window, task frame and
 //! force axis, and which force was scored).
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 use forcectl_log::{read_log, ReadLog};
-use nalgebra::Matrix3;
 
 use crate::error::{ConfigError, Error};
 use crate::metrics::{
-    position_axis, position_error, ForceSource, Metrics, MetricsAccumulator, Sample,
+    position_axis, position_error, ForceSource, Metrics, MetricsAccumulator, RunInfo, Sample,
 };
 
 /// What a log says about its run.
@@ -80,7 +78,8 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         .metadata
         .get("experiment")
         .ok_or_else(|| bad("not a forcectl log: no `experiment` metadata record"))?;
-    let run = RunInfo::read(meta).map_err(|m| bad(&format!("the log's run metadata: {m}")))?;
+    let run =
+        RunInfo::from_metadata(meta).map_err(|m| bad(&format!("the log's run metadata: {m}")))?;
     let (fa, dims, frame, dt, window) = (
         run.force_axis,
         run.position_dims,
@@ -155,58 +154,4 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         r.metrics.extra = l.extra.clone();
     }
     Ok(r)
-}
-
-/// What the report needs of a run, from its `experiment` metadata.
-struct RunInfo {
-    dt: f64,
-    window: (f64, f64),
-    force_axis: usize,
-    position_dims: usize,
-    frame: Matrix3<f64>,
-    contact_threshold: f64,
-    force_source: ForceSource,
-}
-
-impl RunInfo {
-    fn read(m: &BTreeMap<String, String>) -> Result<Self, String> {
-        let get = |k: &str| m.get(k).ok_or_else(|| format!("no `{k}`"));
-        let num = |k: &str| -> Result<f64, String> {
-            get(k)?
-                .parse::<f64>()
-                .map_err(|_| format!("`{k}` is not a number"))
-        };
-        let nums = |k: &str, n: usize| -> Result<Vec<f64>, String> {
-            let v: Result<Vec<f64>, _> = get(k)?.split(',').map(str::parse::<f64>).collect();
-            match v {
-                Ok(v) if v.len() == n => Ok(v),
-                _ => Err(format!("`{k}` is not {n} numbers")),
-            }
-        };
-        let w = nums("window", 2)?;
-        let f = nums("task_frame", 9)?;
-        let count = |k: &str| -> Result<usize, String> {
-            get(k)?
-                .parse::<usize>()
-                .map_err(|_| format!("`{k}` is not a count"))
-        };
-        let force_axis = count("force_axis")?;
-        let position_dims = count("position_dims")?;
-        if !(position_dims == 2 || position_dims == 3) || force_axis >= position_dims {
-            return Err("`position_dims` or `force_axis` out of range".into());
-        }
-        Ok(Self {
-            dt: num("control_period")?,
-            window: (w[0], w[1]),
-            force_axis,
-            position_dims,
-            frame: Matrix3::from_row_slice(&f),
-            contact_threshold: num("contact_threshold")?,
-            force_source: match get("force_source")?.as_str() {
-                "true" => ForceSource::True,
-                "measured" => ForceSource::Measured,
-                other => return Err(format!("unknown `force_source` {other:?}")),
-            },
-        })
-    }
 }

@@ -4,7 +4,7 @@
 //! nothing of controllers, supervisors or the run loop).
 
 use forcectl_config::ConfigError;
-use nalgebra::{Matrix3, SVector};
+use nalgebra::{Matrix3, SVector, Vector3};
 
 use crate::model::Model;
 use crate::plant::{Kinematics, LoopPlant};
@@ -55,6 +55,9 @@ pub struct Robot<const N: usize> {
     pub joint_box: (SVector<f64, N>, SVector<f64, N>),
     /// Away from the surface, in task coordinates (the retract reaction).
     pub retract: SVector<f64, N>,
+    /// The surface's normal into the material at the start, task
+    /// coordinates (`None` without a surface).
+    pub normal: Option<Vector3<f64>>,
     /// Factors on the supervisor's reaction gains per task axis.
     pub reaction_weights: SVector<f64, N>,
 }

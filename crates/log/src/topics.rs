@@ -76,6 +76,8 @@ pub const METRICS: Topic = Topic {
 pub struct JointState<'a> {
     /// Time, s.
     pub t: f64,
+    /// The measurement's own time stamp, s (older than `t` when it is late).
+    pub stamp: f64,
     /// The joints' names, base to tip.
     pub names: &'a [&'a str],
     /// `q`, rad (m).
@@ -89,6 +91,11 @@ pub struct JointState<'a> {
 impl Record<f64> for JointState<'_> {
     fn visit(&self, v: &mut dyn Visitor<f64>) {
         v.real("t", "time, s", self.t);
+        v.real(
+            "stamp",
+            "the measurement's time stamp, s (older than t when the sample is late)",
+            self.stamp,
+        );
         v.labels("name", "joint names, base to tip", self.names);
         v.reals("position", "joint positions q, rad (m)", self.position);
         v.reals("velocity", "joint velocities q̇, rad/s (m/s)", self.velocity);

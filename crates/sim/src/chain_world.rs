@@ -24,7 +24,7 @@ use crate::geometry::{Proximity, Shape};
 use crate::material::Material;
 use crate::profile::Profile;
 use crate::sensor::ForceSensor;
-use crate::servo::PositionServo;
+use crate::servo::{Drive, PositionServo};
 use crate::EnvironmentFaults;
 
 /// A workpiece with its contact behaviour.
@@ -174,12 +174,10 @@ pub struct ChainWorld<const N: usize> {
     sensor: ForceSensor<6>,
     joint_losses: bool,
     substeps: usize,
-    servo: PositionServo<N>,
+    drive: Drive<N>,
     time: f64,
     q: SVector<f64, N>,
     qd: SVector<f64, N>,
-    command: Command<f64, N>,
-    setpoint: SVector<f64, N>,
     torque: SVector<f64, N>,
     measured: SVector<f64, 6>,
     stiffness_factor: f64,
@@ -204,12 +202,10 @@ impl<const N: usize> ChainWorld<N> {
             sensor: ForceSensor::ideal(),
             joint_losses: true,
             substeps: 1,
-            servo: PositionServo::none(),
+            drive: Drive::new(PositionServo::none(), q),
             time: 0.0,
             q,
             qd: SVector::zeros(),
-            command: Command::Torque(SVector::zeros()),
-            setpoint: q,
             torque: SVector::zeros(),
             measured: SVector::zeros(),
             stiffness_factor: 1.0,
@@ -247,7 +243,7 @@ impl<const N: usize> ChainWorld<N> {
 
     /// With a joint position loop for [`Command::Position`] (none by default).
     pub fn with_servo(mut self, servo: PositionServo<N>) -> Self {
-        self.servo = servo;
+        self.drive.servo = servo;
         self
     }
 
@@ -331,27 +327,20 @@ impl<const N: usize> ChainWorld<N> {
         d
     }
 
-    /// The torque of the current command at `(q, q̇)`; a position command
-    /// first moves the servo's set-point on by `h` seconds.
+    /// The torque of the current command at `(q, q̇)` over the next `h`
+    /// seconds (zero past `dof`).
     fn command_torque(
         &mut self,
         q: &SVector<f64, N>,
         qd: &SVector<f64, N>,
         h: f64,
     ) -> SVector<f64, N> {
-        match self.command {
-            Command::Torque(t) => t,
-            Command::Position(target) => {
-                self.servo.track(&mut self.setpoint, &target, h);
-                let mut t =
-                    self.servo
-                        .torque(&self.setpoint, q, qd, &self.chain.gravity_torques(q));
-                for x in t.iter_mut().skip(self.chain.dof()) {
-                    *x = 0.0;
-                }
-                t
-            }
+        let chain = &self.chain;
+        let mut t = self.drive.torque(q, qd, |q| chain.gravity_torques(q), h);
+        for x in t.iter_mut().skip(chain.dof()) {
+            *x = 0.0;
         }
+        t
     }
 
     /// `(q̇, q̈)` at `(q, q̇)` under torque `tau` (forward dynamics with
@@ -415,9 +404,7 @@ impl<const N: usize> ChainWorld<N> {
         self.q = q;
         self.qd = qd;
         self.torque = tau_sum / self.substeps as f64;
-        if let Command::Torque(_) = self.command {
-            self.setpoint = q;
-        }
+        self.drive.settle(&q);
         self.time += dt;
         self.resample();
     }
@@ -472,7 +459,7 @@ impl<const N: usize> Plant<f64, N> for ChainWorld<N> {
     }
 
     fn apply(&mut self, command: &Command<f64, N>) -> Result<(), Never> {
-        self.command = *command;
+        self.drive.apply(command);
         Ok(())
     }
 

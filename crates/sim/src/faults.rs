@@ -12,8 +12,8 @@ use forcectl_core::plant::{Measurement, Wrench};
 /// What goes wrong.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FaultKind<const N: usize> {
-    /// The measurement stops updating (the last sample before the dropout,
-    /// with its old time stamp, is repeated).
+    /// The measurement stops updating: the sample taken as the dropout
+    /// starts is repeated, with its time stamp, to its end.
     SensorDropout,
     /// `magnitude` is added to the sensor's wrench for the duration (a spike when short).
     Spike {

@@ -18,7 +18,7 @@ use nalgebra::{Vector2, Vector3, Vector4};
 
 use crate::integrate::rk4;
 use crate::sensor::ForceSensor;
-use crate::servo::PositionServo;
+use crate::servo::{Drive, PositionServo};
 use crate::surface::{ContactState, Environment};
 use crate::EnvironmentFaults;
 
@@ -86,11 +86,9 @@ pub struct PlanarArmWorld {
     env: Option<Environment>,
     sensor: ForceSensor<2>,
     substeps: usize,
-    servo: PositionServo<2>,
+    drive: Drive<2>,
     time: f64,
     state: Vector4<f64>,
-    command: Command<f64, 2>,
-    setpoint: Vector2<f64>,
     torque: Vector2<f64>,
     measured: Vector2<f64>,
     stiffness_factor: f64,
@@ -113,11 +111,9 @@ impl PlanarArmWorld {
             env,
             sensor,
             substeps: substeps.max(1),
-            servo: PositionServo::none(),
+            drive: Drive::new(PositionServo::none(), q0),
             time: 0.0,
             state: Vector4::new(q0[0], q0[1], 0.0, 0.0),
-            command: Command::Torque(Vector2::zeros()),
-            setpoint: q0,
             torque: Vector2::zeros(),
             measured: Vector2::zeros(),
             stiffness_factor: 1.0,
@@ -130,7 +126,7 @@ impl PlanarArmWorld {
 
     /// With a joint position loop for [`Command::Position`] (none by default).
     pub fn with_servo(mut self, servo: PositionServo<2>) -> Self {
-        self.servo = servo;
+        self.drive.servo = servo;
         self
     }
 
@@ -201,24 +197,16 @@ impl PlanarArmWorld {
         let mut tau_sum = Vector2::zeros();
         for i in 0..self.substeps {
             let t = t0 + i as f64 * h;
-            let tau = match self.command {
-                Command::Torque(tau) => tau,
-                Command::Position(target) => {
-                    let q = Vector2::new(s[0], s[1]);
-                    let qd = Vector2::new(s[2], s[3]);
-                    self.servo.track(&mut self.setpoint, &target, h);
-                    self.servo
-                        .torque(&self.setpoint, &q, &qd, &self.arm.gravity(&q))
-                }
-            };
+            let (q, qd) = (Vector2::new(s[0], s[1]), Vector2::new(s[2], s[3]));
+            let arm = &self.arm;
+            let tau = self.drive.torque(&q, &qd, |q| arm.gravity(q), h);
             tau_sum += tau;
             s = rk4(&mut |t, x| self.derivative(t, x, &tau), t, &s, h);
         }
-        if let Command::Position(_) = self.command {
+        if let Command::Position(_) = self.drive.command() {
             self.torque = tau_sum / self.substeps as f64;
-        } else {
-            self.setpoint = Vector2::new(s[0], s[1]);
         }
+        self.drive.settle(&Vector2::new(s[0], s[1]));
         self.state = s;
         self.time = t0 + dt;
         let f = self.contact_at(self.time, &self.state).force;
@@ -263,7 +251,7 @@ impl Plant<f64, 2> for PlanarArmWorld {
     /// A torque is held over the next period; a position set-point is
     /// tracked by the arm's position loop ([`with_servo`](Self::with_servo)).
     fn apply(&mut self, command: &Command<f64, 2>) -> Result<(), Never> {
-        self.command = *command;
+        self.drive.apply(command);
         if let Command::Torque(tau) = command {
             self.torque = *tau;
         }

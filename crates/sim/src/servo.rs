@@ -15,6 +15,7 @@
 //! from the joint inertia the loop sees (`K_p = M_ii·ω²`, `K_d = 2ζ·M_ii·ω`,
 //! `ω = 2π·bandwidth`), which is how a servo designer would pick them.
 
+use forcectl_core::plant::Command;
 use nalgebra::SVector;
 
 /// Gains and limits of the position loop; `N` joints.
@@ -115,6 +116,65 @@ impl<const N: usize> PositionServo<N> {
         gravity: &SVector<f64, N>,
     ) -> SVector<f64, N> {
         SVector::from_fn(|j, _| self.kp[j] * (setpoint[j] - q[j]) - self.kd[j] * qd[j] + gravity[j])
+    }
+}
+
+/// A robot's joint drive: the command it was given and, for position
+/// commands, its position loop with the moving set-point. What both
+/// simulated worlds integrate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive<const N: usize> {
+    /// The position loop.
+    pub servo: PositionServo<N>,
+    command: Command<f64, N>,
+    setpoint: SVector<f64, N>,
+}
+
+impl<const N: usize> Drive<N> {
+    /// A drive at rest at `q0`, commanded zero torque.
+    pub fn new(servo: PositionServo<N>, q0: SVector<f64, N>) -> Self {
+        Self {
+            servo,
+            command: Command::Torque(SVector::zeros()),
+            setpoint: q0,
+        }
+    }
+
+    /// The command held until the next one.
+    pub fn command(&self) -> &Command<f64, N> {
+        &self.command
+    }
+
+    /// Takes a new command.
+    pub fn apply(&mut self, command: &Command<f64, N>) {
+        self.command = *command;
+    }
+
+    /// The joint torque over the next `h` seconds from `(q, q̇)`: a torque
+    /// command as it is; a position command through the loop, its set-point
+    /// first moved on by `h` (`gravity` gives `g(q)` for its compensation).
+    pub fn torque(
+        &mut self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        gravity: impl FnOnce(&SVector<f64, N>) -> SVector<f64, N>,
+        h: f64,
+    ) -> SVector<f64, N> {
+        match self.command {
+            Command::Torque(t) => t,
+            Command::Position(target) => {
+                self.servo.track(&mut self.setpoint, &target, h);
+                self.servo.torque(&self.setpoint, q, qd, &gravity(q))
+            }
+        }
+    }
+
+    /// After a step under a torque command the set-point follows the
+    /// joints, so that a later position command starts where the robot is.
+    pub fn settle(&mut self, q: &SVector<f64, N>) {
+        if let Command::Torque(_) = self.command {
+            self.setpoint = *q;
+        }
     }
 }
 

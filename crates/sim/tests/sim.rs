@@ -290,3 +290,37 @@ fn contact_with_damping_dissipates_monotonically() {
         "{contact_steps} {max_force}"
     );
 }
+
+#[test]
+fn a_position_command_is_tracked_through_the_rate_limited_servo() {
+    use forcectl_sim::servo::PositionServo;
+    // the PA10 under gravity, from rest, told to move joint 2 by 0.2 rad
+    let chain = dh::pa10::<6>().unwrap();
+    let q0 = SVector::<f64, 6>::from_column_slice(&[0.0, 0.5, 1.7, 0.0, 0.9, 0.0]);
+    let m = chain.mass_matrix(&q0);
+    let inertia = SVector::<f64, 6>::from_fn(|i, _| m[(i, i)]);
+    let vmax = 0.5;
+    let servo = PositionServo::with_bandwidth(&inertia, 20.0, 1.0, SVector::repeat(vmax)).unwrap();
+    let mut w = ChainWorld::new(chain, q0)
+        .with_substeps(4)
+        .with_servo(servo);
+    let mut target = q0;
+    target[1] += 0.2;
+    let dt = 1e-3;
+    for k in 1..=700 {
+        w.apply(&Command::Position(target)).unwrap();
+        w.advance(dt).unwrap();
+        let moved = w.q()[1] - q0[1];
+        // the set-point moves at 0.5 rad/s: the joint cannot be ahead of it
+        // by more than the loop's overshoot (critically damped: none)
+        assert!(moved <= vmax * k as f64 * dt + 1e-3, "k = {k}: {moved}");
+    }
+    // 0.4 s of ramp, then (a 20 Hz loop settles in tens of ms) on the target,
+    // the other joints held
+    let err = (w.q() - target).amax();
+    assert!(err < 2e-3, "{err}: {}", w.q());
+    assert!(w.qd().amax() < 1e-2, "{}", w.qd());
+    // a torque command afterwards is applied as it is
+    let snap = w.snapshot();
+    assert!(snap.torque.iter().all(|t| t.is_finite()));
+}

@@ -68,7 +68,7 @@ pub struct LoopOutput<T: Real, const N: usize> {
     /// The Jacobian was singular and a damped least-squares inverse was used.
     pub singular: bool,
     /// The measurement held NaN or infinity; `tau` is then the model's
-    /// gravity torque at the last finite pose, or zero.
+    /// gravity torque at the measured pose when that is finite, else zero.
     pub invalid_input: bool,
 }
 

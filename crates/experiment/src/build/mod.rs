@@ -138,6 +138,28 @@ impl Assembler for Assembly<'_> {
                 ),
             ));
         }
+        if let Some(n) = robot.normal {
+            // the laws push along +force_axis: it must point into the material
+            if !(n[axis] >= 0.5) {
+                let names = ["x", "y", "z"];
+                return Err(cx.err(
+                    "controller.force_axis",
+                    format!(
+                        "must point into the material: the surface's normal into it is [{:.3}, {:.3}, {:.3}] in task coordinates at the start, {:.3} along {}; choose the axis along it{}",
+                        n.x + 0.0,
+                        n.y + 0.0,
+                        n.z + 0.0,
+                        n[axis] + 0.0,
+                        names[axis],
+                        if robot.position_dims == 3 {
+                            ", or turn controller.task_frame"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+        }
         let model = estimate(cx, &exp.controller.model, robot.model.clone())?;
         let ctx = Context {
             cx,
@@ -159,6 +181,21 @@ impl Assembler for Assembly<'_> {
             }
             let path = cx.base_dir().join(&r.log);
             let log = forcectl_log::read_log(&path).map_err(|e| cx.err("replay.log", e))?;
+            let recorded = log
+                .metadata
+                .get("experiment")
+                .and_then(|m| m.get("control_period"))
+                .and_then(|p| p.parse::<f64>().ok());
+            if let Some(p) = recorded.filter(|p| (p - common.dt).abs() > 1e-12 * common.dt) {
+                return Err(cx.err(
+                    "replay.log",
+                    format!(
+                        "{} was recorded at a control period of {p} s; the experiment runs at {} s",
+                        path.display(),
+                        common.dt
+                    ),
+                ));
+            }
             let replay = Replay::<N>::from_log(&log, &path).map_err(|e| cx.err("replay.log", e))?;
             robot.plant = Box::new(Measured(replay));
             replayed = true;

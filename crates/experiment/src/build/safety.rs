@@ -33,16 +33,8 @@ fn limits<const N: usize>(
     a: &Axes,
     names: &str,
 ) -> Result<SVector<f64, N>, ConfigError> {
-    let v = cx.axes::<N>(path, a, names)?;
-    for (i, x) in v.iter().enumerate() {
-        let at = if a.is_splat() {
-            path.to_string()
-        } else {
-            format!("{path}[{i}]")
-        };
-        limit(cx, &at, *x)?;
-    }
-    Ok(v)
+    let v = cx.axes_checked(path, a, N, names, |p, x| limit(cx, p, x))?;
+    Ok(SVector::from_column_slice(&v))
 }
 
 fn corners<const N: usize>(

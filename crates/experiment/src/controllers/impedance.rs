@@ -119,8 +119,8 @@ pub fn inner_loop<const N: usize>(
     }
     .map_err(place)?;
     if !(k_d[c.force_axis] > 0.0) {
-        return Err(c.err(
-            "impedance.stiffness",
+        return Err(c.cx.err(
+            &c.cx.element("controller.impedance.stiffness", c.force_axis),
             "must be greater than zero on the force axis (eqs 12-13 divide by k_d)",
         ));
     }

@@ -189,6 +189,10 @@ pub fn build<const N: usize>(
             .err(&at("control_horizon"), "must be between 1 and `horizon`"));
     }
     let fields = [
+        ("m_d", "controller.impedance.mass"),
+        ("b_d", "controller.impedance.damping"),
+        ("k_d", "controller.impedance.stiffness"),
+        ("period", "run.control_period"),
         ("k_e", "controller.mpa.stiffness"),
         ("rho_e", "controller.mpa.damping"),
         ("x_e", "controller.surface_estimate"),
@@ -352,7 +356,11 @@ pub struct MpaSummary {
 }
 
 impl<const N: usize> Summary<MpaInternals<f64, N>> for MpaSummary {
+    /// Periods without a solve (a measurement that is not finite) are not counted.
     fn add(&mut self, i: &MpaInternals<f64, N>, elapsed_ns: u64) {
+        if i.inner.invalid_input {
+            return;
+        }
         let f = &i.figures;
         self.solve_ns += u128::from(elapsed_ns);
         self.steps += 1;

@@ -16,22 +16,14 @@ fn channel_values<const C: usize>(
     channels: &str,
     non_negative: bool,
 ) -> Result<nalgebra::SVector<f64, C>, ConfigError> {
-    let v = cx.axes::<C>(path, a, channels)?;
-    let check = |p: &str, x: f64| {
+    let v = cx.axes_checked(path, a, C, channels, |p, x| {
         if non_negative {
             cx.non_negative(p, x)
         } else {
             cx.finite(p, x)
         }
-    };
-    if a.is_splat() {
-        check(path, v[0])?;
-    } else {
-        for (i, x) in v.iter().enumerate() {
-            check(&format!("{path}[{i}]"), *x)?;
-        }
-    }
-    Ok(v)
+    })?;
+    Ok(nalgebra::SVector::from_column_slice(&v))
 }
 
 /// A sensor of `C` channels named `channels` (for messages), at control

@@ -203,14 +203,8 @@ fn finish(
     }
     let mut joints: Vec<_> = chain.joints().to_vec();
     let n = joints.len();
-    let per_joint = |path: &str, a: &Axes| -> Result<Vec<f64>, ConfigError> {
-        let v = cx.axes_n(path, a, n, "one per joint")?;
-        if a.is_splat() {
-            cx.non_negative(path, v[0])?;
-        } else {
-            cx.each(path, &v, Ctx::non_negative)?;
-        }
-        Ok(v)
+    let per_joint = |path: &str, a: &Axes| {
+        cx.axes_checked(path, a, n, "one per joint", |p, x| cx.non_negative(p, x))
     };
     if let Some(a) = &jf.viscous {
         let v = per_joint("robot.joint_friction.viscous", a)?;
@@ -344,9 +338,7 @@ fn build_n<const N: usize, A: Assembler>(
     if axis < 3 {
         retract[axis] = -1.0;
     }
-    let m0 = chain.mass_matrix(&q0);
-    let inertia = SVector::<f64, N>::from_fn(|i, _| m0[(i, i)]);
-    let servo = super::servo(cx, c.position_interface, &inertia)?;
+    let servo = super::servo(cx, c.position_interface, &parts::joint_inertia(&task, &q0))?;
     let mut world = ChainWorld::new(chain, q0)
         .with_substeps(inputs.substeps)
         .with_joint_losses(true)
@@ -357,10 +349,12 @@ fn build_n<const N: usize, A: Assembler>(
             "f_x, f_y, f_z, m_x, m_y, m_z",
         )?)
         .with_servo(servo);
+    let mut normal = None;
     if let Some(e) = inputs.environment {
         let w = workpiece(cx, e, inputs.duration)?;
         // away from the surface at the start: minus its normal, in task coordinates
         let n = frame.transpose() * w.shape.query(&tool0.pos).normal;
+        normal = Some(n);
         retract = SVector::<f64, N>::zeros();
         for i in 0..3 {
             retract[i] = -n[i];
@@ -385,6 +379,7 @@ fn build_n<const N: usize, A: Assembler>(
         q0,
         joint_box: (lower, upper),
         retract,
+        normal,
         reaction_weights: weights,
     };
     a.assemble(robot)

@@ -169,13 +169,9 @@ pub fn build<A: Assembler>(
     let jf = &r.joint_friction;
     let zero = Axes::splat(0.0);
     let per_joint = |path: &str, a: Option<&Axes>| -> Result<[f64; 2], ConfigError> {
-        let a = a.unwrap_or(&zero);
-        let v = cx.axes::<2>(path, a, "one per joint")?;
-        if a.is_splat() {
-            cx.non_negative(path, v[0])?;
-        } else {
-            cx.each(path, v.as_slice(), Ctx::non_negative)?;
-        }
+        let v = cx.axes_checked(path, a.unwrap_or(&zero), 2, "one per joint", |p, x| {
+            cx.non_negative(p, x)
+        })?;
         Ok([v[0], v[1]])
     };
     let joint_friction = JointFriction {
@@ -192,6 +188,7 @@ pub fn build<A: Assembler>(
     if axis < 2 {
         retract[axis] = -1.0;
     }
+    let mut normal = None;
     let env = match inputs.environment {
         Some(e) => {
             let SurfaceSpec::Line { from, to, inward } = e.surface else {
@@ -219,6 +216,7 @@ pub fn build<A: Assembler>(
             })?;
             let c = parts::contact_parts(cx, e, inputs.duration)?;
             retract = -line.normal;
+            normal = Some(Vector3::new(line.normal.x, line.normal.y, 0.0));
             Some(Environment {
                 line,
                 offset: c.offset,
@@ -248,6 +246,7 @@ pub fn build<A: Assembler>(
         q0,
         joint_box: (-inf, inf),
         retract,
+        normal,
         reaction_weights: SVector::repeat(1.0),
     };
     a.assemble(robot)

@@ -25,7 +25,7 @@ use nalgebra::{Matrix3, SVector};
 use crate::controllers::LoopController;
 use crate::error::Error;
 use crate::metrics::{
-    position_axis, position_error, ForceSource, Metrics, MetricsAccumulator, Sample,
+    position_axis, position_error, ForceSource, Metrics, MetricsAccumulator, RunInfo, Sample,
 };
 use crate::model::Estimate;
 use crate::plant::{Kinematics, LoopPlant};
@@ -197,29 +197,17 @@ impl<const N: usize> Session<N> {
             "forcectl_version".to_string(),
             env!("CARGO_PKG_VERSION").to_string(),
         );
-        meta.insert("position_dims".to_string(), p.position_dims.to_string());
         meta.insert("joints".to_string(), p.joint_names.join(","));
-        meta.insert("control_period".to_string(), format!("{:?}", p.dt));
-        meta.insert("force_axis".to_string(), p.force_axis.to_string());
-        meta.insert(
-            "task_frame".to_string(),
-            (0..9)
-                .map(|i| format!("{:?}", p.frame[(i / 3, i % 3)]))
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        meta.insert(
-            "window".to_string(),
-            format!("{:?},{:?}", p.window.0, p.window.1),
-        );
-        meta.insert(
-            "contact_threshold".to_string(),
-            format!("{:?}", p.contact_threshold),
-        );
-        meta.insert(
-            "force_source".to_string(),
-            self.force_source().name().to_string(),
-        );
+        RunInfo {
+            dt: p.dt,
+            window: p.window,
+            force_axis: p.force_axis,
+            position_dims: p.position_dims,
+            frame: p.frame,
+            contact_threshold: p.contact_threshold,
+            force_source: self.force_source(),
+        }
+        .to_metadata(&mut meta);
         meta.insert("replayed".to_string(), p.replayed.to_string());
         vec![("experiment", meta)]
     }
@@ -490,6 +478,7 @@ impl<const N: usize> Run for Session<N> {
                 t,
                 &JointState {
                     t,
+                    stamp: meas.time,
                     names: &names[..joints],
                     position: meas.q.as_slice(),
                     velocity: meas.qd.as_slice(),

@@ -14,7 +14,8 @@ const TAU: [&str; 8] = [
 /// `position`, `position_ref` (the first position-controlled task axis),
 /// `position_error`, `x` (the force axis), `tau1` … `tauN`, `penetration`,
 /// `supervised`, then every real and count field of the controller's
-/// internals by its name (`x_v`, `gamma`, ...; NaN while the supervisor drives).
+/// internals by its name (`x_v`, `gamma`, ...; NaN while the supervisor's
+/// reaction drives; `controller_<name>` for a field named like a column above).
 #[derive(Debug, Clone, Default)]
 pub struct Series {
     /// Column names and their values.
@@ -176,7 +177,13 @@ impl Series {
             columns.insert(name.to_string(), col);
         }
         for (name, col) in std::mem::take(&mut self.controller) {
-            columns.entry(name).or_insert(col);
+            // a field named like a fixed column keeps its own, prefixed
+            let key = if columns.contains_key(&name) {
+                format!("controller_{name}")
+            } else {
+                name
+            };
+            columns.insert(key, col);
         }
         self.columns = columns;
         self

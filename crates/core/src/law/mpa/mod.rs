@@ -34,7 +34,7 @@ use crate::fuzzy::Mf;
 use crate::law::icft::{ImpedanceInternals, ImpedanceLoop, LoopOutput};
 use crate::model::Manipulator;
 use crate::plant::Measurement;
-use crate::real::{is_finite, Real};
+use crate::real::{c, is_finite, Real};
 use crate::record::{Record, Visitor};
 
 /// The fuzzy scaling machine's criteria, [BaptistaPredictive] eqs (27)-(28):
@@ -365,7 +365,11 @@ impl<T: Real, const N: usize, const H: usize, const M: usize, R: Manipulator<T, 
             // [BaptistaPredictive] eq. (25): predicted error of the warm start at k + H_p
             let mut pred = [T::zero(); H];
             let n = predict(p, x, xdot, state.x_v, &state.warm[..h_c], &mut pred);
-            let e_pred = match (f_dc.get(h_p - 1), pred.get(n.max(1) - 1)) {
+            let last = |i: usize| i.checked_sub(1);
+            let e_pred = match (
+                last(h_p).and_then(|i| f_dc.get(i)),
+                last(n.max(1)).and_then(|i| pred.get(i)),
+            ) {
                 (Some(a), Some(b)) => *a - *b,
                 _ => T::zero(),
             };
@@ -421,6 +425,18 @@ impl<T: Real, const N: usize, const H: usize, const M: usize, R: Manipulator<T, 
                 cost: sol.cost,
                 stats: sol.stats,
                 status: sol.status,
+            };
+        } else {
+            // no solve this period: say so, rather than repeat the last figures
+            let nan = c::<T>(f64::NAN);
+            state.last = MpaFigures {
+                gamma: T::one(),
+                e_m: nan,
+                e_mf: nan,
+                predicted_error: nan,
+                cost: nan,
+                stats: Stats::default(),
+                status: Status::InvalidInput,
             };
         }
         // [BaptistaPredictive]: ẋ_v = 0 in the prediction model and the inner loop
