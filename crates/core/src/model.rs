@@ -72,31 +72,6 @@ impl<T: Real, const N: usize, M: Manipulator<T, N>> Manipulator<T, N> for Estima
     }
 }
 
-/// A shared reference to a model is a model.
-impl<T: Real, const N: usize, M: Manipulator<T, N> + ?Sized> Manipulator<T, N> for &M {
-    fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-        (**self).mass_matrix(q)
-    }
-    fn coriolis(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
-        (**self).coriolis(q, qd)
-    }
-    fn gravity(&self, q: &SVector<T, N>) -> SVector<T, N> {
-        (**self).gravity(q)
-    }
-    fn position(&self, q: &SVector<T, N>) -> SVector<T, N> {
-        (**self).position(q)
-    }
-    fn jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-        (**self).jacobian(q)
-    }
-    fn jdot_qdot(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
-        (**self).jdot_qdot(q, qd)
-    }
-    fn task_force(&self, q: &SVector<T, N>, wrench: &Wrench<T>) -> SVector<T, N> {
-        (**self).task_force(q, wrench)
-    }
-}
-
 /// A planar arm of two revolute joints in a vertical plane.
 ///
 /// Joint 1 turns about the base's z axis, measured from the +x axis; joint 2

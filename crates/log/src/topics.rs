@@ -285,7 +285,7 @@ impl Record<f64> for SafetyEvent<'_> {
             "reaction",
             "the reaction that took over",
             self.reaction,
-            &["hold", "retract", "damped_stop", "hold_position", "none"],
+            &["hold", "retract", "damped_stop", "none"],
         );
     }
 }

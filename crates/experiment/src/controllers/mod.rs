@@ -42,8 +42,6 @@ pub trait LoopController<const N: usize>: Send {
     fn internals(&self) -> Option<&dyn Record<f64>>;
     /// Figures over the run so far: extra keys of the metrics.
     fn summary(&self) -> &dyn Record<f64>;
-    /// Forgets the state: the next update starts afresh (`init`).
-    fn reset(&mut self);
 }
 
 /// How a kind takes its law's reference from the experiment's trajectory.
@@ -55,11 +53,15 @@ pub trait Kind<const N: usize>: Controller<f64, N> {
 /// Run figures a kind accumulates from its internals (the MPA's solver
 /// statistics); `()` for none.
 pub trait Summary<I>: Record<f64> + Default + Send {
-    /// Adds one period's internals, and the wall time its update took, ns.
+    /// The summary uses the wall time of the updates (else they are not timed).
+    const TIMED: bool = true;
+    /// Adds one period's internals, and the wall time its update took, ns
+    /// (0 when not [`TIMED`](Self::TIMED)).
     fn add(&mut self, internals: &I, elapsed_ns: u64);
 }
 
 impl<I> Summary<I> for () {
+    const TIMED: bool = false;
     fn add(&mut self, _: &I, _: u64) {}
 }
 
@@ -105,10 +107,10 @@ where
         dt: f64,
     ) -> Command<f64, N> {
         let r = self.law.reference(trajectory, t, dt);
-        let started = Instant::now();
+        let started = S::TIMED.then(Instant::now);
         let state = self.state.get_or_insert_with(|| self.law.init(meas));
         let out = self.law.update(state, meas, &r);
-        let elapsed = started.elapsed().as_nanos() as u64;
+        let elapsed = started.map_or(0, |s| s.elapsed().as_nanos() as u64);
         self.summary.add(&out.internals, elapsed);
         self.last = Some(out.internals);
         out.command
@@ -120,10 +122,6 @@ where
 
     fn summary(&self) -> &dyn Record<f64> {
         &self.summary
-    }
-
-    fn reset(&mut self) {
-        self.state = None;
     }
 }
 

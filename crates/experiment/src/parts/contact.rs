@@ -135,26 +135,20 @@ pub fn contact_parts(
         (None, None) => return Err(cx.err("environment", "needs `law` (or a `material` preset)")),
     };
     // a key of another law than the one in effect is an error, not ignored
-    let law_kind = e.law.or(material.map(|m| match m.law() {
-        NormalLaw::MarhefkaOrin { .. } => LawKind::MarhefkaOrin,
-        NormalLaw::HuntCrossley { .. } => LawKind::HuntCrossley,
-        NormalLaw::Linear { .. } => LawKind::Linear,
-    }));
-    let foreign: &[(&str, bool)] = match law_kind {
-        Some(LawKind::MarhefkaOrin) => &[
+    let foreign: &[(&str, bool)] = match law {
+        NormalLaw::MarhefkaOrin { .. } => &[
             ("exponent", e.exponent.is_some()),
             ("lambda", e.lambda.is_some()),
             ("damping", e.damping.is_some()),
         ],
-        Some(LawKind::HuntCrossley) => {
+        NormalLaw::HuntCrossley { .. } => {
             &[("rho", e.rho.is_some()), ("damping", e.damping.is_some())]
         }
-        Some(LawKind::Linear) => &[
+        NormalLaw::Linear { .. } => &[
             ("rho", e.rho.is_some()),
             ("exponent", e.exponent.is_some()),
             ("lambda", e.lambda.is_some()),
         ],
-        None => &[],
     };
     if let Some((key, _)) = foreign.iter().find(|(_, given)| *given) {
         return Err(cx.err(
