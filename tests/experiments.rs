@@ -263,36 +263,83 @@ fn the_mpa_beats_icft_as_table1_claims() {
     // norm from 60.426 N to 0.8021 N and the maximum from 4.420 N to 0.064 N,
     // with the same position error (0.041 m). The claim checked: force error
     // norm and maximum at least 10x below ICFT's, position error no more than
-    // 10 % worse.
-    let icft = run_file(&icft(), &[], RunOptions::default()).unwrap();
-    let mpa = run_file(
+    // 10 % worse; with the paper's sensor (the normal force to the
+    // controller) and with a real one (the whole contact force).
+    for reading in ["normal", "wrench"] {
+        let set = vec![("sensor.reports".to_string(), format!("\"{reading}\""))];
+        let icft = run_file(&icft(), &set, RunOptions::default()).unwrap();
+        let mpa = run_file(
+            &root().join("experiments/baptista-predictive/mpa.toml"),
+            &set,
+            RunOptions::default(),
+        )
+        .unwrap();
+        let (i, m) = (&icft.metrics, &mpa.metrics);
+        assert!(
+            m.force_error_norm * 10.0 <= i.force_error_norm,
+            "{reading}: {m:?} vs {i:?}"
+        );
+        assert!(
+            m.force_error_max * 10.0 <= i.force_error_max,
+            "{reading}: {m:?} vs {i:?}"
+        );
+        assert!(
+            m.position_error_norm <= 1.1 * i.position_error_norm,
+            "{reading}: {m:?} vs {i:?}"
+        );
+        assert!(
+            m.position_error_max <= 1.1 * i.position_error_max,
+            "{reading}: {m:?} vs {i:?}"
+        );
+        // the solver figures are reported, and branch-and-bound pruned
+        assert!(m.extra["bnb_nodes_mean"] > 0.0);
+        assert!(m.extra["bnb_pruned_fraction"] > 0.0);
+        assert_eq!(m.extra["bnb_budget_exhausted_steps"], 0.0);
+        assert!(mpa.series.columns["force"].iter().all(|f| *f >= 0.0));
+    }
+}
+
+#[test]
+fn the_mpa_reaches_table1_with_the_papers_sensor() {
+    // [BaptistaPredictive] Table 1, MPA row: ‖e_f‖ = 0.8021 N, max 0.064 N.
+    // mpa.toml reads the normal force as the paper's simulation does, with
+    // no IMC filter (no sensor noise): ‖e_f‖ within 1.5x of the paper's.
+    // The maximum comes out lower than the paper's (measured 0.036 N, at the
+    // end of the run where the wall softens fastest); it must not be above
+    // 1.5x the paper's.
+    let r = run_file(
         &root().join("experiments/baptista-predictive/mpa.toml"),
         &[],
         RunOptions::default(),
     )
     .unwrap();
-    let (i, m) = (&icft.metrics, &mpa.metrics);
+    let m = &r.metrics;
     assert!(
-        m.force_error_norm * 10.0 <= i.force_error_norm,
-        "{m:?} vs {i:?}"
+        (0.8021 / 1.5..=0.8021 * 1.5).contains(&m.force_error_norm),
+        "{m:?}"
     );
+    assert!(m.force_error_max <= 0.064 * 1.5, "{m:?}");
+    // the scored force is the true one; the controller's own reading is
+    // reported beside it, and differs (f_n·cos 0.03 rad along x)
+    assert_eq!(m.force_source.name(), "true");
+    let measured = m.measured_force_error_norm.unwrap();
     assert!(
-        m.force_error_max * 10.0 <= i.force_error_max,
-        "{m:?} vs {i:?}"
+        measured.is_finite() && measured != m.force_error_norm,
+        "{m:?}"
     );
+    // with a real sensor, friction leaks into the reading and the true
+    // normal force is tracked worse
+    let real = run_file(
+        &root().join("experiments/baptista-predictive/mpa.toml"),
+        &[("sensor.reports".to_string(), "\"wrench\"".to_string())],
+        RunOptions::default(),
+    )
+    .unwrap();
     assert!(
-        m.position_error_norm <= 1.1 * i.position_error_norm,
-        "{m:?} vs {i:?}"
+        real.metrics.force_error_norm > 2.0 * m.force_error_norm,
+        "{:?}",
+        real.metrics
     );
-    assert!(
-        m.position_error_max <= 1.1 * i.position_error_max,
-        "{m:?} vs {i:?}"
-    );
-    // the solver figures are reported, and branch-and-bound pruned
-    assert!(m.extra["bnb_nodes_mean"] > 0.0);
-    assert!(m.extra["bnb_pruned_fraction"] > 0.0);
-    assert_eq!(m.extra["bnb_budget_exhausted_steps"], 0.0);
-    assert!(mpa.series.columns["force"].iter().all(|f| *f >= 0.0));
 }
 
 #[test]

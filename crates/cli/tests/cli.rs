@@ -161,8 +161,14 @@ fn check_validates_without_running() {
         &dir,
     );
     assert_eq!(o.status.code(), Some(2));
+    // the place is the filter's line in the file, column 10 (its value)
+    let line = 1 + std::fs::read_to_string(experiment())
+        .unwrap()
+        .lines()
+        .position(|l| l.starts_with("filter = "))
+        .unwrap();
     assert!(
-        stderr(&o).contains("icft.toml:50:10: missing field `cutoff`"),
+        stderr(&o).contains(&format!("icft.toml:{line}:10: missing field `cutoff`")),
         "{}",
         stderr(&o)
     );

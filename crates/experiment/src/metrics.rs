@@ -56,6 +56,13 @@ pub struct Metrics {
     /// The force the force errors are computed from.
     #[serde(default)]
     pub force_source: ForceSource,
+    /// When the scored force is the simulator's true one: ‖f_d − f_m‖ of the
+    /// force the controller read (the sensor's, along the force axis), N.
+    #[serde(default)]
+    pub measured_force_error_norm: Option<f64>,
+    /// Likewise, max |f_d − f_m|, N.
+    #[serde(default)]
+    pub measured_force_error_max: Option<f64>,
     /// Solver and controller figures (extra keys).
     #[serde(flatten)]
     pub extra: BTreeMap<String, f64>,
@@ -105,6 +112,20 @@ impl Record<f64> for Metrics {
             self.force_source.name(),
             ForceSource::NAMES,
         );
+        if let Some(x) = self.measured_force_error_norm {
+            v.real(
+                "measured_force_error_norm",
+                "‖f_d − f_m‖ of the force the controller read (sensor, force axis), N",
+                x,
+            );
+        }
+        if let Some(x) = self.measured_force_error_max {
+            v.real(
+                "measured_force_error_max",
+                "max |f_d − f_m| of the force the controller read, N",
+                x,
+            );
+        }
         for (k, x) in &self.extra {
             v.real(k, "controller figure over the run", *x);
         }
@@ -125,8 +146,11 @@ pub struct Sample {
     pub t: f64,
     /// Desired normal force, N.
     pub f_d: f64,
-    /// Actual normal force, N.
+    /// Actual normal force, N (the scored one).
     pub f_n: f64,
+    /// The force the controller read, along the force axis, N (the same as
+    /// `f_n` when the metrics score the measured force).
+    pub f_m: f64,
     /// Position error on the position-controlled axes, m (see
     /// [`position_error`]).
     pub e_p: f64,
@@ -180,6 +204,8 @@ pub struct MetricsAccumulator {
     f_max: f64,
     p_sse: f64,
     p_max: f64,
+    m_sse: f64,
+    m_max: f64,
     lost: u64,
     steps: u64,
 }
@@ -196,6 +222,8 @@ impl MetricsAccumulator {
             f_max: 0.0,
             p_sse: 0.0,
             p_max: 0.0,
+            m_sse: 0.0,
+            m_max: 0.0,
             lost: 0,
             steps: 0,
         }
@@ -215,6 +243,9 @@ impl MetricsAccumulator {
         self.f_max = self.f_max.max(ef.abs());
         self.p_sse += ep * ep;
         self.p_max = self.p_max.max(ep.abs());
+        let em = s.f_d - s.f_m;
+        self.m_sse += em * em;
+        self.m_max = self.m_max.max(em.abs());
         if s.f_d > self.contact_threshold && !(s.f_n > 0.0) {
             self.lost += 1;
         }
@@ -232,6 +263,9 @@ impl MetricsAccumulator {
             steps: self.steps,
             stopped,
             force_source,
+            measured_force_error_norm: (force_source == ForceSource::True)
+                .then(|| self.m_sse.sqrt()),
+            measured_force_error_max: (force_source == ForceSource::True).then_some(self.m_max),
             extra: BTreeMap::new(),
         }
     }
@@ -338,6 +372,7 @@ mod tests {
                 t,
                 f_d,
                 f_n,
+                f_m: f_n + 1.0,
                 e_p: position_error(&nalgebra::Matrix3::identity(), 0, &[0.0, p_d], &[0.0, p]),
             });
         }
@@ -348,6 +383,13 @@ mod tests {
         assert_eq!(r.position_error_max, 0.5);
         assert!((r.contact_lost_s - 0.1).abs() < 1e-12);
         assert_eq!(r.steps, 3);
+        // the controller's reading, 1 N above the true force: errors 0, -3, -1
+        assert_eq!(r.measured_force_error_norm, Some(10f64.sqrt()));
+        assert_eq!(r.measured_force_error_max, Some(3.0));
+        assert!(m
+            .finish(None, ForceSource::Measured)
+            .measured_force_error_norm
+            .is_none());
         let json = serde_json::to_value(&r).unwrap();
         assert!(json["stopped"].is_null());
         assert_eq!(json["force_source"], "true");
@@ -377,6 +419,7 @@ mod tests {
                 t: i as f64 * 0.1,
                 f_d: *e,
                 f_n: 0.0,
+                f_m: 0.0,
                 e_p: 0.0,
             });
         }

@@ -121,12 +121,20 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
     };
     for i in 0..n {
         let (rf, ps, fc) = (&refs[i].1, &pose[i].1, &forces[i].1);
+        let f_n = num(fc, force_key).unwrap_or(f64::NAN);
         let t = num(rf, "t").unwrap_or(refs[i].0 as f64 * 1e-9);
         let (x_d, x) = (point(rf, "position", dims), point(ps, "position", dims));
         let s = Sample {
             t,
             f_d: num(rf, "force").unwrap_or(f64::NAN),
-            f_n: num(fc, force_key).unwrap_or(f64::NAN),
+            f_n,
+            f_m: match run.force_source {
+                ForceSource::True => wrench
+                    .get(i)
+                    .and_then(|(_, m)| num(m, "normal"))
+                    .unwrap_or(f64::NAN),
+                ForceSource::Measured => f_n,
+            },
             e_p: position_error(&frame, fa, &x_d, &x),
         };
         acc.push(&s);

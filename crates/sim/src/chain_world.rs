@@ -410,9 +410,10 @@ impl<const N: usize> ChainWorld<N> {
     }
 
     fn resample(&mut self) {
+        let reading = self.sensor.reading();
         let f = self
             .contact_at(self.time, &self.q, &self.qd)
-            .map(|c| c.force)
+            .map(|c| reading.select(c.force, c.proximity.normal * c.normal_force))
             .unwrap_or_else(Vector3::zeros);
         let wrench = Vector6::new(f[0], f[1], f[2], 0.0, 0.0, 0.0);
         self.measured = self.sensor.sample_at(self.time, &wrench);

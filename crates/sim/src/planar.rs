@@ -119,8 +119,7 @@ impl PlanarArmWorld {
             stiffness_factor: 1.0,
             surface_present: true,
         };
-        let f = w.contact_at(0.0, &w.state).force;
-        w.measured = w.sensor.sample_at(0.0, &f);
+        w.resample();
         w
     }
 
@@ -209,7 +208,13 @@ impl PlanarArmWorld {
         self.drive.settle(&Vector2::new(s[0], s[1]));
         self.state = s;
         self.time = t0 + dt;
-        let f = self.contact_at(self.time, &self.state).force;
+        self.resample();
+    }
+
+    /// Reads the sensor at the current instant.
+    fn resample(&mut self) {
+        let c = self.contact_at(self.time, &self.state);
+        let f = self.sensor.reading().select(c.force, c.normal_part);
         self.measured = self.sensor.sample_at(self.time, &f);
     }
 
@@ -291,6 +296,7 @@ mod tests {
     use super::*;
     use crate::contact::{Friction, NormalLaw};
     use crate::profile::Profile;
+    use crate::sensor::Reading;
     use crate::surface::{ContactSpec, Line};
 
     #[test]
@@ -368,5 +374,63 @@ mod tests {
             max_force = max_force.max(t.contact.normal_force);
         }
         assert!(max_force > 1.0, "{max_force}");
+    }
+    #[test]
+    fn the_sensor_reads_the_whole_force_or_the_normal_force_alone() {
+        // A tilted frictional wall, the tool sliding along it while pressed
+        // in: the whole force has a friction part, the normal reading is
+        // f_n along the true normal and nothing else.
+        let arm = Planar2Link::puma_560_links_2_3();
+        let line = Line::through(
+            Vector2::new(0.5, -0.2),
+            Vector2::new(0.512, -0.6),
+            Vector2::new(1.0, 0.0),
+        )
+        .unwrap();
+        let env = Environment {
+            line: line.clone(),
+            offset: Profile::Constant(0.0),
+            contact: ContactSpec {
+                law: NormalLaw::Linear { damping: 0.0 },
+                stiffness: Profile::Constant(1000.0),
+                friction: Friction {
+                    mu: 0.5,
+                    ..Friction::default()
+                },
+            },
+        };
+        let q0 = arm
+            .inverse_kinematics(&Vector2::new(0.52, -0.4), true)
+            .unwrap();
+        let v = line.tangent * 0.1;
+        let qd0 = arm.jacobian(&q0).lu().solve(&v).unwrap();
+        let world = |reading| {
+            let mut w = PlanarArmWorld::new(
+                arm,
+                JointFriction::none(),
+                Some(env.clone()),
+                ForceSensor::ideal().with_reading(reading),
+                1,
+                q0,
+            );
+            w.state[2] = qd0[0];
+            w.state[3] = qd0[1];
+            w.resample();
+            w
+        };
+        let (mut whole, mut normal) = (world(Reading::Wrench), world(Reading::Normal));
+        let c = whole.snapshot().contact;
+        assert!(
+            c.normal_force > 1.0 && c.tangential_force.abs() > 0.1,
+            "{c:?}"
+        );
+        let m = whole.measure().unwrap().wrench.force;
+        assert_eq!([m.x, m.y], [c.force.x, c.force.y]);
+        let m = normal.measure().unwrap().wrench.force;
+        let expect = line.normal * c.normal_force;
+        assert_eq!([m.x, m.y], [expect.x, expect.y]);
+        // the friction part is what tells them apart
+        let d = c.force - expect;
+        assert!((d - line.tangent * c.tangential_force).norm() < 1e-12);
     }
 }

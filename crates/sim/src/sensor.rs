@@ -7,12 +7,39 @@ use nalgebra::SVector;
 
 use crate::sensor_model::{SampledParams, SampledSensor, SensorError};
 
+/// What a simulated force sensor measures of the contact force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Reading {
+    /// The whole force the tool exerts (normal force and friction), base
+    /// frame: what a real force/torque sensor gives.
+    #[default]
+    Wrench,
+    /// The normal force alone, along the true surface normal (friction left
+    /// out): the `f_n` of the contact law that [BaptistaPredictive]'s
+    /// simulation hands its controller (eqs. 3, 7, 18). No real sensor can
+    /// do this; it separates what the controller reads from what friction
+    /// adds to it.
+    Normal,
+}
+
+impl Reading {
+    /// The force the sensor is exposed to: `total` for [`Wrench`](Self::Wrench),
+    /// `normal` for [`Normal`](Self::Normal).
+    pub fn select<V>(self, total: V, normal: V) -> V {
+        match self {
+            Self::Wrench => total,
+            Self::Normal => normal,
+        }
+    }
+}
+
 /// A force sensor over `N` task axes.
 #[derive(Debug, Clone)]
 pub struct ForceSensor<const N: usize> {
     sampled: SampledSensor<N>,
     filter: Filter<f64>,
     filter_state: [FilterState<f64>; N],
+    reading: Reading,
 }
 
 /// A standard deviation was negative or not finite.
@@ -52,7 +79,19 @@ impl<const N: usize> ForceSensor<N> {
             sampled: SampledSensor::new(params)?,
             filter,
             filter_state: [FilterState::default(); N],
+            reading: Reading::Wrench,
         })
+    }
+
+    /// Measuring `reading` of the contact force (the whole force by default).
+    pub fn with_reading(mut self, reading: Reading) -> Self {
+        self.reading = reading;
+        self
+    }
+
+    /// What this sensor measures of the contact force.
+    pub fn reading(&self) -> Reading {
+        self.reading
     }
 
     /// An ideal sensor: no noise, bias or filter.

@@ -85,6 +85,8 @@ pub struct ContactState {
     pub stiffness: f64,
     /// Force the tool exerts on the environment, task frame, N.
     pub force: Vector2<f64>,
+    /// Its normal part, `f_n` along the surface normal, N.
+    pub normal_part: Vector2<f64>,
 }
 
 impl Environment {
@@ -119,6 +121,7 @@ impl Environment {
             sliding_velocity: sliding,
             stiffness: k_e,
             force: n * f_n + self.line.tangent * f_t,
+            normal_part: n * f_n,
         }
     }
 }

@@ -2,11 +2,11 @@
 
 use forcectl_config::ConfigError;
 use forcectl_core::filter::{Butterworth2, Filter, LowPass1};
-use forcectl_sim::sensor::ForceSensor;
+use forcectl_sim::sensor::{ForceSensor, Reading};
 use forcectl_sim::sensor_model::SampledParams;
 
 use crate::context::Ctx;
-use crate::schema::{Axes, FilterSpec, SensorSpec};
+use crate::schema::{Axes, FilterSpec, SensorReports, SensorSpec};
 
 /// One value per channel, finite (and `>= 0` when `non_negative`).
 fn channel_values<const C: usize>(
@@ -73,5 +73,11 @@ pub fn force_sensor<const C: usize>(
         delay: cx.non_negative("sensor.delay", s.delay)?,
         seed: s.seed,
     };
-    ForceSensor::sampled(params, filter).map_err(|e| cx.err("sensor", e))
+    let reading = match s.reports {
+        SensorReports::Wrench => Reading::Wrench,
+        SensorReports::Normal => Reading::Normal,
+    };
+    Ok(ForceSensor::sampled(params, filter)
+        .map_err(|e| cx.err("sensor", e))?
+        .with_reading(reading))
 }

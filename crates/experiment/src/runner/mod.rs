@@ -436,6 +436,7 @@ impl<const N: usize> Run for Session<N> {
             t,
             f_d: r.f_d,
             f_n,
+            f_m: f_measured,
             e_p,
         });
         let zero = SVector::<f64, N>::zeros();

@@ -308,6 +308,22 @@ pub struct SensorSpec {
     /// Low-pass filter applied to the measurement at the control rate.
     #[serde(default)]
     pub filter: FilterSpec,
+    /// What the sensor measures of the contact force.
+    #[serde(default)]
+    pub reports: SensorReports,
+}
+
+/// `[sensor] reports`: what a simulated sensor measures of the contact force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorReports {
+    /// `"wrench"`: the whole force, normal force and friction, base frame
+    /// (what a real force/torque sensor gives).
+    #[default]
+    Wrench,
+    /// `"normal"`: the normal force alone, along the true surface normal (what
+    /// [BaptistaPredictive]'s simulation gives its controller).
+    Normal,
 }
 
 /// A filter: `{ kind = "butterworth2", cutoff = 50.0 }`.
