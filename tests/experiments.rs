@@ -358,3 +358,30 @@ fn mpa_exhaustive_solver_gives_the_same_run() {
     assert_eq!(a.metrics.force_error_norm, b.metrics.force_error_norm);
     assert!(a.metrics.extra["bnb_nodes_mean"] < b.metrics.extra["bnb_nodes_mean"]);
 }
+
+#[test]
+fn rms_figures_do_not_grow_with_the_sample_count() {
+    // Issue 16: halving the control period raises the paper's norms by
+    // about √2 (twice the samples) with the same tracking; the RMS figures
+    // beside them stay put.
+    let at = |dt: &str| {
+        run_file(
+            &icft(),
+            &[
+                ("run.duration".to_string(), "1.0".to_string()),
+                ("run.control_period".to_string(), dt.to_string()),
+            ],
+            RunOptions::default(),
+        )
+        .unwrap()
+        .metrics
+    };
+    let (a, b) = (at("0.001"), at("0.0005"));
+    assert_eq!((a.window_samples, b.window_samples), (1000, 2000));
+    let norm = b.force_error_norm / a.force_error_norm;
+    let rms = b.force_error_rms / a.force_error_rms;
+    assert!((1.3..1.5).contains(&norm), "norm ratio {norm}");
+    assert!((0.95..1.05).contains(&rms), "rms ratio {rms}");
+    let expect = a.force_error_norm / (a.window_samples as f64).sqrt();
+    assert!((a.force_error_rms - expect).abs() < 1e-12);
+}

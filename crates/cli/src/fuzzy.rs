@@ -55,6 +55,12 @@ pub fn eval(
 ) -> Result<(), forcectl::Error> {
     let mut sys = System::from_file(file)?;
     let x = sample::parse_inputs(&sys, values).map_err(|e| config_error(file, e.message))?;
+    if sys.core().n_rules() == 0 {
+        eprintln!(
+            "warning: {} has no rules: every output is its default value",
+            file.display()
+        );
+    }
     let y = sys.eval_outputs(&x)?;
     for (name, v) in sys.names().outputs.iter().zip(&y) {
         if names {
@@ -74,8 +80,13 @@ pub fn eval(
 
 /// `forcectl fuzzy plot FILE -o OUT`: PNG, or SVG if OUT ends in .svg.
 pub fn plot(file: &Path, out: &Path, grid: usize) -> Result<(), forcectl::Error> {
+    if !(2..=1000).contains(&grid) {
+        return Err(forcectl::Error::Config(forcectl::config::ConfigError::new(
+            format!("--grid: must be between 2 and 1000 points per axis, got {grid}"),
+        )));
+    }
+    crate::output_folder(out)?;
     let mut sys = System::from_file(file)?;
-    let grid = grid.clamp(2, 1000);
     let title = file.file_name().map_or_else(
         || file.display().to_string(),
         |s| s.to_string_lossy().into_owned(),

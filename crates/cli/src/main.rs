@@ -113,6 +113,20 @@ fn main() -> ExitCode {
     }
 }
 
+/// An image or log to write at `out` needs its folder (exit 2 if it is missing).
+pub(crate) fn output_folder(out: &std::path::Path) -> Result<(), forcectl::Error> {
+    match out.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => Err(forcectl::Error::Config(
+            forcectl::config::ConfigError::new(format!(
+                "cannot write {}: the folder {} does not exist",
+                out.display(),
+                dir.display()
+            )),
+        )),
+        _ => Ok(()),
+    }
+}
+
 fn parse_sets(set: &[String]) -> Result<Vec<(String, String)>, forcectl::Error> {
     set.iter()
         .map(|s| overrides::parse(s).map_err(forcectl::Error::from))
@@ -122,10 +136,25 @@ fn parse_sets(set: &[String]) -> Result<Vec<(String, String)>, forcectl::Error> 
 fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
     match cli.command {
         Command::Report { log, output, json } => {
-            let r = forcectl::experiment::report::report(&log)?;
+            if let Some(out) = &output {
+                output_folder(out)?;
+            }
+            // a file that is not a readable log is bad input (exit 2)
+            let r = forcectl::experiment::report::report(&log).map_err(|e| match e {
+                forcectl::Error::Log(e) => {
+                    forcectl::Error::Config(forcectl::config::ConfigError::new(e.to_string()))
+                }
+                other => other,
+            })?;
             if r.truncated {
                 eprintln!(
                     "warning: {} was cut short (a killed run); these are its complete chunks",
+                    log.display()
+                );
+            }
+            for d in &r.damaged {
+                eprintln!(
+                    "warning: {}: left out {d}; the metrics are those of the rest",
                     log.display()
                 );
             }
@@ -181,6 +210,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
                     .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned());
                 PathBuf::from(format!("{stem}.mcap"))
             });
+            output_folder(&out)?;
             // Ctrl-C stops the loop at the next period; the log is finished cleanly.
             let cancel: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));
             if let Err(e) = ctrlc::set_handler(move || cancel.store(true, Ordering::SeqCst)) {
@@ -243,43 +273,81 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
 }
 
 fn print_table(m: &Metrics) {
-    let rows: Vec<(&str, String, &str)> = vec![
+    let real = |x: f64| format!("{x:.6}");
+    let mut rows: Vec<(String, String, &str)> = vec![
+        ("force_error_norm".into(), real(m.force_error_norm), "N"),
+        ("force_error_max".into(), real(m.force_error_max), "N"),
+        ("force_error_rms".into(), real(m.force_error_rms), "N"),
+        ("force_sse".into(), real(m.force_sse), "N²"),
+    ];
+    if let (Some(n), Some(x)) = (m.measured_force_error_norm, m.measured_force_error_max) {
+        rows.push(("measured_force_error_norm".into(), real(n), "N"));
+        rows.push(("measured_force_error_max".into(), real(x), "N"));
+    }
+    rows.extend([
         (
-            "force_error_norm",
-            format!("{:.6}", m.force_error_norm),
-            "N",
-        ),
-        ("force_error_max", format!("{:.6}", m.force_error_max), "N"),
-        ("force_sse", format!("{:.6}", m.force_sse), "N²"),
-        (
-            "position_error_norm",
-            format!("{:.6}", m.position_error_norm),
+            "position_error_norm".into(),
+            real(m.position_error_norm),
             "m",
         ),
         (
-            "position_error_max",
+            "position_error_max".into(),
             format!("{:.6e}", m.position_error_max),
             "m",
         ),
-        ("contact_lost_s", format!("{:.3}", m.contact_lost_s), "s"),
-        ("steps", m.steps.to_string(), ""),
         (
-            "stopped",
+            "position_error_rms".into(),
+            format!("{:.6e}", m.position_error_rms),
+            "m",
+        ),
+        (
+            "window_samples".into(),
+            m.window_samples.to_string(),
+            "samples",
+        ),
+        (
+            "contact_lost_s".into(),
+            format!("{:.3}", m.contact_lost_s),
+            "s",
+        ),
+        ("steps".into(), m.steps.to_string(), "periods"),
+        (
+            "stopped".into(),
             m.stopped.clone().unwrap_or_else(|| "-".into()),
             "",
         ),
-    ];
-    let mut rows = rows;
-    let extra: Vec<(String, String)> = m
-        .extra
-        .iter()
-        .map(|(k, v)| (k.clone(), format!("{v:.6}")))
-        .collect();
-    println!("{:<22} {:>16} unit", "metric", "value");
-    for (k, v, u) in rows.drain(..) {
-        println!("{k:<22} {v:>16} {u}");
+        ("force_source".into(), m.force_source.name().into(), ""),
+    ]);
+    for (k, v) in &m.extra {
+        let (text, unit) = extra_cell(k, *v);
+        rows.push((k.clone(), text, unit));
     }
-    for (k, v) in extra {
-        println!("{k:<22} {v:>16}");
+    let w = rows.iter().map(|r| r.0.len()).max().unwrap_or(0).max(6);
+    println!("{:<w$} {:>16} unit", "metric", "value");
+    for (k, v, u) in rows {
+        println!("{k:<w$} {v:>16} {u}");
     }
+}
+
+/// A controller figure as text, with its unit from its name's suffix
+/// (`_us`: µs, `_s`: s, `_steps`: periods, `_fraction`: 1): whole numbers
+/// (counts, maxima of counts) print without decimals.
+fn extra_cell(name: &str, v: f64) -> (String, &'static str) {
+    let unit = if name.ends_with("_us") {
+        "µs"
+    } else if name.ends_with("_steps") {
+        "periods"
+    } else if name.ends_with("_s") {
+        "s"
+    } else if name.ends_with("_fraction") {
+        "1"
+    } else {
+        ""
+    };
+    let text = if v.is_finite() && v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.6}")
+    };
+    (text, unit)
 }

@@ -540,3 +540,165 @@ fn report_recomputes_the_metrics_and_plots() {
         stderr(&o)
     );
 }
+
+// Issue 16's findings, one regression test each.
+
+#[test]
+fn a_blown_up_simulation_exits_3_with_a_reason() {
+    // kp = 5e9 with the supervisor off: the arm's state turns NaN within a
+    // few periods; the run stops there (exit 3) and no metric is NaN
+    let dir = workdir("blowup");
+    let o = forcectl(
+        &[
+            "run",
+            &experiment(),
+            "--json",
+            "-q",
+            "--set",
+            "controller.pd.kp=5e9",
+            "--set",
+            "safety.enabled=false",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let stopped = m["stopped"].as_str().unwrap();
+    assert!(
+        stopped.starts_with("non-finite plant state at t = "),
+        "{stopped}"
+    );
+    for (k, v) in m.as_object().unwrap() {
+        if let Some(x) = v.as_f64() {
+            assert!(x.is_finite(), "{k} = {x}");
+        } else {
+            assert!(v.is_string() || v.is_u64(), "{k} = {v}");
+        }
+    }
+    // the log holds no null: every message before the stop is finite
+    let o = forcectl(&["report", "icft.mcap", "--json"], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn a_metrics_window_outside_the_run_exits_2() {
+    let dir = workdir("window");
+    for (set, says) in [
+        ("metrics.window=[5, 9]", "starts at 5 s, after the run's last sample"),
+        ("metrics.window=[1, 9]", "ends at 9 s, after the run (3 s)"),
+        (
+            "environment.stiffness=[{until = -1, kind = \"constant\", value = 1000}, {kind = \"constant\", value = 1}]",
+            "`environment.stiffness[0].until`: must be a time after the run's start",
+        ),
+    ] {
+        let o = forcectl(&["check", &experiment(), "--set", set], &dir);
+        assert_eq!(o.status.code(), Some(2), "{set}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{set}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn report_on_a_file_that_is_not_mcap_exits_2() {
+    let dir = workdir("notmcap");
+    std::fs::write(dir.join("x.mcap"), "hello\n").unwrap();
+    let o = forcectl(&["report", "x.mcap"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("x.mcap: not an MCAP file"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn report_on_a_log_with_a_flipped_bit_recovers_the_other_chunks() {
+    let dir = workdir("flip");
+    let o = forcectl(
+        &["run", &experiment(), "-q", "--json", "-o", "r.mcap"],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let mut bytes = std::fs::read(dir.join("r.mcap")).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x10;
+    std::fs::write(dir.join("r.mcap"), &bytes).unwrap();
+    let o = forcectl(&["report", "r.mcap", "--json"], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: r.mcap: left out a chunk"),
+        "{}",
+        stderr(&o)
+    );
+    let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let steps = m["steps"].as_u64().unwrap();
+    assert!(steps > 2000 && steps < 3000, "{m}");
+}
+
+#[test]
+fn an_output_folder_that_does_not_exist_exits_2() {
+    let dir = workdir("nofolder");
+    let o = forcectl(
+        &[
+            "run",
+            &experiment(),
+            "-q",
+            "-o",
+            "r.mcap",
+            "--set",
+            "run.duration=0.1",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for args in [
+        vec!["report", "r.mcap", "-o", "nosuch/r.png"],
+        vec!["run", &experiment(), "-o", "nosuch/r.mcap"],
+    ] {
+        let o = forcectl(&args, &dir);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("the folder nosuch does not exist"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+}
+
+#[test]
+fn fuzzy_input_that_was_accepted_silently_is_refused() {
+    let dir = workdir("fuzzy-silent");
+    let fis = fuzzy_fixture("marques_direct.fis");
+    let fis = fis.to_str().unwrap();
+    let o = forcectl(&["fuzzy", "eval", fis, "nan", "0.1"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("`nan` is not a finite number"),
+        "{}",
+        stderr(&o)
+    );
+    let o = forcectl(&["fuzzy", "plot", fis, "--grid", "0", "-o", "s.png"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--grid: must be between 2 and 1000"),
+        "{}",
+        stderr(&o)
+    );
+    // a .fis that declares more inputs than it defines
+    let text = std::fs::read_to_string(fis).unwrap();
+    let line = 1 + text
+        .lines()
+        .position(|l| l.starts_with("NumInputs="))
+        .unwrap();
+    let bad = text.replacen("NumInputs=2", "NumInputs=5", 1);
+    assert_ne!(bad, text);
+    std::fs::write(dir.join("bad.fis"), bad).unwrap();
+    let o = forcectl(&["fuzzy", "eval", "bad.fis", "0", "0"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!(
+            "bad.fis:{line}:1: .fis NumInputs=5, but the file defines 2 [InputK] sections"
+        )),
+        "{}",
+        stderr(&o)
+    );
+}

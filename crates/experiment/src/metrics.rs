@@ -43,10 +43,20 @@ pub struct Metrics {
     pub force_error_max: f64,
     /// Σ (f_d − f_n)², N².
     pub force_sse: f64,
+    /// RMS of f_d − f_n over the window, N: unlike the norm, independent of
+    /// the number of samples (the control rate).
+    #[serde(default)]
+    pub force_error_rms: f64,
     /// ‖x_d − x‖ along the position-controlled axis, m.
     pub position_error_norm: f64,
     /// max |x_d − x| along the position-controlled axis, m.
     pub position_error_max: f64,
+    /// RMS of the position error over the window, m.
+    #[serde(default)]
+    pub position_error_rms: f64,
+    /// Samples inside the evaluation window (the count behind the norms).
+    #[serde(default)]
+    pub window_samples: u64,
     /// Time without contact while the desired force was positive, s.
     pub contact_lost_s: f64,
     /// Control steps run.
@@ -86,6 +96,11 @@ impl Record<f64> for Metrics {
             self.force_sse,
         );
         v.real(
+            "force_error_rms",
+            "root mean square of the normal-force errors, N",
+            self.force_error_rms,
+        );
+        v.real(
             "position_error_norm",
             "norm of the position errors along the position-controlled axes, m",
             self.position_error_norm,
@@ -94,6 +109,16 @@ impl Record<f64> for Metrics {
             "position_error_max",
             "max |position error|, m",
             self.position_error_max,
+        );
+        v.real(
+            "position_error_rms",
+            "root mean square of the position errors, m",
+            self.position_error_rms,
+        );
+        v.count(
+            "window_samples",
+            "samples inside the evaluation window",
+            self.window_samples,
         );
         v.real(
             "contact_lost_s",
@@ -208,6 +233,7 @@ pub struct MetricsAccumulator {
     m_max: f64,
     lost: u64,
     steps: u64,
+    in_window: u64,
 }
 
 impl MetricsAccumulator {
@@ -226,6 +252,7 @@ impl MetricsAccumulator {
             m_max: 0.0,
             lost: 0,
             steps: 0,
+            in_window: 0,
         }
     }
 
@@ -237,6 +264,7 @@ impl MetricsAccumulator {
         if s.t + eps < self.window.0 || s.t - eps > self.window.1 {
             return;
         }
+        self.in_window += 1;
         let ef = s.f_d - s.f_n;
         let ep = s.e_p;
         self.f_sse += ef * ef;
@@ -257,8 +285,11 @@ impl MetricsAccumulator {
             force_error_norm: self.f_sse.sqrt(),
             force_error_max: self.f_max,
             force_sse: self.f_sse,
+            force_error_rms: rms(self.f_sse, self.in_window),
             position_error_norm: self.p_sse.sqrt(),
             position_error_max: self.p_max,
+            position_error_rms: rms(self.p_sse, self.in_window),
+            window_samples: self.in_window,
             contact_lost_s: self.lost as f64 * self.dt,
             steps: self.steps,
             stopped,
@@ -268,6 +299,15 @@ impl MetricsAccumulator {
             measured_force_error_max: (force_source == ForceSource::True).then_some(self.m_max),
             extra: BTreeMap::new(),
         }
+    }
+}
+
+/// `sqrt(sse / n)`, 0 without samples.
+fn rms(sse: f64, n: u64) -> f64 {
+    if n == 0 {
+        0.0
+    } else {
+        (sse / n as f64).sqrt()
     }
 }
 
@@ -383,6 +423,9 @@ mod tests {
         assert_eq!(r.position_error_max, 0.5);
         assert!((r.contact_lost_s - 0.1).abs() < 1e-12);
         assert_eq!(r.steps, 3);
+        assert_eq!(r.window_samples, 3);
+        assert!((r.force_error_rms - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert!((r.position_error_rms - (0.25f64 / 3.0).sqrt()).abs() < 1e-15);
         // the controller's reading, 1 N above the true force: errors 0, -3, -1
         assert_eq!(r.measured_force_error_norm, Some(10f64.sqrt()));
         assert_eq!(r.measured_force_error_max, Some(3.0));
@@ -427,5 +470,7 @@ mod tests {
         let r = m.finish(None, ForceSource::True);
         assert_eq!(r.force_sse, 1.0);
         assert_eq!(r.steps, 3);
+        assert_eq!(r.window_samples, 1);
+        assert_eq!(r.force_error_rms, 1.0);
     }
 }

@@ -8,6 +8,7 @@ use std::path::Path;
 use forcectl_log::{read_log, ReadLog};
 
 use crate::error::{ConfigError, Error};
+
 use crate::metrics::{
     position_axis, position_error, ForceSource, Metrics, MetricsAccumulator, RunInfo, Sample,
 };
@@ -33,6 +34,9 @@ pub struct Report {
     pub position_error: Vec<f64>,
     /// The log was cut short (a killed run): these are its complete chunks.
     pub truncated: bool,
+    /// Chunks of the log left out as damaged (see [`ReadLog::damaged`]):
+    /// the metrics are those of the samples left.
+    pub damaged: Vec<String>,
 }
 
 fn num(v: &serde_json::Value, key: &str) -> Option<f64> {
@@ -57,6 +61,19 @@ pub fn report(path: &Path) -> Result<Report, Error> {
             place: None,
             file: Some(path.to_path_buf()),
             message: format!("cannot read log: {e}"),
+        }
+        .into());
+    }
+    // an MCAP file starts with its magic: anything else is not a log at all
+    let mut head = [0u8; 8];
+    let starts = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+        .is_ok();
+    if !starts || head != [0x89, b'M', b'C', b'A', b'P', 0x30, b'\r', b'\n'] {
+        return Err(ConfigError {
+            place: None,
+            file: Some(path.to_path_buf()),
+            message: "not an MCAP file (it does not start with the MCAP magic)".into(),
         }
         .into());
     }
@@ -98,7 +115,25 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         ForceSource::True => (contact, "normal_force"),
         ForceSource::Measured => (wrench, "normal"),
     };
-    let n = refs.len().min(pose.len()).min(forces.len());
+    // the topics' messages of one control period share its log time: pair
+    // them by it (a damaged chunk may have taken some of a period's messages)
+    let by_time = |msgs: &'_ [(u64, serde_json::Value)]| -> std::collections::HashMap<u64, usize> {
+        msgs.iter().enumerate().map(|(i, (t, _))| (*t, i)).collect()
+    };
+    let (pose_at, force_at, wrench_at) = (by_time(pose), by_time(forces), by_time(wrench));
+    let samples: Vec<(usize, usize, usize, Option<usize>)> = refs
+        .iter()
+        .enumerate()
+        .filter_map(|(i, (t, _))| {
+            Some((
+                i,
+                *pose_at.get(t)?,
+                *force_at.get(t)?,
+                wrench_at.get(t).copied(),
+            ))
+        })
+        .collect();
+    let n = samples.len();
     if n == 0 {
         return Err(bad(
             "the log holds no samples (/reference, /robot/ee_pose and a force topic)",
@@ -118,9 +153,10 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         position_ref: Vec::with_capacity(n),
         position_error: Vec::with_capacity(n),
         truncated: log.truncated,
+        damaged: log.damaged.clone(),
     };
-    for i in 0..n {
-        let (rf, ps, fc) = (&refs[i].1, &pose[i].1, &forces[i].1);
+    for &(i, ip, ifc, iw) in &samples {
+        let (rf, ps, fc) = (&refs[i].1, &pose[ip].1, &forces[ifc].1);
         let f_n = num(fc, force_key).unwrap_or(f64::NAN);
         let t = num(rf, "t").unwrap_or(refs[i].0 as f64 * 1e-9);
         let (x_d, x) = (point(rf, "position", dims), point(ps, "position", dims));
@@ -129,9 +165,8 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
             f_d: num(rf, "force").unwrap_or(f64::NAN),
             f_n,
             f_m: match run.force_source {
-                ForceSource::True => wrench
-                    .get(i)
-                    .and_then(|(_, m)| num(m, "normal"))
+                ForceSource::True => iw
+                    .and_then(|k| num(&wrench[k].1, "normal"))
                     .unwrap_or(f64::NAN),
                 ForceSource::Measured => f_n,
             },

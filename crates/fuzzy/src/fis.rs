@@ -58,6 +58,8 @@ pub(super) fn import(text: &str, file: Option<PathBuf>) -> Result<System, Config
     let mut rule_lines: Vec<(usize, String)> = Vec::new();
     let mut section = Section::None;
     let mut agg: Option<(String, usize)> = None;
+    // the counts the file declares (NumInputs=2 ...): what, declared, line
+    let mut declared: Vec<(String, usize, usize)> = Vec::new();
 
     for (n, raw) in text.lines().enumerate() {
         let line = n + 1;
@@ -134,7 +136,13 @@ pub(super) fn import(text: &str, file: Option<PathBuf>) -> Result<System, Config
         let v = unquote(value);
         let bad = |what: &str| fail(line, format!(".fis {key}='{v}' is not supported: {what}"));
         match (&section, key) {
-            (Section::System, "Name" | "Version" | "NumInputs" | "NumOutputs" | "NumRules") => {}
+            (Section::System, "Name" | "Version") => {}
+            (Section::System, "NumInputs" | "NumOutputs" | "NumRules") => {
+                let n = v
+                    .parse::<usize>()
+                    .map_err(|_| bad("a count must be a whole number"))?;
+                declared.push((key.to_string(), n, line));
+            }
             (Section::System, "Type") => {
                 kind = match v {
                     "mamdani" => KindName::Mamdani,
@@ -210,7 +218,17 @@ pub(super) fn import(text: &str, file: Option<PathBuf>) -> Result<System, Config
                     _ => {}
                 }
             }
-            (Section::Input(_) | Section::Output(_), "NumMFs") => {}
+            (Section::Input(_) | Section::Output(_), "NumMFs") => {
+                let n = v
+                    .parse::<usize>()
+                    .map_err(|_| bad("a count must be a whole number"))?;
+                let what = match section {
+                    Section::Input(i) => format!("Input{}.NumMFs", i + 1),
+                    Section::Output(o) => format!("Output{}.NumMFs", o + 1),
+                    _ => unreachable!(),
+                };
+                declared.push((what, n, line));
+            }
             (Section::Input(_) | Section::Output(_), k) if k.starts_with("MF") => {
                 let set = mf(value).map_err(|m| fail(line, m))?;
                 let (base, sets) = match section {
@@ -244,6 +262,33 @@ pub(super) fn import(text: &str, file: Option<PathBuf>) -> Result<System, Config
                     format!(".fis AggMethod='{other}' is not supported (max)"),
                 ))
             }
+        }
+    }
+    // what the file says it holds must be what it holds
+    for (what, n, line) in &declared {
+        let (found, noun) = match what.as_str() {
+            "NumInputs" => (inputs.len(), "[InputK] sections"),
+            "NumOutputs" => (outputs.len(), "[OutputK] sections"),
+            "NumRules" => (rule_lines.len(), "rules in [Rules]"),
+            other => {
+                let k: usize = other[other.find(|c: char| c.is_ascii_digit()).unwrap_or(0)..]
+                    .split('.')
+                    .next()
+                    .and_then(|d| d.parse().ok())
+                    .unwrap_or(1);
+                let sets = if other.starts_with("Input") {
+                    inputs.get(k - 1).map(|x| x.sets.len())
+                } else {
+                    outputs.get(k - 1).map(|x| x.sets.len())
+                };
+                (sets.unwrap_or(0), "MFk entries")
+            }
+        };
+        if found != *n {
+            return Err(fail(
+                *line,
+                format!(".fis {what}={n}, but the file defines {found} {noun}"),
+            ));
         }
     }
     let ni = inputs.len();

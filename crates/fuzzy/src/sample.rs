@@ -222,10 +222,14 @@ pub fn parse_inputs(sys: &System, values: &[String]) -> Result<Vec<f64>, ConfigE
     values
         .iter()
         .zip(names)
-        .map(|(v, name)| {
-            v.trim()
-                .parse::<f64>()
-                .map_err(|_| ConfigError::new(format!("input `{name}`: `{v}` is not a number")))
+        .map(|(v, name)| match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            Ok(_) => Err(ConfigError::new(format!(
+                "input `{name}`: `{v}` is not a finite number"
+            ))),
+            Err(_) => Err(ConfigError::new(format!(
+                "input `{name}`: `{v}` is not a number"
+            ))),
         })
         .collect()
 }

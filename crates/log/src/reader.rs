@@ -25,12 +25,18 @@ pub struct ReadLog {
     /// The file ends before its end magic: the writer was killed, or the copy was cut. Then
     /// `messages` holds those of the complete chunks.
     pub truncated: bool,
+    /// Chunks left out because they are damaged (a CRC that does not match,
+    /// records that do not parse), each as what is wrong and the time span
+    /// of its messages; the messages of the other chunks are all returned.
+    pub damaged: Vec<String>,
 }
 
 /// Reads the log at `path` from start to end, checking chunk and section CRCs.
 ///
 /// A file that ends early is not an error: every complete chunk and metadata record before the
-/// cut is returned, with `truncated` set. A file that is damaged otherwise is an error.
+/// cut is returned, with `truncated` set. A chunk whose CRC or records are damaged is left out
+/// and named in `damaged` (the data section's CRC then cannot match either, and is not
+/// checked); a file damaged otherwise (a record's length or opcode) is an error.
 pub fn read_log(path: &Path) -> Result<ReadLog, LogError> {
     let io_err = |source| LogError::Io {
         path: path.to_owned(),
@@ -88,6 +94,12 @@ pub fn read_from(mut r: impl Read, size: u64, path: &Path) -> Result<ReadLog, Lo
                 acc.log.truncated = true;
                 break;
             }
+            // the section CRCs cover the damaged chunks too: what is left is read
+            Err(McapError::BadDataCrc { .. } | McapError::BadSummaryCrc { .. })
+                if !acc.log.damaged.is_empty() =>
+            {
+                break
+            }
             Err(e) => return Err(acc.mcap_err(e)),
         }
     }
@@ -127,9 +139,20 @@ impl Accumulator<'_> {
                 }
                 // The chunk CRC is checked after its last record: read them all first, so that
                 // a damaged chunk is reported as such rather than as a bad message.
-                let records = mcap::read::ChunkReader::new(header, &data)
+                let span = (header.message_start_time, header.message_end_time);
+                let records = match mcap::read::ChunkReader::new(header, &data)
                     .and_then(|chunk| chunk.collect::<Result<Vec<_>, _>>())
-                    .map_err(|e| self.mcap_err(e))?;
+                {
+                    Ok(r) => r,
+                    Err(e) => {
+                        self.log.damaged.push(format!(
+                            "a chunk with the messages from log time {:.3} s to {:.3} s: {e}",
+                            span.0 as f64 * 1e-9,
+                            span.1 as f64 * 1e-9
+                        ));
+                        return Ok(());
+                    }
+                };
                 for inner in records {
                     self.record(inner)?;
                 }
@@ -149,6 +172,10 @@ impl Accumulator<'_> {
             }
             Record::Message { header, data } => {
                 let Some((topic, encoding)) = self.channels.get(&header.channel_id) else {
+                    if !self.log.damaged.is_empty() {
+                        // its channel was announced in a damaged chunk
+                        return Ok(());
+                    }
                     return Err(self.mcap_err(McapError::UnknownChannel(
                         header.sequence,
                         header.channel_id,

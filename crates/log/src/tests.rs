@@ -334,25 +334,57 @@ fn placeholder_chunk_length_counts_as_truncation() {
 }
 
 #[test]
-fn damaged_chunk_is_an_error_not_truncation() {
+fn a_damaged_chunk_is_left_out_and_named_the_rest_recovered() {
     let w = LogWriter::new(Cursor::new(Vec::new()), 1024).unwrap();
-    let (mut bytes, _) = write_sample(w, 100);
+    let (mut bytes, full) = write_sample(w, 100);
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(summary.chunk_indexes.len() > 3);
     let ci = &summary.chunk_indexes[1];
+    // the messages of the chunk about to be damaged
+    let lost: Vec<u64> = mcap::read::ChunkReader::new(
+        match mcap::parse_record(
+            mcap::records::op::CHUNK,
+            &bytes[ci.chunk_start_offset as usize + 9
+                ..(ci.chunk_start_offset + ci.chunk_length) as usize],
+        )
+        .unwrap()
+        {
+            mcap::records::Record::Chunk { header, .. } => header,
+            _ => unreachable!(),
+        },
+        &bytes[(ci.chunk_start_offset + ci.chunk_length) as usize - ci.compressed_size as usize
+            ..(ci.chunk_start_offset + ci.chunk_length) as usize],
+    )
+    .unwrap()
+    .filter_map(|r| match r.unwrap() {
+        mcap::records::Record::Message { header, .. } => Some(header.log_time),
+        _ => None,
+    })
+    .collect();
+    assert!(!lost.is_empty());
     let inside = (ci.chunk_start_offset + ci.chunk_length - 5) as usize;
     bytes[inside] ^= 0x55;
-    let err = read_from(&bytes[..], bytes.len() as u64, Path::new("damaged.mcap")).unwrap_err();
+    let got = read_from(&bytes[..], bytes.len() as u64, Path::new("damaged.mcap")).unwrap();
+    assert!(!got.truncated);
+    assert_eq!(got.damaged.len(), 1, "{:?}", got.damaged);
     assert!(
-        matches!(
-            err,
-            LogError::Mcap {
-                source: McapError::BadChunkCrc { .. },
-                ..
-            }
-        ),
-        "{err}"
+        got.damaged[0].contains("Chunk CRC failed"),
+        "{:?}",
+        got.damaged
     );
-    assert!(err.to_string().starts_with("damaged.mcap: "), "{err}");
+    assert_eq!(got.metadata, full.metadata);
+    // every message but those of the damaged chunk, in order
+    for (topic, msgs) in &full.messages {
+        let kept: Vec<_> = msgs
+            .iter()
+            .filter(|(t, _)| !lost.contains(t))
+            .cloned()
+            .collect();
+        assert_eq!(&got.messages[topic], &kept, "{topic}");
+    }
+    let total: usize = full.messages.values().map(Vec::len).sum();
+    let read: usize = got.messages.values().map(Vec::len).sum();
+    assert_eq!(read + lost.len(), total);
 }
 
 #[test]

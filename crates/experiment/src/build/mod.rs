@@ -52,6 +52,23 @@ fn common(cx: &Ctx, exp: &Experiment) -> Result<Common, ConfigError> {
                     format!("must be [t0, t1] with t0 < t1, got [{a}, {b}]"),
                 ));
             }
+            // a sample falls on t = k·dt, k < steps: the window must hold one,
+            // and may not reach past the run (it would score nothing there)
+            let last = (steps.max(1) - 1) as f64 * dt;
+            if a > last + 1e-9 * dt {
+                return Err(cx.err(
+                    "metrics.window",
+                    format!(
+                        "starts at {a} s, after the run's last sample (t = {last} s of a {duration} s run)"
+                    ),
+                ));
+            }
+            if b > duration * (1.0 + 1e-12) {
+                return Err(cx.err(
+                    "metrics.window",
+                    format!("ends at {b} s, after the run ({duration} s)"),
+                ));
+            }
             (a, b)
         }
         None => (0.0, f64::INFINITY),

@@ -55,15 +55,30 @@ pub fn profile(cx: &Ctx, path: &str, p: &ProfileSpec) -> Result<Profile, ConfigE
                 rate: f("rate", rate)?,
                 t0: f("t0", t0)?,
             },
-            PieceKind::Ramp { from, to, t0, t1 } => Piece::Ramp {
-                from: f("from", from)?,
-                to: f("to", to)?,
-                t0: f("t0", t0)?,
-                t1: f("t1", t1)?,
-            },
+            PieceKind::Ramp { from, to, t0, t1 } => {
+                let (t0, t1) = (f("t0", t0)?, f("t1", t1)?);
+                if t1 < t0 {
+                    return Err(cx.err(
+                        &format!("{at}.t1"),
+                        format!("must not be before t0 ({t0} s), got {t1} s"),
+                    ));
+                }
+                Piece::Ramp {
+                    from: f("from", from)?,
+                    to: f("to", to)?,
+                    t0,
+                    t1,
+                }
+            }
         };
         if let Some(u) = s.until {
             cx.finite(&format!("{at}.until"), u)?;
+            if !(u > 0.0) {
+                return Err(cx.err(
+                    &format!("{at}.until"),
+                    format!("must be a time after the run's start (t = 0 s), got {u} s"),
+                ));
+            }
             if u <= last_until {
                 return Err(cx.err(&format!("{at}.until"), "must increase from piece to piece"));
             }

@@ -370,6 +370,10 @@ impl<const N: usize> Run for Session<N> {
                 return Ok(false);
             }
         };
+        if let Some(what) = non_finite_measurement(&raw) {
+            self.stop(t, format!("non-finite plant state at t = {t:.3} s: {what}"))?;
+            return Ok(false);
+        }
         let meas: Measurement<f64, N> = self.p.faults.measurement(t, raw);
         let r = self.p.trajectory.sample(t);
         let model = &self.p.model;
@@ -418,11 +422,19 @@ impl<const N: usize> Run for Session<N> {
             }
             self.stopped = Some(reason);
         }
+        if let Some(what) = non_finite_command(&command) {
+            self.stop(t, format!("non-finite command at t = {t:.3} s: {what}"))?;
+            return Ok(false);
+        }
         if let Err(e) = self.p.plant.apply(&command) {
             self.stop(t, format!("plant fault at t = {t:.3} s: {e}"))?;
             return Ok(false);
         }
         let truth = self.p.plant.truth();
+        if let Some(what) = truth.as_ref().and_then(non_finite_truth) {
+            self.stop(t, format!("non-finite plant state at t = {t:.3} s: {what}"))?;
+            return Ok(false);
+        }
         let (position, velocity, orientation) = match &truth {
             Some(tr) => (tr.position, tr.velocity, tr.orientation),
             None => self.p.kinematics.tool(&meas.q, &meas.qd),
@@ -568,4 +580,69 @@ impl<const N: usize> Run for Session<N> {
             stopped_by_safety: self.stopped.is_some() && !cancelled,
         })
     }
+}
+
+/// The first non-finite value of a measurement, named (`q[1] = NaN`).
+fn non_finite_measurement<const N: usize>(m: &Measurement<f64, N>) -> Option<String> {
+    let w = &m.wrench;
+    std::iter::once(("time", 0, m.time))
+        .chain(m.q.iter().enumerate().map(|(i, x)| ("q", i, *x)))
+        .chain(m.qd.iter().enumerate().map(|(i, x)| ("qd", i, *x)))
+        .chain(w.force.iter().enumerate().map(|(i, x)| ("force", i, *x)))
+        .chain(w.torque.iter().enumerate().map(|(i, x)| ("torque", i, *x)))
+        .find(|(_, _, x)| !x.is_finite())
+        .map(|(name, i, x)| {
+            if name == "time" {
+                format!("time = {x}")
+            } else {
+                format!("{name}[{i}] = {x}")
+            }
+        })
+}
+
+/// The first non-finite value of a command, named (`tau[0] = inf`).
+fn non_finite_command<const N: usize>(c: &Command<f64, N>) -> Option<String> {
+    let (name, v) = match c {
+        Command::Torque(v) => ("tau", v),
+        Command::Position(v) => ("q_cmd", v),
+    };
+    v.iter()
+        .position(|x| !x.is_finite())
+        .map(|i| format!("{name}[{i}] = {}", v[i]))
+}
+
+/// The first non-finite value of the simulator's ground truth, named.
+fn non_finite_truth(tr: &forcectl_core::plant::Truth<f64>) -> Option<String> {
+    tr.position
+        .iter()
+        .enumerate()
+        .map(|(i, x)| ("tool position", i, *x))
+        .chain(
+            tr.velocity
+                .iter()
+                .enumerate()
+                .map(|(i, x)| ("tool velocity", i, *x)),
+        )
+        .chain([
+            ("normal force", 0, tr.normal_force),
+            ("friction force", 0, tr.friction_force),
+            // −∞: no surface (it is infinitely far)
+            (
+                "penetration",
+                0,
+                if tr.penetration == f64::NEG_INFINITY {
+                    0.0
+                } else {
+                    tr.penetration
+                },
+            ),
+        ])
+        .find(|(_, _, x)| !x.is_finite())
+        .map(|(name, i, x)| {
+            if name.starts_with("tool") {
+                format!("{name}[{i}] = {x}")
+            } else {
+                format!("{name} = {x}")
+            }
+        })
 }
