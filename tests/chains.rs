@@ -406,3 +406,43 @@ fn a_7_joint_arm_holds_one_joint_and_presses_as_the_6_joint_one() {
     ));
     assert!(e.contains("is for 7-joint chains"), "{e}");
 }
+
+#[test]
+fn frictional_contact_no_longer_diverges_on_a_light_tool() {
+    // Issue 16: on rubber with μ = 1.0 the PA10's tool friction flipped sign
+    // every period with growing amplitude until the force-rate limit stopped
+    // the run (at 1.405 s, as the tool started to slide; with μ = 1.5 at
+    // 0.81 s, standing). With the friction's slope bounded for the
+    // integrator both run to the end, and the tangential force changes
+    // smoothly from period to period.
+    for mu in ["1.0", "1.5"] {
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("forcectl-tests");
+        std::fs::create_dir_all(&dir).unwrap();
+        let log = dir.join(format!("pa10_rubber_{mu}.mcap"));
+        let r = run_text(
+            &polish_text(),
+            &[
+                ("environment.material", "\"rubber\""),
+                ("environment.friction.mu", mu),
+            ],
+            Some(log.clone()),
+        );
+        assert!(r.metrics.stopped.is_none(), "μ = {mu}: {:?}", r.metrics);
+        assert!(
+            r.metrics.force_error_max < 15.0,
+            "μ = {mu}: {:?}",
+            r.metrics
+        );
+        let read = forcectl::log::read_log(&log).unwrap();
+        let f_t: Vec<f64> = read.messages["/sim/contact"]
+            .iter()
+            .filter(|(t, _)| *t >= 900_000_000)
+            .map(|(_, m)| m["tangential_force"].as_f64().unwrap())
+            .collect();
+        let osc = f_t
+            .windows(3)
+            .map(|f| (f[2] - 2.0 * f[1] + f[0]).abs())
+            .fold(0.0, f64::max);
+        assert!(osc < 0.5, "μ = {mu}: period-to-period oscillation {osc} N");
+    }
+}

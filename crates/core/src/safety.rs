@@ -29,7 +29,7 @@ use crate::plant::{Command, Measurement};
 use crate::real::{is_finite, Real};
 
 /// Which limit tripped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Fault {
     /// A measured value is NaN or infinite.
     NonFiniteMeasurement,
@@ -45,7 +45,14 @@ pub enum Fault {
     /// Contact force norm beyond its limit.
     ForceNorm,
     /// Force changing faster than allowed.
-    ForceRate,
+    ForceRate {
+        /// The task axis whose force changed most.
+        axis: usize,
+        /// The rate of change of the task force (its norm), N/s.
+        rate: f64,
+        /// The limit, N/s.
+        limit: f64,
+    },
     /// Tool outside the workspace box.
     Workspace {
         /// The axis.
@@ -83,7 +90,10 @@ impl fmt::Display for Fault {
             Fault::StaleMeasurement => write!(f, "stale measurement (watchdog)"),
             Fault::Force { axis } => write!(f, "contact force limit on axis {axis}"),
             Fault::ForceNorm => write!(f, "contact force norm limit"),
-            Fault::ForceRate => write!(f, "force rate limit"),
+            Fault::ForceRate { axis, rate, limit } => write!(
+                f,
+                "force rate limit on axis {axis}: {rate:.0} N/s > {limit:.0} N/s"
+            ),
             Fault::Workspace { axis } => write!(f, "workspace limit on axis {axis}"),
             Fault::JointPosition { joint } => write!(f, "joint {joint} position limit"),
             Fault::JointVelocity { joint } => write!(f, "joint {joint} velocity limit"),
@@ -373,8 +383,14 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
             }
             if let Some((t0, f0)) = s.last_force {
                 let dt = meas.time - t0;
-                if dt > T::zero() && (f - f0).norm() > l.force_rate * dt {
-                    return Some(Fault::ForceRate);
+                let change = f - f0;
+                if dt > T::zero() && change.norm() > l.force_rate * dt {
+                    let axis = change.iamax();
+                    return Some(Fault::ForceRate {
+                        axis,
+                        rate: crate::real::to_f64(change.norm() / dt),
+                        limit: crate::real::to_f64(l.force_rate),
+                    });
                 }
             }
             if s.last_force.is_none_or(|(t0, _)| meas.time > t0) {
@@ -652,17 +668,21 @@ mod tests {
             ),
             None
         );
-        assert_eq!(
-            check(
-                &s,
-                &mut st,
-                0.002,
-                &meas(0.002, Vector2::new(3.0, 0.0)),
-                &x,
-                true
-            ),
-            Some(Fault::ForceRate)
-        );
+        // 1.01 N in 1 ms on axis 0 (after the 1.99 N sample was kept)
+        match check(
+            &s,
+            &mut st,
+            0.002,
+            &meas(0.002, Vector2::new(3.0, 0.0)),
+            &x,
+            true,
+        ) {
+            Some(Fault::ForceRate { axis, rate, limit }) => {
+                assert_eq!((axis, limit), (0, 1000.0));
+                assert!((rate - 1010.0).abs() < 1e-6, "{rate}");
+            }
+            other => panic!("{other:?}"),
+        }
         // workspace
         let mut l = Limits::none();
         l.workspace_min = Vector2::new(0.0, -1.0);

@@ -69,7 +69,7 @@ impl Workpiece {
     /// The contact at tool point `p` moving with `v` (base frame), at rest
     /// at `t = 0` with the constant `stiffness`.
     pub fn contact(&self, p: &Vector3<f64>, v: &Vector3<f64>) -> Contact {
-        self.contact_with(p, v, self.stiffness)
+        self.contact_with(p, v, self.stiffness, f64::INFINITY)
     }
 
     /// The contact at time `t` (stiffness profile and motion applied, the
@@ -80,6 +80,7 @@ impl Workpiece {
         p: &Vector3<f64>,
         v: &Vector3<f64>,
         stiffness_factor: f64,
+        friction_damping_max: f64,
     ) -> Contact {
         let local = match &self.motion {
             Some((dir, offset)) => p - dir * offset.eval(t),
@@ -89,17 +90,26 @@ impl Workpiece {
             &local,
             v,
             (self.stiffness_at(t) * stiffness_factor).max(0.0),
+            friction_damping_max,
         )
     }
 
-    /// The contact at `p` (in the workpiece's rest position) with stiffness `k`.
-    pub fn contact_with(&self, p: &Vector3<f64>, v: &Vector3<f64>, k: f64) -> Contact {
+    /// The contact at `p` (in the workpiece's rest position) with stiffness
+    /// `k`, the friction's slope at rest held to `friction_damping_max`
+    /// (N·s/m, see [`Friction::force_within`]).
+    pub fn contact_with(
+        &self,
+        p: &Vector3<f64>,
+        v: &Vector3<f64>,
+        k: f64,
+        friction_damping_max: f64,
+    ) -> Contact {
         let prox = self.shape.query(p);
         let depth_rate = v.dot(&prox.normal);
         let f_n = self.law.force(k, prox.depth, depth_rate);
         let slide = prox.sliding_direction(v);
         let speed = (v - prox.normal * depth_rate).norm();
-        let f_t = self.friction.force(f_n, speed);
+        let f_t = self.friction.force_within(f_n, speed, friction_damping_max);
         Contact {
             proximity: prox,
             depth_rate,
@@ -182,6 +192,9 @@ pub struct ChainWorld<const N: usize> {
     measured: SVector<f64, 6>,
     stiffness_factor: f64,
     surface_present: bool,
+    /// The friction's slope at rest, at most (N·s/m): set each sub-step
+    /// from the tool's lightest effective mass (see [`Friction::force_within`]).
+    friction_damping_max: f64,
 }
 
 pub use crate::Never;
@@ -210,6 +223,7 @@ impl<const N: usize> ChainWorld<N> {
             measured: SVector::zeros(),
             stiffness_factor: 1.0,
             surface_present: true,
+            friction_damping_max: f64::INFINITY,
         };
         w.resample();
         w
@@ -300,6 +314,28 @@ impl<const N: usize> ChainWorld<N> {
         Some((c, j))
     }
 
+    /// The largest friction slope at rest one RK4 step of `h` holds at `q`:
+    /// `m/h`, `m` the tool's lightest translational effective mass, bounded
+    /// below by `1/tr(J_v·M⁻¹·J_vᵀ)` (`c·h/m <= 1`, well inside RK4's
+    /// limit of about 2.8). Infinite in free motion or with a singular `M`.
+    fn stable_friction_damping(&self, q: &SVector<f64, N>, h: f64) -> f64 {
+        if !self.in_world() {
+            return f64::INFINITY;
+        }
+        let Some(chol) = self.chain.mass_matrix(q).cholesky() else {
+            return f64::INFINITY;
+        };
+        let (_, j) = self.chain.tip_jacobian(q);
+        let jv = j.fixed_rows::<3>(0).into_owned();
+        let minv_jt = chol.solve(&jv.transpose());
+        let trace = (jv * minv_jt).trace();
+        if trace > 0.0 && trace.is_finite() {
+            1.0 / (trace * h)
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// A workpiece exists now (not removed by a fault).
     fn in_world(&self) -> bool {
         self.workpiece.is_some() && self.surface_present
@@ -313,6 +349,7 @@ impl<const N: usize> ChainWorld<N> {
             p,
             &Vector3::new(twist[0], twist[1], twist[2]),
             self.stiffness_factor,
+            self.friction_damping_max,
         ))
     }
 
@@ -382,6 +419,7 @@ impl<const N: usize> ChainWorld<N> {
         let mut tau_sum = SVector::<f64, N>::zeros();
         for i in 0..self.substeps {
             let t0 = self.time + i as f64 * h;
+            self.friction_damping_max = self.stable_friction_damping(&q, h);
             let tau = self.command_torque(&q, &qd, h);
             tau_sum += tau;
             let (k1q, k1v) = self.derivative_at(t0, &q, &qd, &tau);

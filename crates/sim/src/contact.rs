@@ -70,11 +70,34 @@ impl Friction {
     /// `f_t = μ·|f_n|·sgn(v)`, plus `viscous·v` while in contact.
     #[inline]
     pub fn force(&self, f_n: f64, v: f64) -> f64 {
+        self.force_within(f_n, v, f64::INFINITY)
+    }
+
+    /// [`force`](Self::force) with its slope at `v = 0` held to at most
+    /// `damping_max` (N·s/m): the smoothing speed of the sign is raised to
+    /// `μ·f_n / (damping_max − viscous)` where the given one would be
+    /// steeper. Near zero sliding speed the regularised Coulomb law is a
+    /// damper of `μ·f_n / v_eps` (16 kN·s/m for 20 N, μ = 0.8, 1 mm/s); an
+    /// explicit integrator with step `h` holds a damper `c` on a mass `m`
+    /// only while `c·h/m` stays below about 2.8 (RK4), so a world passes
+    /// `m/h` for the lightest the tool can be along the surface and the
+    /// tool sticks, creeping at most at `F/damping_max` under a tangential
+    /// force `F` below `μ·f_n`, instead of flipping the friction's sign
+    /// every step with growing amplitude. Sliding faster than the smoothing
+    /// speed it is eq. (4) unchanged.
+    #[inline]
+    pub fn force_within(&self, f_n: f64, v: f64, damping_max: f64) -> f64 {
         if !(f_n > 0.0) {
             return 0.0;
         }
-        self.mu * f_n.abs() * forcectl_core::real::smooth_sign(v, self.smoothing_speed)
-            + self.viscous * v
+        let dry = self.mu * f_n.abs();
+        let mut eps = self.smoothing_speed;
+        if damping_max.is_finite() && damping_max > 0.0 {
+            // the viscous part's slope counts too; keep at least half for the dry part
+            let room = (damping_max - self.viscous).max(0.5 * damping_max);
+            eps = eps.max(dry / room);
+        }
+        dry * forcectl_core::real::smooth_sign(v, eps) + self.viscous * v
     }
 }
 

@@ -93,6 +93,8 @@ pub struct PlanarArmWorld {
     measured: Vector2<f64>,
     stiffness_factor: f64,
     surface_present: bool,
+    /// The friction's slope at rest, at most (N·s/m), set each sub-step.
+    friction_damping_max: f64,
 }
 
 impl PlanarArmWorld {
@@ -118,6 +120,7 @@ impl PlanarArmWorld {
             measured: Vector2::zeros(),
             stiffness_factor: 1.0,
             surface_present: true,
+            friction_damping_max: f64::INFINITY,
         };
         w.resample();
         w
@@ -163,9 +166,28 @@ impl PlanarArmWorld {
                 let qd = Vector2::new(s[2], s[3]);
                 let p = self.arm.position(&q);
                 let v = self.arm.jacobian(&q) * qd;
-                env.contact_scaled(t, &p, &v, self.stiffness_factor)
+                env.contact_within(t, &p, &v, self.stiffness_factor, self.friction_damping_max)
             }
             _ => ContactState::default(),
+        }
+    }
+
+    /// The largest friction slope at rest one RK4 step of `h` holds at `q`:
+    /// `1/(h·tr(J·M⁻¹·Jᵀ))`, a lower bound of the tool's lightest effective
+    /// mass over `h` (see [`crate::contact::Friction::force_within`]).
+    fn stable_friction_damping(&self, q: &Vector2<f64>, h: f64) -> f64 {
+        if self.env.is_none() || !self.surface_present {
+            return f64::INFINITY;
+        }
+        let Some(chol) = self.arm.mass_matrix(q).cholesky() else {
+            return f64::INFINITY;
+        };
+        let j = self.arm.jacobian(q);
+        let trace = (j * chol.solve(&j.transpose())).trace();
+        if trace > 0.0 && trace.is_finite() {
+            1.0 / (trace * h)
+        } else {
+            f64::INFINITY
         }
     }
 
@@ -197,6 +219,7 @@ impl PlanarArmWorld {
         for i in 0..self.substeps {
             let t = t0 + i as f64 * h;
             let (q, qd) = (Vector2::new(s[0], s[1]), Vector2::new(s[2], s[3]));
+            self.friction_damping_max = self.stable_friction_damping(&q, h);
             let arm = &self.arm;
             let tau = self.drive.torque(&q, &qd, |q| arm.gravity(q), h);
             tau_sum += tau;

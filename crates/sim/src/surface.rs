@@ -104,6 +104,20 @@ impl Environment {
         v: &Vector2<f64>,
         factor: f64,
     ) -> ContactState {
+        self.contact_within(t, p, v, factor, f64::INFINITY)
+    }
+
+    /// [`contact_scaled`](Self::contact_scaled) with the friction's slope at
+    /// rest held to `friction_damping_max` (N·s/m, see
+    /// [`crate::contact::Friction::force_within`]).
+    pub fn contact_within(
+        &self,
+        t: f64,
+        p: &Vector2<f64>,
+        v: &Vector2<f64>,
+        factor: f64,
+        friction_damping_max: f64,
+    ) -> ContactState {
         let n = self.line.normal;
         let offset = self.offset.eval(t);
         let h = 1e-6;
@@ -113,7 +127,10 @@ impl Environment {
         let k_e = (self.contact.stiffness.eval(t) * factor).max(0.0);
         let f_n = self.contact.law.force(k_e, penetration, penetration_rate);
         let sliding = v.dot(&self.line.tangent);
-        let f_t = self.contact.friction.force(f_n, sliding);
+        let f_t = self
+            .contact
+            .friction
+            .force_within(f_n, sliding, friction_damping_max);
         ContactState {
             penetration,
             normal_force: f_n,

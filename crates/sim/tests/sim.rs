@@ -324,3 +324,103 @@ fn a_position_command_is_tracked_through_the_rate_limited_servo() {
     let snap = w.snapshot();
     assert!(snap.torque.iter().all(|t| t.is_finite()));
 }
+
+/// The PA10 pressing `f_n` into a floor of `name` (μ replaced by `mu`) with
+/// a tangential push `push` (N, along x), the tool damped along the surface
+/// and in rotation: the largest period-to-period oscillation of the
+/// tangential force after the first 20 ms (its second difference
+/// `|f(k) − 2f(k−1) + f(k−2)|`: a force that flips sign every period has
+/// four times its amplitude, a smooth one next to none), and the tool's mean
+/// speed along x.
+const F_N: f64 = 50.0;
+
+fn press_and_push(name: &str, mu: f64, push: f64) -> (f64, f64) {
+    // pa10_polish.toml's arm: the PA10 with a 10 cm tool, pointing down
+    let flange = dh::pa10::<6>().unwrap();
+    let tip = flange
+        .tip()
+        .compose(&forcectl_core::chain::Pose::translation(0.0, 0.0, 0.10));
+    let chain = Chain::<f64, 6>::new(flange.joints(), tip).unwrap();
+    let q0 = SVector::<f64, 6>::from_column_slice(&[0.0, 0.506, 1.715, 0.0, 0.9204, 0.0]);
+    let tool = chain.forward_kinematics(&q0).pos;
+    let mut m = material(name).unwrap();
+    m.mu = mu;
+    let f_n = F_N;
+    // the floor where the tool rests in equilibrium with f_n (no impact)
+    let work = Workpiece::of_material(Shape::floor(tool.z + f_n / m.stiffness), &m);
+    let mut w = ChainWorld::new(chain, q0)
+        .with_joint_losses(false)
+        .with_workpiece(work)
+        .with_substeps(4);
+    let mut f_t: Vec<f64> = Vec::new();
+    let mut x0 = None;
+    let steps = 300;
+    for k in 0..steps {
+        let (q, qd) = (w.q(), w.qd());
+        let (pose, j) = chain.tip_jacobian(&q);
+        let twist = j * qd;
+        let wrench = nalgebra::Vector6::new(
+            push - 200.0 * twist[0],
+            -200.0 * twist[1],
+            -f_n - 200.0 * twist[2],
+            -0.5 * twist[3],
+            -0.5 * twist[4],
+            -0.5 * twist[5],
+        );
+        let tau = chain.gravity_torques(&q) + j.transpose() * wrench;
+        w.apply(&Command::Torque(tau)).unwrap();
+        w.advance(1e-3).unwrap();
+        let c = w.snapshot().contact.unwrap();
+        assert!(c.normal_force.is_finite() && c.friction_force.is_finite());
+        if k >= 20 {
+            x0.get_or_insert(pose.pos.x);
+            f_t.push(c.friction_force);
+        }
+    }
+    let oscillation = f_t
+        .windows(3)
+        .map(|f| (f[2] - 2.0 * f[1] + f[0]).abs())
+        .fold(0.0, f64::max);
+    let x1 = chain.forward_kinematics(&w.q()).pos.x;
+    let speed = (x1 - x0.unwrap()) / ((steps - 21) as f64 * 1e-3);
+    assert!(speed.is_finite(), "{name} μ = {mu}: the state blew up");
+    (oscillation, speed)
+}
+
+#[test]
+fn friction_holds_standing_and_sliding_on_every_material() {
+    // Issue 16: the regularised Coulomb law near zero speed is a damper of
+    // μ·f_n/v_eps, too stiff for the integrator on a light tool, and the
+    // tangential force flipped sign every period with growing amplitude.
+    // pa10_polish.toml's arm pressing 50 N, pushed along the surface with
+    // half the friction limit (standing) and twice it (sliding): standing,
+    // on every material and μ, the friction force has no period-to-period
+    // oscillation above 1 % of the limit and the tool creeps at most a
+    // tenth of its sliding speed. (The regularisation bounded for the
+    // integrator creeps: measured up to 17 mm/s at μ = 1.5; a stiction
+    // state would not.) Sliding is steady on the soft materials up to
+    // μ = 1.0 (at 1.5 they oscillate by 11-12 N: not asserted); on wood,
+    // glass, steel and aluminium with μ >= 0.5 this open-loop push
+    // oscillates (measured 34-400 N, with the friction bound or without it,
+    // and at 40 sub-steps as at 4: not the integrator) and is not asserted.
+    let mut failures = Vec::new();
+    eprintln!("material μ: standing oscillation N, speed m/s | sliding oscillation N, speed m/s");
+    for m in forcectl_sim::material::MATERIALS {
+        for mu in [0.2, 0.5, 1.0, 1.5] {
+            let limit = mu * F_N;
+            let (so, sv) = press_and_push(m.name, mu, 0.5 * limit);
+            let (lo, lv) = press_and_push(m.name, mu, 2.0 * limit);
+            eprintln!("{} {mu}: {so:.3e} {sv:.2e} | {lo:.3e} {lv:.3}", m.name);
+            let soft = m.stiffness <= 1e5;
+            let standing = so < 0.01 * limit && sv.abs() < 0.1 * lv && lv > 0.01;
+            let sliding = !(soft && mu <= 1.0) || lo < 0.01 * limit;
+            if !(standing && sliding) {
+                failures.push(format!(
+                    "{} μ = {mu}: standing {so} N {sv} m/s, sliding {lo} N {lv} m/s",
+                    m.name
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
