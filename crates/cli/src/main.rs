@@ -52,6 +52,9 @@ enum Command {
         /// Override one TOML value by dotted path.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Warn when the tool starts farther than this from the surface, m.
+        #[arg(long, default_value_t = 0.05, value_name = "M")]
+        max_gap: f64,
     },
     /// Evaluate or plot a fuzzy system (.toml, fuzzylite .fll or MATLAB .fis).
     Fuzzy {
@@ -189,11 +192,50 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Check { experiment, set } => {
+        Command::Check {
+            experiment,
+            set,
+            max_gap,
+        } => {
             let loaded = load_file(&experiment, &parse_sets(&set)?)?;
-            forcectl::check(&loaded)?;
+            let pose = forcectl::experiment::check_pose(&loaded)?;
             let name = loaded.experiment.name.as_deref().unwrap_or("experiment");
             println!("{}: ok ({name})", experiment.display());
+            let xyz = |v: &[f64]| {
+                v.iter()
+                    .map(|x| format!("{x:.4}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            println!(
+                "tool at the start: base [{}] m, task [{}] m",
+                xyz(&pose.base),
+                xyz(&pose.task)
+            );
+            let axis = ["x", "y", "z"].get(pose.force_axis).copied().unwrap_or("?");
+            match pose.gap {
+                Some(g) if g.abs() <= 1e-6 => {
+                    println!("distance to the surface: 0 m (touching; force axis: task {axis})");
+                }
+                Some(g) if g < 0.0 => {
+                    println!("distance to the surface: {g:.4} m (inside the material)");
+                    eprintln!(
+                        "warning: the tool starts {:.1} mm inside the material: the first period will see a force of stiffness × depth",
+                        -g * 1e3
+                    );
+                }
+                Some(g) => {
+                    println!(
+                        "distance to the surface: {g:.4} m along its normal (force axis: task {axis})"
+                    );
+                    if g > max_gap {
+                        eprintln!(
+                            "warning: the tool starts {g:.3} m from the surface, more than --max-gap {max_gap} m"
+                        );
+                    }
+                }
+                None => println!("distance to the surface: unknown (no simulated surface)"),
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Run {

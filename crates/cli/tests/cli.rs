@@ -161,14 +161,9 @@ fn check_validates_without_running() {
         &dir,
     );
     assert_eq!(o.status.code(), Some(2));
-    // the place is the filter's line in the file, column 10 (its value)
-    let line = 1 + std::fs::read_to_string(experiment())
-        .unwrap()
-        .lines()
-        .position(|l| l.starts_with("filter = "))
-        .unwrap();
+    // the line the flag changed: the error names the flag
     assert!(
-        stderr(&o).contains(&format!("icft.toml:{line}:10: missing field `cutoff`")),
+        stderr(&o).contains("--set sensor.filter.kind=\"butterworth2\": missing field `cutoff`"),
         "{}",
         stderr(&o)
     );
@@ -701,4 +696,33 @@ fn fuzzy_input_that_was_accepted_silently_is_refused() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn check_shows_where_the_tool_starts_and_warns_inside_or_far() {
+    let dir = workdir("check-pose");
+    let pa10 = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../experiments/llama-pa10/pa10_polish.toml")
+        .canonicalize()
+        .unwrap();
+    let pa10 = pa10.to_str().unwrap();
+    let o = forcectl(&["check", pa10], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("tool at the start: base [0.6002, 0.0000, 0.2500] m"),
+        "{out}"
+    );
+    assert!(out.contains("distance to the surface: 0.0020 m"), "{out}");
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    // the slab raised through the tool: inside; lowered 20 cm: far
+    for (top, says) in [
+        ("0.26", "inside the material"),
+        ("0.048", "more than --max-gap"),
+    ] {
+        let set = format!("environment.surface.point=[0.0, 0.0, {top}]");
+        let o = forcectl(&["check", pa10, "--set", &set], &dir);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{top}: {}", stderr(&o));
+    }
 }

@@ -83,7 +83,7 @@ pub fn offset_of(text: &str, line: usize, column: usize) -> usize {
 
 /// A serde error from the `toml` crate, placed in `text` (read from `file`).
 pub fn toml_error(text: &str, file: Option<PathBuf>, e: &toml::de::Error) -> ConfigError {
-    let message = e.message().trim().to_string();
+    let message = readable(e.message().trim());
     match e.span() {
         Some(span) => ConfigError::at(text, file, span.start, message),
         None => ConfigError {
@@ -91,6 +91,21 @@ pub fn toml_error(text: &str, file: Option<PathBuf>, e: &toml::de::Error) -> Con
             file,
             message,
         },
+    }
+}
+
+/// serde's words for a user: `expected struct RunSpec` names a Rust type the
+/// user never wrote; a TOML user wrote (or should write) a table.
+fn readable(message: &str) -> String {
+    match message.find("expected struct ") {
+        Some(i) => {
+            let rest = &message[i + "expected struct ".len()..];
+            let end = rest
+                .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .unwrap_or(rest.len());
+            format!("{}expected a table{}", &message[..i], &rest[end..])
+        }
+        None => message.to_string(),
     }
 }
 

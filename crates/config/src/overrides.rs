@@ -30,9 +30,16 @@ pub fn apply(text: &str, overrides: &[(String, String)]) -> Result<String, Confi
         .map_err(|e: toml_edit::TomlError| ConfigError::new(format!("invalid TOML: {e}")))?;
     for (key, raw) in overrides {
         // A TOML value (number, bool, array, quoted string); anything else is a bare string.
-        let value: toml_edit::Value = raw
-            .parse()
-            .unwrap_or_else(|_| toml_edit::Value::from(raw.as_str()));
+        let value: toml_edit::Value = match raw.parse() {
+            Ok(v) => v,
+            // a number TOML cannot hold (1e400) is not a string either
+            Err(_) if raw.parse::<f64>().is_ok_and(|x| !x.is_finite()) => {
+                return Err(ConfigError::new(format!(
+                    "--set {key}={raw}: `{raw}` is out of the range of a 64-bit number"
+                )))
+            }
+            Err(_) => toml_edit::Value::from(raw.as_str()),
+        };
         let parts: Vec<&str> = key.split('.').collect();
         let mut table = doc.as_table_mut() as &mut dyn toml_edit::TableLike;
         for (i, part) in parts.iter().enumerate() {
@@ -61,4 +68,75 @@ pub fn apply(text: &str, overrides: &[(String, String)]) -> Result<String, Confi
         }
     }
     Ok(doc.to_string())
+}
+
+/// For each line of `resolved` (the text after [`apply`]), the line of
+/// `original` it is (1-based), or `None` for a line the overrides inserted or
+/// changed: a longest common subsequence of the two texts' lines.
+pub fn line_map(original: &str, resolved: &str) -> Vec<Option<usize>> {
+    let a: Vec<&str> = original.lines().collect();
+    let b: Vec<&str> = resolved.lines().collect();
+    let (n, m) = (a.len(), b.len());
+    // lcs[i][j]: the LCS length of a[i..] and b[j..]
+    let mut lcs = vec![vec![0u32; m + 1]; n + 1];
+    for i in (0..n).rev() {
+        for j in (0..m).rev() {
+            lcs[i][j] = if a[i] == b[j] {
+                lcs[i + 1][j + 1] + 1
+            } else {
+                lcs[i + 1][j].max(lcs[i][j + 1])
+            };
+        }
+    }
+    let mut map = vec![None; m];
+    let (mut i, mut j) = (0, 0);
+    while i < n && j < m {
+        if a[i] == b[j] {
+            map[j] = Some(i + 1);
+            i += 1;
+            j += 1;
+        } else if lcs[i + 1][j] >= lcs[i][j + 1] {
+            i += 1;
+        } else {
+            j += 1;
+        }
+    }
+    map
+}
+
+#[cfg(test)]
+mod line_map_tests {
+    use super::*;
+
+    #[test]
+    fn inserted_and_changed_lines_have_no_original() {
+        let original = "[a]\nx = 1\n\n[b]\ny = 2\n";
+        let resolved = apply(
+            original,
+            &[
+                ("a.z".to_string(), "3".to_string()),
+                ("b.y".to_string(), "5".to_string()),
+            ],
+        )
+        .unwrap();
+        let map = line_map(original, &resolved);
+        let lines: Vec<&str> = resolved.lines().collect();
+        for (k, l) in lines.iter().enumerate() {
+            match map[k] {
+                Some(o) => assert_eq!(original.lines().nth(o - 1), Some(*l)),
+                None => assert!(l.contains("z = 3") || l.contains("y = 5"), "{l}"),
+            }
+        }
+        assert!(map.iter().any(Option::is_none));
+    }
+
+    #[test]
+    fn a_number_out_of_range_is_refused() {
+        let e = apply(
+            "[run]\nduration = 1.0\n",
+            &[("run.duration".into(), "1e400".into())],
+        )
+        .unwrap_err();
+        assert!(e.message.contains("out of the range"), "{}", e.message);
+    }
 }

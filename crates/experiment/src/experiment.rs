@@ -122,6 +122,8 @@ pub struct Loaded {
     pub experiment: Experiment,
     /// The TOML text after `--set` overrides (what the log stores).
     pub resolved: String,
+    /// The text as read, before the overrides (error places refer to it).
+    pub original: String,
     /// The file it was read from.
     pub file: Option<PathBuf>,
     /// The `--set` overrides applied.
@@ -137,29 +139,74 @@ impl Loaded {
     /// `e`, reported against the `--set` flag that gave the value it is
     /// placed in, if one did.
     pub fn attribute(&self, e: ConfigError) -> ConfigError {
-        attribute(&self.resolved, self.file.as_ref(), &self.overrides, e)
+        attribute(
+            &self.original,
+            &self.resolved,
+            self.file.as_ref(),
+            &self.overrides,
+            e,
+        )
     }
 }
 
 fn attribute(
+    original: &str,
     resolved: &str,
     file: Option<&PathBuf>,
     overrides: &[(String, String)],
     mut e: ConfigError,
 ) -> ConfigError {
-    let Some(place) = &e.place else { return e };
+    let Some(place) = e.place.clone() else {
+        return e;
+    };
+    if overrides.is_empty() {
+        return e;
+    }
     let offset = offset_of(resolved, place.line, place.column);
     let locator = Locator::new(resolved, file.cloned());
-    let flag = overrides.iter().find_map(|(k, v)| {
+    let flag = |k: &str, v: &str| format!("--set {k}={v}");
+    // an error inside a value a flag gave
+    if let Some(f) = overrides.iter().find_map(|(k, v)| {
         locator
             .span(k)
             .filter(|s| s.start <= offset && offset < s.end.max(s.start + 1))
-            .map(|_| format!("--set {k}={v}"))
-    });
-    if let Some(flag) = flag {
-        e = ConfigError::new(format!("{flag}: {}", e.message));
+            .map(|_| flag(k, v))
+    }) {
+        return ConfigError::new(format!("{f}: {}", e.message));
     }
-    e
+    let map = forcectl_config::overrides::line_map(original, resolved);
+    match map.get(place.line.saturating_sub(1)).copied().flatten() {
+        // a line of the file: its line there (the flags may have moved it)
+        Some(line) => {
+            if let Some(p) = &mut e.place {
+                p.line = line;
+            }
+            e
+        }
+        // a line a flag wrote (a new key, a new table's header): the flag
+        // whose value comes first at or after it
+        None => {
+            let line_of = |k: &str| {
+                locator.span(k).map(|s| {
+                    resolved[..s.start.min(resolved.len())]
+                        .matches('\n')
+                        .count()
+                        + 1
+                })
+            };
+            let chosen = overrides
+                .iter()
+                .filter_map(|(k, v)| line_of(k).map(|l| (l, k, v)))
+                .filter(|(l, _, _)| *l >= place.line)
+                .min_by_key(|(l, _, _)| *l)
+                .map(|(_, k, v)| flag(k, v))
+                .unwrap_or_else(|| {
+                    let (k, v) = &overrides[overrides.len() - 1];
+                    flag(k, v)
+                });
+            ConfigError::new(format!("{chosen}: {}", e.message))
+        }
+    }
 }
 
 /// Reads an experiment file and applies `--set` overrides: the
@@ -181,9 +228,10 @@ pub fn load_str(
 ) -> Result<Loaded, ConfigError> {
     let resolved = forcectl_config::overrides::apply(text, overrides)?;
     let experiment = parse_str(&resolved, file.clone())
-        .map_err(|e| attribute(&resolved, file.as_ref(), overrides, e))?;
+        .map_err(|e| attribute(text, &resolved, file.as_ref(), overrides, e))?;
     Ok(Loaded {
         experiment,
+        original: text.to_string(),
         resolved,
         file,
         overrides: overrides.to_vec(),

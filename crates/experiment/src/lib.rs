@@ -69,6 +69,13 @@ pub fn check(loaded: &Loaded) -> Result<(), ConfigError> {
     build::build(loaded).map(|_| ())
 }
 
+/// [`check`], and where the tool starts: its pose at `q0` in the base and
+/// task frames and its distance to the surface.
+pub fn check_pose(loaded: &Loaded) -> Result<runner::StartPose, ConfigError> {
+    let mut run = build::build(loaded)?;
+    Ok(run.start_pose())
+}
+
 /// Options of one run.
 pub struct RunOptions<'a> {
     /// Where to write the MCAP log (`None`: no log).

@@ -98,6 +98,22 @@ pub trait Run: Send {
     fn step(&mut self) -> Result<bool, Error>;
     /// Ends the run (`cancelled`: stopped by the user) and gives its results.
     fn finish(self: Box<Self>, cancelled: bool) -> Result<RunResult, Error>;
+    /// Where the tool is before the first step (what `forcectl check` shows).
+    fn start_pose(&mut self) -> StartPose;
+}
+
+/// The tool before the run: where it is and how far from the surface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartPose {
+    /// Tool position, base frame, m (2 coordinates on the planar arm).
+    pub base: Vec<f64>,
+    /// The same in the task frame, m.
+    pub task: Vec<f64>,
+    /// The force axis (0 = x, 1 = y, 2 = z of the task frame).
+    pub force_axis: usize,
+    /// Signed distance to the surface along its normal, m: positive a gap,
+    /// negative inside the material; `None` without a simulated surface.
+    pub gap: Option<f64>,
 }
 
 /// The outcome of a run.
@@ -293,6 +309,28 @@ impl Visitor<f64> for Reals {
 }
 
 impl<const N: usize> Run for Session<N> {
+    fn start_pose(&mut self) -> StartPose {
+        let dims = self.p.position_dims;
+        let truth = self.p.plant.truth();
+        let (position, gap) = match &truth {
+            Some(tr) => (
+                tr.position,
+                (tr.penetration > f64::NEG_INFINITY).then_some(-tr.penetration),
+            ),
+            None => match self.p.plant.measure() {
+                Ok(m) => (self.p.kinematics.tool(&m.q, &m.qd).0, None),
+                Err(_) => (nalgebra::Vector3::from_element(f64::NAN), None),
+            },
+        };
+        let task = self.p.trajectory.task::<3>(&position);
+        StartPose {
+            base: position.as_slice()[..dims].to_vec(),
+            task: task.as_slice()[..dims].to_vec(),
+            force_axis: self.p.force_axis,
+            gap,
+        }
+    }
+
     fn steps(&self) -> usize {
         self.p.steps
     }
