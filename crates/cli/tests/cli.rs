@@ -726,3 +726,143 @@ fn check_shows_where_the_tool_starts_and_warns_inside_or_far() {
         assert!(stderr(&o).contains(says), "{top}: {}", stderr(&o));
     }
 }
+
+/// `ARGS` of a corpus line: split at spaces, except inside single quotes.
+fn split_args(s: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted, mut any) = (Vec::new(), String::new(), false, false);
+    for c in s.chars() {
+        match c {
+            '\'' => {
+                quoted = !quoted;
+                any = true;
+            }
+            ' ' if !quoted => {
+                if any || !cur.is_empty() {
+                    out.push(std::mem::take(&mut cur));
+                }
+                any = false;
+            }
+            c => cur.push(c),
+        }
+    }
+    if any || !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+#[test]
+fn the_bad_input_corpus_ends_in_0_2_or_3_with_a_place_and_finite_metrics() {
+    // Issue 16: every case of tests/corpus/cases.txt (experiments, --set,
+    // URDF, D-H, fuzzy files, logs, CLI arguments) ends within seconds with
+    // exit 0, 2 or 3, never a panic; an exit 2 names its place (FILE:LINE:COL,
+    // the file, the flag or the argument); an exit 0 of `run` has finite metrics.
+    let corpus = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/corpus")
+        .canonicalize()
+        .unwrap();
+    let text = std::fs::read_to_string(corpus.join("cases.txt")).unwrap();
+    let out = workdir("corpus");
+    let mut table: std::collections::BTreeMap<(String, i32), usize> = Default::default();
+    let mut failures = Vec::new();
+    let mut n = 0;
+    for line in text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+    {
+        let (name, args) = line.split_once('\t').unwrap_or((line, ""));
+        let mut args = split_args(args);
+        // logs a case writes go to the test's folder
+        for a in args.iter_mut() {
+            if a.ends_with(".mcap") && !a.contains('/') {
+                *a = out.join(&*a).display().to_string();
+            }
+        }
+        n += 1;
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_forcectl"))
+            .args(&args)
+            .current_dir(&corpus)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break Some(s);
+            }
+            // a generous bound for a loaded 2-core machine: a hang, not a speed check
+            if start.elapsed() > std::time::Duration::from_secs(60) {
+                let _ = child.kill();
+                break None;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        };
+        let o = child.wait_with_output().unwrap();
+        let (err, stdout) = (stderr(&o), String::from_utf8_lossy(&o.stdout).into_owned());
+        let code = status.and_then(|s| s.code()).unwrap_or(-1);
+        let kind = match name {
+            n if n.starts_with("set_") => "--set values",
+            n if n.starts_with("run_") => "runs (--set)",
+            n if n.starts_with("pa10_urdf") => "URDF",
+            n if n.starts_with("pa10_dh") => "D-H",
+            n if n.starts_with("pa10_") => "chain experiments",
+            n if n.starts_with("fuzzy_") => "fuzzy CLI arguments",
+            n if n.starts_with("report_") => "logs",
+            n if n.starts_with("cli_") => "CLI arguments",
+            _ if line.contains("fuzzy eval files/") => "fuzzy files",
+            _ => "experiment files",
+        }
+        .to_string();
+        *table.entry((kind, code)).or_default() += 1;
+        let placed = err.contains("--set ")
+            || err.contains("Usage:")
+            || err.contains("files/")
+            || err.contains(".toml")
+            || err.contains(".mcap")
+            || err.contains(".fis")
+            || err.contains(".fll")
+            || err.contains(".urdf")
+            || err.contains("--grid")
+            || err.contains(".png")
+            || err.contains("'--");
+        let problem = if status.is_none() {
+            Some("did not end within 60 s".to_string())
+        } else if err.contains("panicked") {
+            Some(format!("panicked: {err}"))
+        } else if ![0, 2, 3].contains(&code) {
+            Some(format!("exit {code}: {err}"))
+        } else if code == 2 && !placed {
+            Some(format!("exit 2 without a place: {err}"))
+        } else if code == 0 && args.first() == Some(&"run") {
+            match serde_json::from_str::<serde_json::Value>(&stdout) {
+                Ok(m) => m
+                    .as_object()
+                    .unwrap()
+                    .iter()
+                    .find(|(_, v)| v.as_f64().is_some_and(|x| !x.is_finite()))
+                    .map(|(k, v)| format!("non-finite metric {k} = {v}")),
+                Err(e) => Some(format!("no metrics JSON: {e}: {stdout}")),
+            }
+        } else {
+            None
+        };
+        if let Some(p) = problem {
+            failures.push(format!("{name} ({}): {p}", args.join(" ")));
+        }
+    }
+    eprintln!("bad-input corpus: {n} cases");
+    eprintln!("| kind | exit | cases |");
+    eprintln!("|---|---|---|");
+    for ((kind, code), count) in &table {
+        eprintln!("| {kind} | {code} | {count} |");
+    }
+    assert!(n >= 100, "{n} cases");
+    assert!(
+        failures.is_empty(),
+        "{} of {n} cases:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}

@@ -168,8 +168,38 @@ pub fn load_str<const N: usize>(
     base: &str,
     tip: &str,
 ) -> Result<UrdfChain<N>, UrdfError> {
+    if let Some(root) = root_element(text) {
+        if root != "robot" {
+            return Err(UrdfError::Parse(format!(
+                "the root element is <{root}>, a URDF's is <robot>"
+            )));
+        }
+    }
     let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse(e.to_string()))?;
     build(&robot, base, tip)
+}
+
+/// The name of the first element of an XML text (past the declaration,
+/// comments and doctype), if there is one.
+fn root_element(text: &str) -> Option<&str> {
+    let mut rest = text;
+    loop {
+        rest = rest.trim_start();
+        if let Some(r) = rest.strip_prefix("<?") {
+            rest = &r[r.find("?>")? + 2..];
+        } else if let Some(r) = rest.strip_prefix("<!--") {
+            rest = &r[r.find("-->")? + 3..];
+        } else if let Some(r) = rest.strip_prefix("<!") {
+            rest = &r[r.find('>')? + 1..];
+        } else if let Some(r) = rest.strip_prefix('<') {
+            let end = r
+                .find(|c: char| c.is_whitespace() || c == '>' || c == '/')
+                .unwrap_or(r.len());
+            return Some(&r[..end]);
+        } else {
+            return None;
+        }
+    }
 }
 
 fn pose_of(p: &urdf_rs::Pose) -> Pose<f64> {

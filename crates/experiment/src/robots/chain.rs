@@ -290,7 +290,21 @@ fn build_n<const N: usize, A: Assembler>(
         .map_err(|e| cx.param(e, &[], "robot"))?;
     chain.set_gravity(c.chain.gravity());
     cx.exactly("robot.q0", c.q0, N, "one per joint")?;
+    cx.each("robot.q0", c.q0, Ctx::finite)?;
     let q0 = SVector::<f64, N>::from_column_slice(c.q0);
+    // an arm without inertia cannot be simulated (nor controlled)
+    let m = chain.mass_matrix(&q0);
+    if m.cholesky().is_none() || m.iter().any(|x| !x.is_finite()) {
+        let diag: Vec<String> = (0..N).map(|i| format!("{:.3e}", m[(i, i)])).collect();
+        return Err(cx.err(
+            "robot",
+            format!(
+                "the arm's mass matrix at q0 is not positive definite (diagonal [{}] kg·m²): \
+                 links between base and tip without mass or inertia?",
+                diag.join(", ")
+            ),
+        ));
+    }
     // a redundant chain holds one joint as its seventh task coordinate
     let held = match (c.hold_joint, N) {
         (None, 6) => vec![],
