@@ -1,0 +1,81 @@
+//! A fixed-capacity receive buffer for the stream decoders.
+
+/// Bytes received and not yet decoded, at most `N`.
+#[derive(Debug, Clone)]
+pub struct RxBuffer<const N: usize> {
+    data: [u8; N],
+    len: usize,
+}
+
+impl<const N: usize> Default for RxBuffer<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> RxBuffer<N> {
+    /// Empty.
+    pub const fn new() -> Self {
+        Self {
+            data: [0; N],
+            len: 0,
+        }
+    }
+
+    /// Append as much of `bytes` as fits; the number appended.
+    pub fn extend(&mut self, bytes: &[u8]) -> usize {
+        let n = bytes.len().min(N - self.len);
+        self.data[self.len..self.len + n].copy_from_slice(&bytes[..n]);
+        self.len += n;
+        n
+    }
+
+    /// The bytes held.
+    pub fn as_slice(&self) -> &[u8] {
+        &self.data[..self.len]
+    }
+
+    /// Drop the first `n` bytes (all if `n` exceeds the length).
+    pub fn consume(&mut self, n: usize) {
+        let n = n.min(self.len);
+        self.data.copy_within(n..self.len, 0);
+        self.len -= n;
+    }
+
+    /// Bytes held.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Nothing held.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// No room for another byte.
+    pub fn is_full(&self) -> bool {
+        self.len == N
+    }
+
+    /// Drop everything.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extend_consume_and_capacity() {
+        let mut b = RxBuffer::<4>::new();
+        assert_eq!(b.extend(&[1, 2, 3]), 3);
+        assert_eq!(b.extend(&[4, 5]), 1);
+        assert!(b.is_full());
+        b.consume(2);
+        assert_eq!(b.as_slice(), &[3, 4]);
+        b.consume(10);
+        assert!(b.is_empty());
+    }
+}
