@@ -21,7 +21,13 @@
 #[cfg(any(feature = "std", test))]
 extern crate std;
 
+#[cfg(feature = "std")]
+pub mod device;
 pub mod error;
+#[cfg(feature = "std")]
+pub mod io;
 pub mod proto;
+#[cfg(feature = "sim")]
+pub mod sim;
 
 pub use error::{Error, ErrorKind};

@@ -1,0 +1,300 @@
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use forcectl_drivers::device::canopen::{Cia402, DriveConfig, Slcan};
+use forcectl_drivers::device::ft300::Ft300;
+use forcectl_drivers::device::netft::{fetch_scale, NetFt};
+use forcectl_drivers::device::rtde::Rtde;
+use forcectl_drivers::io::serial;
+use forcectl_drivers::proto::cia402::State;
+use forcectl_drivers::proto::netft::Scale;
+use forcectl_drivers::proto::slcan::Bitrate;
+use forcectl_drivers::sim::{self, Fault, WrenchCell};
+use forcectl_drivers::ErrorKind;
+
+const T: Duration = Duration::from_millis(500);
+const W: [f64; 6] = [1.5, -2.0, 10.25, 0.1, -0.2, 0.03];
+
+fn close(a: &[f64; 6], b: &[f64; 6], tol: f64) -> bool {
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
+}
+
+#[test]
+fn netft_streams_scales_biases_and_reports_faults() {
+    let cell = WrenchCell::new(W);
+    let cfg = sim::netft::Config {
+        http: Some(SocketAddr::from(([127, 0, 0, 1], 0))),
+        ..Default::default()
+    };
+    let (h, http) = sim::netft::spawn(cfg, cell.clone()).unwrap();
+    let http = http.unwrap();
+    let scale = fetch_scale("127.0.0.1", http.port(), T).unwrap();
+    assert_eq!(scale, Scale::si(1.0e6, 1.0e6).unwrap());
+    let mut s = NetFt::connect(h.address.parse().unwrap(), scale).unwrap();
+    let r = s.read(T).unwrap();
+    assert!(close(&r.wrench, &W, 1e-6), "{:?}", r.wrench);
+    let first = r.sample.unwrap();
+    let r2 = s.read(T).unwrap();
+    assert!(r2.sample.unwrap() > first);
+    s.bias().unwrap();
+    std::thread::sleep(Duration::from_millis(20));
+    let r = s.read(T).unwrap();
+    assert!(close(&r.wrench, &[0.0; 6], 1e-6), "biased: {:?}", r.wrench);
+    assert_eq!(s.sequence().lost, 0);
+
+    h.inject(Some(Fault::DeviceFault));
+    let e = loop {
+        if let Err(e) = s.read(T) {
+            break e;
+        }
+    };
+    assert_eq!((e.kind(), e.code()), (ErrorKind::Device, Some(0x8000_1000)));
+    h.inject(Some(Fault::Corrupt));
+    let e = loop {
+        if let Err(e) = s.read(T) {
+            if e.kind() != ErrorKind::Device {
+                break e;
+            }
+        }
+    };
+    assert_eq!(e.kind(), ErrorKind::Length);
+    h.inject(Some(Fault::Silent));
+    std::thread::sleep(Duration::from_millis(20));
+    let _ = s.read(Duration::from_millis(5)); // drain
+    let t0 = std::time::Instant::now();
+    let e = loop {
+        if let Err(e) = s.read(Duration::from_millis(30)) {
+            if e.kind() == ErrorKind::Timeout {
+                break e;
+            }
+        }
+    };
+    assert_eq!(e.kind(), ErrorKind::Timeout);
+    assert!(t0.elapsed() < Duration::from_secs(2));
+}
+
+#[test]
+fn fetch_scale_names_an_address_that_does_not_answer() {
+    // a port nothing listens on (bound then released)
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let e = fetch_scale("127.0.0.1", port, T).unwrap_err();
+    assert!(e.contains(&format!("127.0.0.1:{port}")), "{e}");
+}
+
+#[test]
+fn ft300_stops_a_running_stream_reads_registers_and_streams() {
+    let cell = WrenchCell::new(W);
+    // a sensor left streaming by a previous session
+    let cfg = sim::ft300::Config {
+        rate: 200.0,
+        streaming: true,
+    };
+    let h = sim::ft300::spawn(cfg, cell.clone()).unwrap();
+    let port = serial::open(&h.address, 19200).unwrap();
+    let mut s = Ft300::open(port, T).unwrap();
+    assert_eq!(s.firmware(), b"FTS300");
+    let r = s.read(T).unwrap();
+    // the FT 300 resolution: 0.01 N, 0.001 N·m
+    assert!(
+        close(&r.wrench, &[1.5, -2.0, 10.25, 0.1, -0.2, 0.03], 1e-9),
+        "{:?}",
+        r.wrench
+    );
+    cell.set([-3.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    std::thread::sleep(Duration::from_millis(30));
+    let r = s.read(T).unwrap();
+    assert!(
+        close(&r.wrench, &[-3.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1e-9),
+        "{:?}",
+        r.wrench
+    );
+
+    h.inject(Some(Fault::Corrupt));
+    std::thread::sleep(Duration::from_millis(30));
+    let e = loop {
+        if let Err(e) = s.read(Duration::from_millis(50)) {
+            break e;
+        }
+    };
+    assert_eq!(e.kind(), ErrorKind::Checksum);
+    assert!(s.counts().1 > 0);
+    h.inject(Some(Fault::Silent));
+    std::thread::sleep(Duration::from_millis(30));
+    let e = loop {
+        if let Err(e) = s.read(Duration::from_millis(50)) {
+            if e.kind() == ErrorKind::Timeout {
+                break e;
+            }
+        }
+    };
+    assert_eq!(e.kind(), ErrorKind::Timeout);
+}
+
+#[test]
+fn ft300_modbus_registers_after_stop() {
+    let h = sim::ft300::spawn(sim::ft300::Config::default(), WrenchCell::new(W)).unwrap();
+    let port = serial::open(&h.address, 19200).unwrap();
+    let mut s = Ft300::open(port, T).unwrap();
+    s.stop_stream(T).unwrap();
+    let regs = s.read_registers(180, 6, T).unwrap();
+    assert_eq!(
+        regs,
+        vec![150, (-200i16) as u16, 1025, 100, (-200i16) as u16, 30]
+    );
+    let year = s.read_registers(514, 1, T).unwrap();
+    assert_eq!(year, vec![2026]);
+    let e = s.read_registers(300, 1, T).unwrap_err();
+    assert_eq!((e.kind(), e.code()), (ErrorKind::Device, Some(2)));
+}
+
+#[test]
+fn serial_open_names_a_missing_port() {
+    let e = serial::open("/dev/forcectl-no-such-port", 19200).unwrap_err();
+    assert_eq!(e.kind(), std::io::ErrorKind::NotFound, "{e}");
+}
+
+fn drive_config() -> DriveConfig {
+    DriveConfig {
+        node: 5,
+        period: Duration::from_millis(2),
+        heartbeat: Duration::from_millis(20),
+        heartbeat_timeout: Duration::from_millis(100),
+        timeout: Duration::from_millis(200),
+        increments_per_unit: 10_000.0,
+    }
+}
+
+#[test]
+fn cia402_drive_is_configured_enabled_and_follows_csp_targets() {
+    let (h, joint) = sim::cia402::spawn(sim::cia402::Config::default()).unwrap();
+    let port = serial::open(&h.address, 115_200).unwrap();
+    let bus = Slcan::open(port, Bitrate::K500).unwrap();
+    let mut d = Cia402::connect(bus, drive_config()).unwrap();
+    let fb = d.enable(10).unwrap();
+    assert_eq!(fb.state, Some(State::OperationEnabled));
+    // a ramp to 0.2 rad over 100 cycles, then hold
+    let mut last = fb;
+    for k in 0..300 {
+        let target = 0.2 * (k as f64 / 100.0).min(1.0);
+        last = d.cycle(target).unwrap();
+    }
+    assert!((last.position - 0.2).abs() < 1e-3, "{}", last.position);
+    assert!((joint.get() - 0.2).abs() < 1e-3);
+
+    h.inject(Some(Fault::DeviceFault));
+    let e = loop {
+        if let Err(e) = d.cycle(0.2) {
+            break e;
+        }
+    };
+    assert_eq!(e.kind(), ErrorKind::Device, "{e}");
+}
+
+#[test]
+fn cia402_heartbeat_loss_and_silence_are_reported() {
+    let (h, _) = sim::cia402::spawn(sim::cia402::Config::default()).unwrap();
+    let port = serial::open(&h.address, 115_200).unwrap();
+    let bus = Slcan::open(port, Bitrate::K500).unwrap();
+    let mut d = Cia402::connect(bus, drive_config()).unwrap();
+    d.enable(10).unwrap();
+    h.inject(Some(Fault::Silent));
+    let t0 = std::time::Instant::now();
+    let e = loop {
+        if let Err(e) = d.cycle(0.0) {
+            break e;
+        }
+    };
+    assert_eq!(e.kind(), ErrorKind::Timeout, "{e}");
+    // one timeout (200 ms) plus a period, with scheduling slack
+    assert!(t0.elapsed() < Duration::from_millis(1000));
+}
+
+#[test]
+fn cia402_sdo_abort_for_an_object_the_drive_lacks() {
+    use forcectl_drivers::proto::canopen::{addr, SdoRequest, ABORT_NO_OBJECT};
+    let (h, _) = sim::cia402::spawn(sim::cia402::Config::default()).unwrap();
+    let port = serial::open(&h.address, 115_200).unwrap();
+    let bus = Slcan::open(port, Bitrate::K500).unwrap();
+    let mut d = Cia402::connect(bus, drive_config()).unwrap();
+    let e = d
+        .sdo_transfer(SdoRequest::Upload(addr(0x2345, 0)))
+        .unwrap_err();
+    assert_eq!(
+        (e.kind(), e.code()),
+        (ErrorKind::Device, Some(ABORT_NO_OBJECT))
+    );
+    assert_eq!(
+        d.sdo_transfer(SdoRequest::Upload(addr(0x1000, 0))).unwrap(),
+        0x0002_0192
+    );
+}
+
+#[test]
+fn rtde_session_state_and_setpoints() {
+    let cell = WrenchCell::new(W);
+    let (h, joints) = sim::ur::spawn(sim::ur::Config::default(), cell).unwrap();
+    let mut r = Rtde::connect(h.address.parse().unwrap(), 500.0, T).unwrap();
+    assert_eq!(r.controller_version(), [5, 11, 0, 0]);
+    let s = r.state(T).unwrap();
+    assert_eq!(s.robot_mode, 7);
+    assert_eq!(s.tcp_force, W);
+    let mut target = s.q;
+    target[0] += 0.1;
+    let mut last = s;
+    for _ in 0..400 {
+        r.command(&target).unwrap();
+        last = r.state(T).unwrap();
+    }
+    assert!((last.q[0] - target[0]).abs() < 1e-3, "{:?}", last.q);
+    assert!((joints.get()[0] - target[0]).abs() < 1e-3);
+    assert!(last.timestamp > s.timestamp);
+
+    h.inject(Some(Fault::Corrupt));
+    let e = loop {
+        if let Err(e) = r.state(T) {
+            break e;
+        }
+    };
+    assert!(
+        matches!(e.kind(), ErrorKind::Length | ErrorKind::Malformed),
+        "{e}"
+    );
+}
+
+#[test]
+fn rtde_peer_close_and_protective_stop_are_reported() {
+    let (h, _) = sim::ur::spawn(sim::ur::Config::default(), WrenchCell::default()).unwrap();
+    let mut r = Rtde::connect(h.address.parse().unwrap(), 500.0, T).unwrap();
+    r.state(T).unwrap();
+    h.inject(Some(Fault::DeviceFault));
+    let e = loop {
+        if let Err(e) = r.state(T) {
+            break e;
+        }
+    };
+    assert_eq!(e.kind(), ErrorKind::Device);
+    h.inject(Some(Fault::Close));
+    let e = loop {
+        if let Err(e) = r.state(T) {
+            if e.kind() != ErrorKind::Device {
+                break e;
+            }
+        }
+    };
+    assert_eq!(e.kind(), ErrorKind::Closed, "{e}");
+}
+
+#[test]
+fn rtde_refuses_nothing_listening() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let e = Rtde::connect(SocketAddr::from(([127, 0, 0, 1], port)), 500.0, T).unwrap_err();
+    assert_eq!(e.kind(), std::io::ErrorKind::ConnectionRefused);
+}
