@@ -38,10 +38,12 @@ step "cargo test"
 FORCECTL_PYTHON="$PWD/$PY" cargo test --workspace --quiet 2>&1 | tee target/cargo-test.log
 # doc tests of the no_std core are covered by the run above
 
-step "no_std build of forcectl-core for thumbv7em-none-eabihf"
+step "no_std builds of forcectl-core and the drivers' codecs for thumbv7em-none-eabihf"
 if [ "$THUMB" = ok ]; then
   cargo build -p forcectl-core --target thumbv7em-none-eabihf --quiet
   echo "forcectl-core builds for thumbv7em-none-eabihf"
+  cargo build -p forcectl-drivers --no-default-features --target thumbv7em-none-eabihf --quiet
+  echo "forcectl-drivers' codecs (proto) build for thumbv7em-none-eabihf"
 else
   echo "!!! SKIPPED: thumbv7em-none-eabihf target not installed !!!" >&2
 fi

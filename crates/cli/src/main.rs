@@ -2,6 +2,7 @@
 
 mod fuzzy;
 mod report;
+mod sim_device;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -58,6 +59,9 @@ enum Command {
         #[command(subcommand)]
         command: FuzzyCommand,
     },
+    /// Start a device simulator that speaks the device's real protocol
+    /// (netft, ft300, cia402, ur) and print where it listens.
+    SimDevice(sim_device::Options),
     /// Recompute the metrics from a log written by `run`, and plot force and
     /// position against their references.
     Report {
@@ -121,6 +125,10 @@ fn parse_sets(set: &[String]) -> Result<Vec<(String, String)>, forcectl::Error> 
 
 fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
     match cli.command {
+        Command::SimDevice(o) => {
+            sim_device::run(&o)?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Report { log, output, json } => {
             let r = forcectl::experiment::report::report(&log)?;
             if r.truncated {
