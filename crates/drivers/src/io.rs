@@ -117,7 +117,7 @@ pub mod serial {
     use super::*;
     use std::io::{Read, Write};
 
-    pub use serialport::TTYPort;
+    pub use serialport::{SerialPort, TTYPort};
 
     /// Open `path` at `baud`, 8N1, no flow control.
     pub fn open(path: &str, baud: u32) -> io::Result<TTYPort> {

@@ -2,4 +2,5 @@
 //! device's handshake, data, and the faults a driver must report.
 
 mod devices;
+mod peers;
 mod robust;

@@ -230,6 +230,25 @@ impl<T: Transport> Cia402<T> {
         Ok(d)
     }
 
+    /// A master for the node at `config.node` that sets nothing up: for
+    /// SDO access alone (a drive configured by other means, a node that is
+    /// not a drive).
+    pub fn connect_without_setup(bus: Slcan<T>, config: DriveConfig) -> Result<Self> {
+        let node = canopen::node_id(config.node)?;
+        Ok(Self {
+            heartbeat: HeartbeatMonitor::new(node, config.heartbeat_timeout.as_secs_f64())?,
+            sdo: SdoClient::new(node)?,
+            bus,
+            config,
+            master: Master::new(),
+            rpdo: rpdo_map()?,
+            tpdo: tpdo_map()?,
+            last: None,
+            enable: false,
+            started: false,
+        })
+    }
+
     /// One expedited SDO transfer; the value read (0 for a write).
     pub fn sdo_transfer(&mut self, r: SdoRequest) -> Result<u32> {
         let f = self.sdo.request(r);

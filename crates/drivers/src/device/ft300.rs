@@ -27,10 +27,17 @@ pub struct Ft300<T: Transport> {
 }
 
 impl<T: Transport> Ft300<T> {
-    /// Take the sensor over: stop a stream left running, check that it
-    /// answers Modbus (firmware registers, which start with `F`), start
-    /// the stream. `timeout` bounds each step.
+    /// Take the sensor over ([`Ft300::connect`]) and start the stream.
+    /// `timeout` bounds each step.
     pub fn open(transport: T, timeout: Duration) -> Result<Self> {
+        let mut s = Self::connect(transport, timeout)?;
+        s.start_stream(timeout)?;
+        Ok(s)
+    }
+
+    /// Take the sensor over on Modbus: stop a stream left running, check
+    /// that it answers (firmware registers, which start with `F`).
+    pub fn connect(transport: T, timeout: Duration) -> Result<Self> {
         let mut s = Self {
             transport,
             stream: StreamDecoder::new(),
@@ -48,7 +55,6 @@ impl<T: Transport> Ft300<T> {
                 "ft300: firmware register does not start with F",
             ));
         }
-        s.start_stream(timeout)?;
         Ok(s)
     }
 
