@@ -4,6 +4,7 @@ mod alloc;
 mod chains;
 mod experiments;
 mod fuzzy;
+mod hardware;
 mod layout;
 mod plants;
 mod safety;

@@ -70,7 +70,12 @@ mod net {
         }
 
         fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {
-            self.set_read_timeout(Some(at_least(timeout)))?;
+            // a socket timeout is rounded up to the kernel's tick (ms):
+            // no wait at all is a non-blocking read
+            self.set_nonblocking(timeout.is_zero())?;
+            if !timeout.is_zero() {
+                self.set_read_timeout(Some(at_least(timeout)))?;
+            }
             match UdpSocket::recv(self, buf) {
                 Err(e)
                     if matches!(

@@ -53,6 +53,9 @@ pub struct Experiment {
     /// Drive the loop from a recorded log instead of the simulator.
     #[serde(default)]
     pub replay: Option<ReplaySpec>,
+    /// Devices in place of simulated parts ([`crate::hardware`]).
+    #[serde(default)]
+    pub hardware: Option<crate::hardware::HardwareSpec>,
 }
 
 /// The `[controller]` table: what every control law shares (the task it

@@ -41,6 +41,7 @@ pub mod context;
 pub mod controllers;
 pub mod error;
 pub mod experiment;
+pub mod hardware;
 pub mod metrics;
 pub mod model;
 pub mod mpa_solver;

@@ -60,33 +60,40 @@ impl<T: Transport> NetFt<T> {
             .map_err(|e| Error::new(kind_of(&e), "netft: send request"))
     }
 
-    /// The next fresh record, waiting at most `timeout`. Late and repeated
-    /// records are dropped (and counted in [`NetFt::sequence`]); a datagram
-    /// of the wrong length and a record with a non-zero status are errors.
+    /// The newest fresh record: waits at most `timeout` for one, then takes
+    /// whatever else is already queued (so a reader slower than the sensor
+    /// does not fall behind). Late and repeated records are dropped (and
+    /// counted in [`NetFt::sequence`]); a datagram of the wrong length and a
+    /// record with a non-zero status are errors.
     pub fn read(&mut self, timeout: Duration) -> Result<FtReading> {
         let deadline = Instant::now() + timeout;
         let mut buf = [0u8; 1500];
+        let mut newest = None;
         loop {
-            let n = self
-                .transport
-                .recv(&mut buf, left(deadline))
-                .map_err(|e| Error::new(kind_of(&e), "netft: no record"))?;
-            let mut newest = None;
+            let wait = if newest.is_some() {
+                Duration::ZERO
+            } else {
+                left(deadline)
+            };
+            let n = match self.transport.recv(&mut buf, wait) {
+                Ok(n) => n,
+                Err(e) if newest.is_some() && kind_of(&e) == ErrorKind::Timeout => break,
+                Err(e) => return Err(Error::new(kind_of(&e), "netft: no record")),
+            };
             for r in netft::records(&buf[..n])? {
                 if self.tracker.observe(r.rdt_sequence).is_fresh() {
                     newest = Some(r.healthy()?);
                 }
             }
-            if let Some(r) = newest {
-                return Ok(FtReading {
-                    wrench: self.scale.to_si(&r.counts),
-                    sample: Some(r.ft_sequence),
-                });
-            }
-            if Instant::now() >= deadline {
+            if newest.is_none() && Instant::now() >= deadline {
                 return Err(Error::new(ErrorKind::Timeout, "netft: no fresh record"));
             }
         }
+        let r = newest.unwrap_or_default();
+        Ok(FtReading {
+            wrench: self.scale.to_si(&r.counts),
+            sample: Some(r.ft_sequence),
+        })
     }
 
     /// Loss and reordering so far.

@@ -142,6 +142,11 @@ impl Ticker {
         self.next.saturating_duration_since(Instant::now())
     }
 
+    /// The tick is due within 20 µs (not worth a sleep).
+    pub fn due_soon(&self) -> bool {
+        self.until() <= Duration::from_micros(20)
+    }
+
     /// The tick is due: advance to the next one (skipping missed ones).
     pub fn due(&mut self) -> bool {
         let now = Instant::now();

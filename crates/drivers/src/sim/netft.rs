@@ -104,13 +104,14 @@ fn run(
     let (mut rdt, mut ft) = (0u32, 0u32);
     let mut bias = [0i32; 6];
     let mut buf = [0u8; 64];
+    // socket timeouts are rounded to the kernel's tick: poll without
+    // blocking, and sleep (a high-resolution timer) until the next sample
+    let _ = socket.set_nonblocking(true);
     while !shared.stopped() {
-        let _ = socket.set_read_timeout(Some(
-            ticker
-                .until()
-                .clamp(Duration::from_micros(50), Duration::from_millis(5)),
-        ));
-        if let Ok((n, from)) = socket.recv_from(&mut buf) {
+        if !ticker.due_soon() {
+            std::thread::sleep(ticker.until().min(Duration::from_millis(1)));
+        }
+        while let Ok((n, from)) = socket.recv_from(&mut buf) {
             if let Ok(r) = Request::decode(&buf[..n]) {
                 match r.command {
                     Command::Stop => client = None,

@@ -219,12 +219,15 @@ fn session(
             }
             _ => {}
         }
-        stream.set_read_timeout(Some(
-            ticker
-                .until()
-                .clamp(Duration::from_micros(100), Duration::from_millis(5)),
-        ))?;
-        match stream.read(&mut buf) {
+        // socket timeouts are rounded to the kernel's tick: read without
+        // blocking, sleep (a high-resolution timer) until the next package
+        if !ticker.due_soon() {
+            std::thread::sleep(ticker.until().min(Duration::from_millis(1)));
+        }
+        stream.set_nonblocking(true)?;
+        let r = stream.read(&mut buf);
+        stream.set_nonblocking(false)?;
+        match r {
             Ok(0) => return Ok(()),
             Ok(n) => {
                 let mut at = 0;

@@ -200,6 +200,15 @@ impl Assembler for Assembly<'_> {
             robot.plant = Box::new(Measured(replay));
             replayed = true;
         }
+        if let Some(h) = &exp.hardware {
+            if exp.replay.is_some() {
+                return Err(cx.err(
+                    "hardware",
+                    "a replay drives no devices: remove [replay] or [hardware]",
+                ));
+            }
+            robot.plant = crate::hardware::plant(cx, h, robot.plant, common.dt)?;
+        }
         Ok(Box::new(Session::new(SessionParts {
             plant: robot.plant,
             controller,
@@ -213,7 +222,8 @@ impl Assembler for Assembly<'_> {
             environment_faults,
             dt: common.dt,
             steps: common.steps,
-            realtime: exp.run.realtime,
+            // devices run in real time
+            realtime: exp.run.realtime || exp.hardware.is_some(),
             force_axis: axis,
             window: common.window,
             contact_threshold: cx

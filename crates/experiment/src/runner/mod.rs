@@ -5,6 +5,7 @@
 
 mod log;
 mod series;
+mod timing;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -149,6 +150,7 @@ pub struct Session<const N: usize> {
     series: Option<Series>,
     phase: Phase,
     phase_votes: usize,
+    timing: Option<timing::LoopTiming>,
 }
 
 /// A sensor reading under this force (N) is no contact, for the task phases.
@@ -160,6 +162,7 @@ impl<const N: usize> Session<N> {
     /// A session of `p`, at its first period.
     pub fn new(p: SessionParts<N>) -> Self {
         let metrics = MetricsAccumulator::new(p.window, p.dt, p.contact_threshold);
+        let (p_realtime, p_steps) = (p.realtime, p.steps);
         Self {
             p,
             sup_state: SupervisorState::default(),
@@ -173,6 +176,7 @@ impl<const N: usize> Session<N> {
             series: None,
             phase: Phase::Approach,
             phase_votes: 0,
+            timing: p_realtime.then(|| timing::LoopTiming::new(p_steps)),
         }
     }
 
@@ -354,9 +358,14 @@ impl<const N: usize> Run for Session<N> {
         if self.p.realtime {
             let start = *self.wall_start.get_or_insert_with(Instant::now);
             let due = start + Duration::from_secs_f64(t);
+            // an absolute deadline: sleep until this period's start
             let now = Instant::now();
             if due > now {
                 std::thread::sleep(due - now);
+            }
+            if let Some(t) = &mut self.timing {
+                // late: the previous period's work ran past this deadline
+                t.tick(self.k > 0 && now > due);
             }
         }
         let env = self.p.faults.environment(t);
@@ -554,6 +563,9 @@ impl<const N: usize> Run for Session<N> {
         let mut extra = Reals(BTreeMap::new());
         self.p.controller.summary().visit(&mut extra);
         metrics.extra = extra.0;
+        if let Some(t) = &self.timing {
+            t.report(&mut metrics.extra);
+        }
         if let Some(mut log) = self.log.take() {
             let end = self.p.steps as f64 * self.p.dt;
             log.write(Slot::Metrics, end, &metrics)?;

@@ -1,0 +1,422 @@
+//! `[hardware]`: devices that take the place of simulated parts. Any part
+//! not named stays simulated.
+//!
+//! ```toml
+//! [hardware.sensor]
+//! device = "netft"              # or "ft300"
+//! address = "192.168.1.1"       # netft: HOST[:PORT] (49152); ft300: a serial port
+//! timeout = 0.05                # s without a new sample before the run stops
+//! tare = true                   # zero the sensor on its first sample (core's Tare)
+//! # netft: counts per N and per N·m; without them, read from the sensor's
+//! # http://HOST/netftapi2.xml
+//! counts_per_force = 1000000
+//! counts_per_torque = 1000000
+//! ```
+//!
+//! `address = "rehearse"` runs the device's simulator in-process and feeds
+//! it the simulated sensor's reading each period: the whole device path
+//! (socket or pty, protocol, driver, timeouts) with the simulator's
+//! physics, to rehearse a run before the hardware is there.
+//! `rehearse_fault = { kind = "silent", at = 0.5 }` (kinds: silent,
+//! corrupt, device_fault) makes the rehearsed device fail at that time.
+//!
+//! With hardware the loop is paced to the wall clock (as `run.realtime`).
+//! The sensor is sampled and held: each period takes the newest sample
+//! without waiting; a sensor silent (or only corrupt) for longer than
+//! `timeout`, a fault status, or a closed connection stops the run (exit
+//! code 3) with the reason, the log kept up to that period.
+
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::time::{Duration, Instant};
+
+use forcectl_config::ConfigError;
+use forcectl_core::ft::Tare;
+use forcectl_core::plant::{Command, Measurement, Truth, Wrench};
+use forcectl_drivers::device::ft300::Ft300;
+use forcectl_drivers::device::netft::{fetch_scale, NetFt};
+use forcectl_drivers::device::FtReading;
+use forcectl_drivers::io::serial::{self, TTYPort};
+use forcectl_drivers::proto::netft::Scale;
+use forcectl_drivers::sim::{self, Fault, WrenchCell};
+use forcectl_drivers::ErrorKind;
+use serde::Deserialize;
+
+use crate::context::Ctx;
+use crate::plant::{LoopPlant, PlantError};
+
+/// The `[hardware]` table.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HardwareSpec {
+    /// A force/torque sensor in place of the simulated one.
+    #[serde(default)]
+    pub sensor: Option<SensorDeviceSpec>,
+}
+
+/// `[hardware.sensor]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorDeviceSpec {
+    /// `netft` or `ft300`.
+    pub device: String,
+    /// netft: `HOST[:PORT]`; ft300: a serial port; `rehearse`: an
+    /// in-process simulator.
+    pub address: String,
+    /// Longest time without a new sample, s (default: 20 control periods,
+    /// at least 50 ms: a loop without real-time scheduling stalls for
+    /// milliseconds now and then).
+    #[serde(default)]
+    pub timeout: Option<f64>,
+    /// Zero the sensor on its first sample.
+    #[serde(default)]
+    pub tare: bool,
+    /// netft: counts per N (`cfgcpf` for a sensor set to N).
+    #[serde(default)]
+    pub counts_per_force: Option<f64>,
+    /// netft: counts per N·m.
+    #[serde(default)]
+    pub counts_per_torque: Option<f64>,
+    /// netft: the port of the sensor's web server, for netftapi2.xml.
+    #[serde(default = "default_http_port")]
+    pub http_port: u16,
+    /// A rehearsed device fails at this time.
+    #[serde(default)]
+    pub rehearse_fault: Option<RehearseFault>,
+}
+
+fn default_http_port() -> u16 {
+    80
+}
+
+/// A fault of a rehearsed device.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RehearseFault {
+    /// `silent`, `corrupt` or `device_fault`.
+    pub kind: String,
+    /// When, s.
+    pub at: f64,
+}
+
+enum Sensor {
+    NetFt(NetFt<UdpSocket>),
+    Ft300(Box<Ft300<TTYPort>>),
+}
+
+impl Sensor {
+    fn read(&mut self, timeout: Duration) -> Result<FtReading, forcectl_drivers::Error> {
+        match self {
+            Sensor::NetFt(s) => s.read(timeout),
+            Sensor::Ft300(s) => s.read(timeout),
+        }
+    }
+}
+
+/// A rehearsal: the simulator and what it is fed.
+struct Rehearsal {
+    handle: sim::Handle,
+    cell: WrenchCell,
+    fault: Option<(Fault, f64)>,
+}
+
+/// A plant whose force sensor is a device: the rest is `inner`.
+pub struct HardwareSensorPlant<const N: usize> {
+    inner: Box<dyn LoopPlant<N>>,
+    sensor: Sensor,
+    name: String,
+    timeout: Duration,
+    tare: Option<Tare<f64>>,
+    want_tare: bool,
+    last: Option<(FtReading, Instant)>,
+    last_error: Option<forcectl_drivers::Error>,
+    rehearsal: Option<Rehearsal>,
+    time: f64,
+    started: bool,
+}
+
+/// The plant `inner` with the devices of `spec` in place of its parts;
+/// devices are opened (and must answer) here, so a wrong address is a
+/// configuration error naming its key.
+pub fn plant<const N: usize>(
+    cx: &Ctx,
+    spec: &HardwareSpec,
+    inner: Box<dyn LoopPlant<N>>,
+    dt: f64,
+) -> Result<Box<dyn LoopPlant<N>>, ConfigError> {
+    let Some(s) = &spec.sensor else {
+        return Ok(inner);
+    };
+    let timeout = match s.timeout {
+        Some(t) => cx.positive("hardware.sensor.timeout", t)?,
+        None => (20.0 * dt).max(0.05),
+    };
+    let timeout = Duration::from_secs_f64(timeout);
+    // the first sample may take longer (a stream being stopped and started)
+    let open_timeout = timeout.max(Duration::from_millis(500));
+    let fault = match &s.rehearse_fault {
+        None => None,
+        Some(f) => {
+            let kind = match f.kind.as_str() {
+                "silent" => Fault::Silent,
+                "corrupt" => Fault::Corrupt,
+                "device_fault" => Fault::DeviceFault,
+                k => {
+                    return Err(cx.err(
+                        "hardware.sensor.rehearse_fault.kind",
+                        format!("unknown fault `{k}`: one of silent, corrupt, device_fault"),
+                    ))
+                }
+            };
+            if s.address != "rehearse" {
+                return Err(cx.err(
+                    "hardware.sensor.rehearse_fault",
+                    "only for address = \"rehearse\" (a real device fails by itself)",
+                ));
+            }
+            Some((
+                kind,
+                cx.non_negative("hardware.sensor.rehearse_fault.at", f.at)?,
+            ))
+        }
+    };
+    let rehearse = s.address == "rehearse";
+    let cell = WrenchCell::default();
+    let (sensor, rehearsal, name) = match s.device.as_str() {
+        "netft" => {
+            let scale = netft_scale(cx, s, rehearse, open_timeout)?;
+            let (addr, handle) = if rehearse {
+                let cfg = sim::netft::Config {
+                    rate: 1.0 / dt,
+                    scale,
+                    ..Default::default()
+                };
+                let (h, _) = sim::netft::spawn(cfg, cell.clone()).map_err(|e| {
+                    cx.err("hardware.sensor.address", format!("netft rehearsal: {e}"))
+                })?;
+                let a: SocketAddr = h.address.parse().map_err(|e| {
+                    cx.err("hardware.sensor.address", format!("netft rehearsal: {e}"))
+                })?;
+                (a, Some(h))
+            } else {
+                (
+                    socket_addr(cx, &s.address, forcectl_drivers::proto::netft::PORT)?,
+                    None,
+                )
+            };
+            let name = format!("netft {addr}");
+            let d = NetFt::connect(addr, scale)
+                .map_err(|e| cx.err("hardware.sensor.address", format!("{name}: {e}")))?;
+            (Sensor::NetFt(d), handle, name)
+        }
+        "ft300" => {
+            if s.counts_per_force.is_some() || s.counts_per_torque.is_some() {
+                return Err(cx.err(
+                    "hardware.sensor.counts_per_force",
+                    "netft only: the FT 300 reports N and N·m",
+                ));
+            }
+            let (path, handle) = if rehearse {
+                let h = sim::ft300::spawn(sim::ft300::Config::default(), cell.clone()).map_err(
+                    |e| cx.err("hardware.sensor.address", format!("ft300 rehearsal: {e}")),
+                )?;
+                (h.address.clone(), Some(h))
+            } else {
+                (s.address.clone(), None)
+            };
+            let name = format!("ft300 {path}");
+            let port = serial::open(&path, forcectl_drivers::proto::ft300::BAUD)
+                .map_err(|e| cx.err("hardware.sensor.address", format!("{name}: {e}")))?;
+            let d = Ft300::open(port, open_timeout)
+                .map_err(|e| cx.err("hardware.sensor.address", format!("{name}: {e}")))?;
+            (Sensor::Ft300(Box::new(d)), handle, name)
+        }
+        other => {
+            return Err(cx.err(
+                "hardware.sensor.device",
+                format!("unknown device `{other}`: one of netft, ft300"),
+            ))
+        }
+    };
+    let mut p = HardwareSensorPlant {
+        inner,
+        sensor,
+        name,
+        timeout,
+        tare: None,
+        want_tare: s.tare,
+        last: None,
+        last_error: None,
+        rehearsal: rehearsal.map(|handle| Rehearsal {
+            handle,
+            cell,
+            fault,
+        }),
+        time: 0.0,
+        started: false,
+    };
+    // the device must answer now: a wrong address is a configuration error
+    if let Some(r) = &p.rehearsal {
+        let m = p.inner.measure().map_err(|e| cx.err("hardware", e))?;
+        r.cell.set(m.wrench.to_array());
+    }
+    let first = p.sensor.read(open_timeout).map_err(|e| {
+        cx.err(
+            "hardware.sensor.address",
+            format!("{}: does not answer ({e})", p.name),
+        )
+    })?;
+    p.last = Some((first, Instant::now()));
+    Ok(Box::new(p))
+}
+
+fn socket_addr(cx: &Ctx, address: &str, default_port: u16) -> Result<SocketAddr, ConfigError> {
+    let with_port = if address.parse::<SocketAddr>().is_ok()
+        || address
+            .rsplit_once(':')
+            .is_some_and(|(h, p)| !h.contains(':') && p.parse::<u16>().is_ok())
+    {
+        address.to_string()
+    } else {
+        format!("{address}:{default_port}")
+    };
+    with_port
+        .to_socket_addrs()
+        .map_err(|e| cx.err("hardware.sensor.address", format!("`{address}`: {e}")))?
+        .next()
+        .ok_or_else(|| {
+            cx.err(
+                "hardware.sensor.address",
+                format!("`{address}`: no address"),
+            )
+        })
+}
+
+fn netft_scale(
+    cx: &Ctx,
+    s: &SensorDeviceSpec,
+    rehearse: bool,
+    timeout: Duration,
+) -> Result<Scale, ConfigError> {
+    match (s.counts_per_force, s.counts_per_torque) {
+        (Some(f), Some(t)) => {
+            cx.positive("hardware.sensor.counts_per_force", f)?;
+            cx.positive("hardware.sensor.counts_per_torque", t)?;
+            Scale::si(f, t).map_err(|e| cx.err("hardware.sensor.counts_per_force", e))
+        }
+        (None, None) if rehearse => {
+            Scale::si(1.0e6, 1.0e6).map_err(|e| cx.err("hardware.sensor", e))
+        }
+        (None, None) => {
+            let host = s
+                .address
+                .rsplit_once(':')
+                .map_or(s.address.as_str(), |(h, _)| h);
+            fetch_scale(host, s.http_port, timeout).map_err(|e| {
+                cx.err(
+                    "hardware.sensor.address",
+                    format!("netft: counts per unit from netftapi2.xml: {e} (or give counts_per_force and counts_per_torque)"),
+                )
+            })
+        }
+        (Some(_), None) => Err(cx.err(
+            "hardware.sensor.counts_per_torque",
+            "needed with counts_per_force",
+        )),
+        (None, Some(_)) => Err(cx.err(
+            "hardware.sensor.counts_per_force",
+            "needed with counts_per_torque",
+        )),
+    }
+}
+
+impl<const N: usize> HardwareSensorPlant<N> {
+    fn fault(&self, what: String) -> PlantError {
+        PlantError(format!("hardware.sensor ({}): {what}", self.name))
+    }
+}
+
+impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
+    fn measure(&mut self) -> Result<Measurement<f64, N>, PlantError> {
+        let mut m = self.inner.measure()?;
+        if let Some(r) = &self.rehearsal {
+            r.cell.set(m.wrench.to_array());
+            if let Some((f, at)) = r.fault {
+                if self.time >= at - 1e-12 {
+                    r.handle.inject(Some(f));
+                }
+            }
+        }
+        // the first period waits for a fresh sample (opening the log may have
+        // taken longer than the timeout); then samples are held, not awaited
+        let wait = if self.started {
+            Duration::ZERO
+        } else {
+            self.timeout
+        };
+        self.started = true;
+        match self.sensor.read(wait) {
+            Ok(s) => {
+                self.last = Some((s, Instant::now()));
+                self.last_error = None;
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::Timeout | ErrorKind::Checksum | ErrorKind::Length
+                ) =>
+            {
+                if e.kind() != ErrorKind::Timeout {
+                    self.last_error = Some(e);
+                }
+            }
+            Err(e) => return Err(self.fault(e.to_string())),
+        }
+        let Some((sample, at)) = self.last else {
+            return Err(self.fault("no sample".into()));
+        };
+        let age = at.elapsed();
+        if age > self.timeout {
+            let why = match self.last_error {
+                Some(e) => format!("only corrupt data for {:.3} s ({e})", age.as_secs_f64()),
+                None => format!(
+                    "no sample for {:.3} s (timeout {} s)",
+                    age.as_secs_f64(),
+                    self.timeout.as_secs_f64()
+                ),
+            };
+            return Err(self.fault(why));
+        }
+        let w = Wrench::from_array(sample.wrench);
+        if self.want_tare && self.tare.is_none() {
+            self.tare = Some(Tare::capture(&w, &Wrench::zero()));
+        }
+        m.wrench = match &self.tare {
+            Some(t) => t.apply(&w),
+            None => w,
+        };
+        Ok(m)
+    }
+
+    fn apply(&mut self, command: &Command<f64, N>) -> Result<(), PlantError> {
+        self.inner.apply(command)
+    }
+
+    fn advance(&mut self, dt: f64) -> Result<(), PlantError> {
+        self.time += dt;
+        self.inner.advance(dt)
+    }
+
+    fn truth(&self) -> Option<Truth<f64>> {
+        // a rehearsal keeps the simulator's truth; a real sensor's world has none
+        if self.rehearsal.is_some() {
+            self.inner.truth()
+        } else {
+            None
+        }
+    }
+
+    fn set_environment_faults(&mut self, stiffness_factor: f64, surface_present: bool) -> bool {
+        self.inner
+            .set_environment_faults(stiffness_factor, surface_present)
+    }
+}
