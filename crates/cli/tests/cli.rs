@@ -540,7 +540,8 @@ fn hardware_sensor_fault_exits_3_and_unknown_device_exits_2() {
     let dir = workdir("hardware");
     let exp = dir.join("hil.toml");
     let text = std::fs::read_to_string(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/baptista-predictive/icft.toml"),
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../experiments/baptista-predictive/icft.toml"),
     )
     .unwrap();
     std::fs::write(
@@ -551,20 +552,42 @@ fn hardware_sensor_fault_exits_3_and_unknown_device_exits_2() {
     )
     .unwrap();
     let e = exp.to_str().unwrap();
-    let o = forcectl(&["run", e, "--quiet", "--json", "--set", "run.duration=0.5", "-o", "f.mcap"], &dir);
+    let o = forcectl(
+        &[
+            "run",
+            e,
+            "--quiet",
+            "--json",
+            "--set",
+            "run.duration=0.5",
+            "-o",
+            "f.mcap",
+        ],
+        &dir,
+    );
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("hardware.sensor (netft 127.0.0.1:") && out.contains("no sample for"), "{out}");
+    assert!(
+        out.contains("hardware.sensor (netft 127.0.0.1:") && out.contains("no sample for"),
+        "{out}"
+    );
     assert!(dir.join("f.mcap").exists());
     let o = forcectl(&["check", e, "--set", "hardware.sensor.device=gamma"], &dir);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("unknown device `gamma`: one of netft, ft300"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unknown device `gamma`: one of netft, ft300"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
 fn sim_device_prints_where_it_listens() {
     let dir = workdir("sim-device");
-    let o = forcectl(&["sim-device", "ur", "--port", "0", "--duration", "0.1"], &dir);
+    let o = forcectl(
+        &["sim-device", "ur", "--port", "0", "--duration", "0.1"],
+        &dir,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.starts_with("ur listening on tcp 127.0.0.1:"), "{out}");
