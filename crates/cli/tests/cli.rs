@@ -927,3 +927,100 @@ fn sim_device_prints_where_it_listens() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("six values"), "{}", stderr(&o));
 }
+
+#[test]
+fn every_command_the_readme_shows_runs_as_printed() {
+    // Issue 16: the README's own `--set sensor.filter.kind=...` example
+    // failed. Every complete `forcectl` command in the README's sh blocks
+    // and backticks (placeholders like EXPERIMENT.toml and long-running
+    // sim-device servers aside) is run as printed, through `sh`, from a
+    // folder that sees the repository's experiments/, tests/ and crates/;
+    // every `--set ...` fragment must be accepted by `check` of one of the
+    // shipped experiments.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap();
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let dir = workdir("readme");
+    for d in ["experiments", "tests", "crates"] {
+        std::os::unix::fs::symlink(root.join(d), dir.join(d)).unwrap();
+    }
+    let bin = env!("CARGO_BIN_EXE_forcectl");
+    let mut commands = Vec::new();
+    let mut in_sh = false;
+    for line in readme.lines() {
+        if line.starts_with("```") {
+            in_sh = line.starts_with("```sh");
+            continue;
+        }
+        let code = line.split("  #").next().unwrap_or("").trim();
+        if in_sh {
+            for prefix in ["target/release/forcectl ", "forcectl "] {
+                if let Some(rest) = code.strip_prefix(prefix) {
+                    commands.push(rest.to_string());
+                }
+            }
+        }
+        for (i, piece) in line.split('`').enumerate() {
+            if i % 2 == 1 {
+                if let Some(rest) = piece.strip_prefix("forcectl ") {
+                    commands.push(rest.to_string());
+                }
+            }
+        }
+    }
+    let placeholder = |c: &str| {
+        c.split_whitespace()
+            .any(|w| w.chars().any(|ch| ch.is_ascii_uppercase()) && !w.contains('='))
+            || c.contains("...")
+            || c.contains('|')
+            || c.starts_with("sim-device")
+            || c.split_whitespace().count() < 2
+    };
+    let sh = |cmd: &str| {
+        Command::new("sh")
+            .arg("-c")
+            .arg(cmd)
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let mut ran = 0;
+    let mut failures = Vec::new();
+    for c in commands.iter().filter(|c| !placeholder(c)) {
+        let o = sh(&format!("{bin} {c}"));
+        let code = o.status.code();
+        // valid as printed: it runs (0), or a safety limit stops it as the
+        // README says some do (3: wood's impact, injected faults); never a
+        // bad input (2) or anything else
+        if !(code == Some(0) || code == Some(3)) {
+            failures.push(format!("forcectl {c}: exit {code:?}: {}", stderr(&o)));
+        }
+        ran += 1;
+    }
+    let experiments = [
+        "experiments/baptista-predictive/icft.toml",
+        "experiments/baptista-predictive/mpa.toml",
+        "experiments/llama-pa10/pa10_polish.toml",
+        "experiments/robust-adaptive-impedance/force_p_wall.toml",
+    ];
+    for (i, piece) in readme.split('`').enumerate() {
+        if i % 2 == 0 || !piece.starts_with("--set ") || piece.contains("KEY=") {
+            continue;
+        }
+        // a fragment naming a log the reader is expected to have written
+        if piece.contains(".mcap") {
+            continue;
+        }
+        let ok = experiments
+            .iter()
+            .any(|e| sh(&format!("{bin} check {e} {piece}")).status.success());
+        if !ok {
+            failures.push(format!("`{piece}`: no shipped experiment accepts it"));
+        }
+        ran += 1;
+    }
+    assert!(ran >= 10, "only {ran} commands found");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
