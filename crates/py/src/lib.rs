@@ -81,12 +81,36 @@ fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
         let items: PyResult<Vec<String>> = v.try_iter()?.map(|x| toml_literal(&x?)).collect();
         return Ok(format!("[{}]", items?.join(", ")));
     }
+    // a dict is a TOML inline table: `{"faults": [{"kind": "spike", ...}]}`
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut items = Vec::new();
+        for (k, x) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                PyValueError::new_err(format!(
+                    "override table key {} is not a string",
+                    k.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
+            })?;
+            // a bare key where TOML allows one, else a quoted one
+            let key = if !key.is_empty()
+                && key
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            {
+                key
+            } else {
+                serde_json::to_string(&key).unwrap_or_default()
+            };
+            items.push(format!("{key} = {}", toml_literal(&x)?));
+        }
+        return Ok(format!("{{ {} }}", items.join(", ")));
+    }
     // numpy scalars and anything else float-like
     if let Ok(f) = v.extract::<f64>() {
         return Ok(format!("{f:?}"));
     }
     Err(PyValueError::new_err(format!(
-        "override value {} is not a bool, number, string or list",
+        "override value {} is not a bool, number, string, list or dict",
         v.repr()?
     )))
 }

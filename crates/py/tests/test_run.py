@@ -106,3 +106,25 @@ def test_chain_experiment_from_python():
         np.linalg.norm(r.series["position_error"]), r.metrics["position_error_norm"], rtol=1e-12
     )
     assert np.all(np.isfinite(r.series["x"]))
+
+
+def test_overrides_take_a_list_of_tables_like_the_cli():
+    # issue 16: the CLI's --set faults=[...] worked, the Python dict did not
+    r = forcectl.run(
+        str(ICFT),
+        overrides={
+            "run.duration": 1.2,
+            "faults": [{"kind": "spike", "start": 1.0, "duration": 0.001, "value": [150, 0]}],
+        },
+    )
+    assert r.metrics["stopped"] is not None and "contact force limit" in r.metrics["stopped"]
+
+
+def test_chain_series_give_every_axis_and_the_orientation_error():
+    r = forcectl.run(str(ROOT / "experiments" / "llama-pa10" / "pa10_polish.toml"), overrides={"run.duration": 0.2})
+    for k in ("position_x", "position_y", "position_z", "orientation_error"):
+        assert k in r.series and np.all(np.isfinite(r.series[k])), k
+    assert np.isclose(r.series["position_z"][0], -0.25, atol=1e-3)  # task z points down
+    p = forcectl.run(str(ICFT), overrides={"run.duration": 0.1})
+    assert np.all(np.isnan(p.series["orientation_error"]))
+    assert np.all(p.series["position_z"] == 0.0)

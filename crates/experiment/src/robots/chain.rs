@@ -154,8 +154,14 @@ pub fn build_dh<A: Assembler>(
         None => forcectl_sim::dh::DhConvention::Modified,
     };
     let chain = match (&r.dh, r.preset) {
-        (Some(rows), None) => forcectl_sim::dh::chain_from_rows::<8, _>(rows, convention)
-            .map_err(|e| cx.err("robot.dh", e))?,
+        (Some(rows), None) => {
+            // the loader's room (8) is not what runs: say what does
+            if rows.len() > 7 {
+                return Err(cx.err("robot.dh", size_message(rows.len())));
+            }
+            forcectl_sim::dh::chain_from_rows::<8, _>(rows, convention)
+                .map_err(|e| cx.err("robot.dh", e))?
+        }
         (None, Some(DhPreset::Pa10)) => {
             if r.convention.is_some() {
                 return Err(cx.err(

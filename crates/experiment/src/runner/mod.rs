@@ -517,6 +517,12 @@ impl<const N: usize> Run for Session<N> {
                 position_ref: xd_task[pa],
                 position_error: e_p,
                 x: x_task[fa],
+                position_task: [x_task[0], x_task[1], x_task[2]],
+                orientation_error: if N >= 6 {
+                    self.p.model.position(&meas.q).fixed_rows::<3>(3).norm()
+                } else {
+                    f64::NAN
+                },
                 tau: tau.as_slice(),
                 penetration: truth.map_or(f64::NAN, |tr| tr.penetration),
                 supervised: latched,

@@ -13,7 +13,10 @@ const TAU: [&str; 8] = [
 /// simulation, else measured), `force_ref`, `force_measured`, `friction`,
 /// `position`, `position_ref` (the first position-controlled task axis),
 /// `position_error`, `x` (the force axis), `tau1` … `tauN`, `penetration`,
-/// `supervised`, then every real and count field of the controller's
+/// `supervised`, `position_x`, `position_y`, `position_z` (the tool in the
+/// task frame, m; z = 0 on the planar arm), `orientation_error` (rad, the
+/// tool's rotation from its start orientation on chains; NaN on the planar
+/// arm), then every real and count field of the controller's
 /// internals by its name (`x_v`, `gamma`, ...; NaN while the supervisor's
 /// reaction drives; `controller_<name>` for a field named like a column above).
 #[derive(Debug, Clone, Default)]
@@ -38,13 +41,15 @@ pub(crate) struct Row<'a> {
     pub position_ref: f64,
     pub position_error: f64,
     pub x: f64,
+    pub position_task: [f64; 3],
+    pub orientation_error: f64,
     pub tau: &'a [f64],
     pub penetration: f64,
     pub supervised: bool,
     pub internals: Option<&'a dyn Record<f64>>,
 }
 
-const FIXED: [&str; 11] = [
+const FIXED: [&str; 15] = [
     "t",
     "force",
     "force_ref",
@@ -56,6 +61,10 @@ const FIXED: [&str; 11] = [
     "x",
     "penetration",
     "supervised",
+    "position_x",
+    "position_y",
+    "position_z",
+    "orientation_error",
 ];
 
 /// Appends a record's reals and counts to the controller columns, in order.
@@ -134,6 +143,10 @@ impl Series {
             r.x,
             r.penetration,
             if r.supervised { 1.0 } else { 0.0 },
+            r.position_task[0],
+            r.position_task[1],
+            r.position_task[2],
+            r.orientation_error,
         ];
         for (col, v) in self.fixed.iter_mut().zip(values.iter().chain(r.tau.iter())) {
             col.push(*v);
