@@ -164,3 +164,61 @@ fn logging_to_mcap_allocates_only_as_its_buffers_grow() {
     assert!(n < 1000, "{n} allocations in 1000 periods");
     run.finish(false).unwrap();
 }
+
+#[test]
+fn fuzzy_adaptive_step_allocates_nothing() {
+    use forcectl::core::law::fuzzy_adaptive::{
+        AdaptiveReference, Correction, FuzzyAdaptive, FuzzyCorrector, Scaling, TABLE_1, TABLE_2,
+    };
+    use forcectl::core::law::icft::ImpedanceLoop;
+    use forcectl::core::law::impedance::Impedance;
+    use forcectl::core::model::Planar2Link;
+
+    let imp =
+        Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(250.0, 2500.0)).unwrap();
+    let inner = ImpedanceLoop::new(
+        imp,
+        0,
+        Vector2::new(5000.0, 5000.0),
+        Vector2::new(500.0, 500.0),
+        1e-3,
+    )
+    .unwrap();
+    let scaling = |out| Scaling {
+        e: 0.25,
+        de: 1.0,
+        out,
+    };
+    let corrector = FuzzyCorrector::new(
+        Correction::Adaptive,
+        scaling(0.012),
+        scaling(0.05),
+        TABLE_1,
+        TABLE_2,
+        0.0,
+    )
+    .unwrap();
+    let law = FuzzyAdaptive::new(inner, corrector, Planar2Link::puma_560_links_2_3()).unwrap();
+    let mut meas = baptista_predictive::measurement_in_contact();
+    let mut state = law.init(&meas);
+    let r = AdaptiveReference {
+        task: TaskReference {
+            f_d: 10.0,
+            x_d: Vector2::new(0.5, -0.3),
+            xd_d: Vector2::zeros(),
+        },
+        x_e: 0.432,
+        k_e: 10000.0,
+    };
+    let mut sink = 0.0;
+    let before = allocations();
+    for k in 0..1000 {
+        meas.time = k as f64 * 2e-3;
+        meas.wrench.force.x = 5.0 + (k % 7) as f64;
+        let out = law.update(&mut state, &meas, &r);
+        sink += out.command.torque().map_or(0.0, |t| t[0]) + out.internals.d;
+    }
+    let after = allocations();
+    assert!(sink.is_finite());
+    assert_eq!(after - before, 0, "fuzzy adaptive steps allocated");
+}

@@ -4,6 +4,7 @@ mod alloc;
 mod chains;
 mod experiments;
 mod fuzzy;
+mod fuzzy_adaptive;
 mod layout;
 mod plants;
 mod safety;

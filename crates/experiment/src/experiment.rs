@@ -88,6 +88,8 @@ const RULES: &[Rule] = &[
     Rule::new("safety.reaction", "kind").or("retract"),
     Rule::new("faults[]", "kind").shared(&["start", "duration"], "fault"),
     Rule::new("robot", "model").infer(robot_model),
+    Rule::new("controller.surface_estimate[]", "kind").shared(&["until"], "piece"),
+    Rule::new("controller.stiffness_estimate[]", "kind").shared(&["until"], "piece"),
     Rule::new("controller", "kind").shared(&["force_axis", "task_frame", "model"], "law"),
 ];
 

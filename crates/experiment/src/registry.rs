@@ -91,4 +91,7 @@ controllers! {
     /// Proportional force control through a position interface (the
     /// fixed-gain baseline of [RobustAdaptiveImpedance]).
     "force_p" => ForceP(force_p),
+    /// Impedance control with the self-organising fuzzy corrector of the
+    /// wall location ([MarquesFuzzyAdaptive] section 3).
+    "fuzzy_adaptive" => FuzzyAdaptive(fuzzy_adaptive),
 }

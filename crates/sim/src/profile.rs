@@ -19,6 +19,16 @@ pub enum Piece {
         /// Phase, rad.
         phase: f64,
     },
+    /// `offset + amplitude·sin(exp(rate·t))`: a sine whose phase grows
+    /// exponentially, [MarquesFuzzyAdaptive]'s wall `x_e(t)` and stiffness `k_e(t)`.
+    SineExp {
+        /// Mean value.
+        offset: f64,
+        /// Amplitude.
+        amplitude: f64,
+        /// Growth rate of the phase, 1/s.
+        rate: f64,
+    },
     /// `scale·exp(−rate·(t − t0))`.
     Exp {
         /// Value at `t0`.
@@ -52,6 +62,11 @@ impl Piece {
                 omega,
                 phase,
             } => offset + amplitude * (omega * t + phase).sin(),
+            Piece::SineExp {
+                offset,
+                amplitude,
+                rate,
+            } => offset + amplitude * (rate * t).exp().sin(),
             Piece::Exp { scale, rate, t0 } => scale * (-rate * (t - t0)).exp(),
             Piece::Ramp { from, to, t0, t1 } => {
                 if t <= t0 || t1 <= t0 {

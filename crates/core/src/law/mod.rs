@@ -6,12 +6,15 @@
 //! - [`icft`]: impedance control with force tracking (ICFT), eqs (7), (14)-(16).
 //! - [`mpa`]: model predictive force control by branch-and-bound with the
 //!   fuzzy scaling machine, [BaptistaPredictive] section 4.
+//! - [`fuzzy_adaptive`]: impedance control with the self-organising fuzzy
+//!   corrector of the wall location, [MarquesFuzzyAdaptive] eqs (9)-(13).
 //! - [`force_p`]: proportional force control through a position interface,
 //!   the fixed-gain baseline of [RobustAdaptiveImpedance].
 //!
 //! The keys in brackets are defined in `docs/references.md`.
 
 pub mod force_p;
+pub mod fuzzy_adaptive;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;

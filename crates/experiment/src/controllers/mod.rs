@@ -11,6 +11,7 @@
 //! [`Internals`](Controller::Internals) record.
 
 pub mod force_p;
+pub mod fuzzy_adaptive;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;

@@ -50,6 +50,15 @@ pub fn profile(cx: &Ctx, path: &str, p: &ProfileSpec) -> Result<Profile, ConfigE
                 omega: f("omega", omega)?,
                 phase: f("phase", phase)?,
             },
+            PieceKind::SineExp {
+                offset,
+                amplitude,
+                rate,
+            } => Piece::SineExp {
+                offset: f("offset", offset)?,
+                amplitude: f("amplitude", amplitude)?,
+                rate: f("rate", rate)?,
+            },
             PieceKind::Exp { scale, rate, t0 } => Piece::Exp {
                 scale: f("scale", scale)?,
                 rate: f("rate", rate)?,

@@ -186,6 +186,15 @@ pub enum PieceKind {
         #[serde(default)]
         phase: f64,
     },
+    /// `offset + amplitude·sin(exp(rate·t))`.
+    SineExp {
+        /// Mean.
+        offset: f64,
+        /// Amplitude.
+        amplitude: f64,
+        /// Growth rate of the phase, 1/s.
+        rate: f64,
+    },
     /// `scale·exp(−rate·(t − t0))`.
     Exp {
         /// Value at `t0`.
