@@ -222,3 +222,57 @@ fn fuzzy_adaptive_step_allocates_nothing() {
     assert!(sink.is_finite());
     assert_eq!(after - before, 0, "fuzzy adaptive steps allocated");
 }
+
+#[test]
+fn position_interface_steps_allocate_nothing() {
+    use forcectl::core::law::admittance::{Admittance, PositionTask};
+    use forcectl::core::law::fuzzy_pi::{FuzzyPi, Variation, TABLE_1};
+    use forcectl::core::model::Planar2Link;
+
+    let arm = Planar2Link::<f64>::puma_560_links_2_3();
+    let task = PositionTask::new(
+        0,
+        Vector2::new(0.0, 2.0),
+        0.01,
+        1e-3,
+        0.02,
+        true,
+        1.0,
+        0.95,
+        1e-3,
+    )
+    .unwrap();
+    let admittance = Admittance::new(task, 9.0, 15.0, 270_000.0, arm).unwrap();
+    let fuzzy = FuzzyPi::new(
+        task,
+        0.0167,
+        0.3333,
+        9e-6,
+        Variation::Difference,
+        &TABLE_1,
+        101,
+        arm,
+    )
+    .unwrap();
+    let mut meas = baptista_predictive::measurement_in_contact();
+    let mut a = admittance.init(&meas);
+    let mut f = fuzzy.init(&meas);
+    let r = TaskReference {
+        f_d: 10.0,
+        x_d: Vector2::new(0.5, -0.31),
+        xd_d: Vector2::zeros(),
+    };
+    let mut sink = 0.0;
+    let before = allocations();
+    for k in 0..500 {
+        meas.time = k as f64 * 0.02;
+        meas.wrench.force.x = 5.0 + (k % 7) as f64;
+        let out = admittance.update(&mut a, &meas, &r);
+        sink += out.internals.dz;
+        let out = fuzzy.update(&mut f, &meas, &r);
+        sink += out.internals.dz;
+    }
+    let after = allocations();
+    assert!(sink.is_finite());
+    assert_eq!(after - before, 0, "position-interface steps allocated");
+}

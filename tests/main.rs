@@ -7,6 +7,7 @@ mod fuzzy;
 mod fuzzy_adaptive;
 mod layout;
 mod plants;
+mod position_interface;
 mod safety;
 
 /// A global allocator that counts allocations made on the current thread, so

@@ -94,4 +94,10 @@ controllers! {
     /// Impedance control with the self-organising fuzzy corrector of the
     /// wall location ([MarquesFuzzyAdaptive] section 3).
     "fuzzy_adaptive" => FuzzyAdaptive(fuzzy_adaptive),
+    /// Discrete admittance with feed-forward through a position interface
+    /// ([PositionInterface] section 2.1).
+    "admittance" => Admittance(admittance),
+    /// The incremental Mamdani fuzzy PI through a position interface
+    /// ([PositionInterface] section 2.2).
+    "fuzzy_pi" => FuzzyPi(fuzzy_pi),
 }

@@ -63,8 +63,51 @@ impl ForceRef {
     }
 }
 
+/// A target path as a tracker reads it: samples of the path at `rate`,
+/// each seen `delay` seconds late and held until the next.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tracked {
+    /// The target path: times (increasing, s) and points (m, base frame),
+    /// linear between them, held outside.
+    pub path: Vec<(f64, Vector3<f64>)>,
+    /// The tracker's sample rate, Hz (> 0).
+    pub rate: f64,
+    /// The tracker's delay, s (>= 0).
+    pub delay: f64,
+}
+
+impl Tracked {
+    /// The path itself at `t` (linear between samples).
+    pub fn truth(&self, t: f64) -> Vector3<f64> {
+        let p = &self.path;
+        let Some(first) = p.first() else {
+            return Vector3::zeros();
+        };
+        if t <= first.0 {
+            return first.1;
+        }
+        let k = p.partition_point(|s| s.0 <= t);
+        if k >= p.len() {
+            return p[p.len() - 1].1;
+        }
+        let (t0, a) = p[k - 1];
+        let (t1, b) = p[k];
+        a + (b - a) * ((t - t0) / (t1 - t0))
+    }
+
+    /// What the tracker reports at `t`: the path at the last sample instant
+    /// at or before `t − delay`.
+    pub fn read(&self, t: f64) -> Vector3<f64> {
+        let period = 1.0 / self.rate;
+        let seen = t - self.delay;
+        // a sample instant k·period; the 1e-9 keeps exact instants on their own sample
+        let k = (seen / period + 1e-9).floor();
+        self.truth((k * period).max(self.path.first().map_or(0.0, |s| s.0)))
+    }
+}
+
 /// Desired position profiles (base frame; planar arms leave `z = 0`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum PositionRef {
     /// Hold a point, m.
     Constant(Vector3<f64>),
@@ -79,6 +122,8 @@ pub enum PositionRef {
         /// Duration, s (> 0).
         duration: f64,
     },
+    /// A tracked target (its velocity is not measured: `ẋ_d = 0`).
+    Tracked(std::sync::Arc<Tracked>),
 }
 
 impl PositionRef {
@@ -86,6 +131,7 @@ impl PositionRef {
     pub fn sample(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         match *self {
             PositionRef::Constant(p) => (p, Vector3::zeros()),
+            PositionRef::Tracked(ref tr) => (tr.read(t), Vector3::zeros()),
             PositionRef::Quintic {
                 from,
                 to,
@@ -106,13 +152,14 @@ impl PositionRef {
             PositionRef::Quintic { from, to, .. } => (0..=n)
                 .map(|i| from + (to - from) * (i as f64 / n as f64))
                 .collect(),
+            PositionRef::Tracked(ref tr) => tr.path.iter().map(|s| s.1).collect(),
         }
     }
 }
 
 /// Force and position references together, with the task frame the
 /// controller works in.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
     /// `f_d(t)`.
     pub force: ForceRef,
@@ -164,6 +211,21 @@ impl Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tracker_samples_late_and_holds() {
+        let tr = Tracked {
+            path: vec![(0.0, Vector3::zeros()), (1.0, Vector3::new(0.01, 0.0, 0.0))],
+            rate: 20.0,
+            delay: 0.1,
+        };
+        // at t = 0.53: seen at 0.43, the sample of 0.40 → 4 mm
+        assert!((tr.read(0.53).x - 0.004).abs() < 1e-12);
+        assert!((tr.read(0.5).x - 0.004).abs() < 1e-12);
+        assert!((tr.truth(0.5).x - 0.005).abs() < 1e-12);
+        assert_eq!(tr.read(0.05), Vector3::zeros());
+        assert!((tr.read(5.0).x - 0.01).abs() < 1e-15);
+    }
 
     #[test]
     fn smoothstep_ends_and_midpoint() {

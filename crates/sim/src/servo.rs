@@ -11,6 +11,12 @@
 //! τ   = K_p·(q_s − q) − K_d·q̇ + g(q)
 //! ```
 //!
+//! With [`PositionServo::with_limits`] the set-point also has an
+//! acceleration limit (it speeds up and brakes at `a_max`, arriving at rest)
+//! and the loop its own rate: the set-point and the torque are updated every
+//! `period` seconds and the torque held in between, as a digital joint
+//! controller does.
+//!
 //! The gains are per joint. [`PositionServo::with_bandwidth`] sizes them
 //! from the joint inertia the loop sees (`K_p = M_ii·ω²`, `K_d = 2ζ·M_ii·ω`,
 //! `ω = 2π·bandwidth`), which is how a servo designer would pick them.
@@ -27,13 +33,20 @@ pub struct PositionServo<const N: usize> {
     pub kd: SVector<f64, N>,
     /// Largest speed of the internal set-point, rad/s (`+∞`: none).
     pub max_velocity: SVector<f64, N>,
+    /// Largest acceleration of the internal set-point, rad/s² (`+∞`: none).
+    pub max_acceleration: SVector<f64, N>,
+    /// The loop's period, s (0: every integration step).
+    pub period: f64,
+    /// Damp the error to the set-point's velocity, `K_d·(q̇_s − q̇)`, not
+    /// `−K_d·q̇`: velocity feed-forward, no lag on a ramp (default off).
+    pub velocity_feedforward: bool,
 }
 
 /// A gain or limit of the servo is not valid.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error("servo `{field}` of joint {joint} must be a number >= 0 (speeds > 0), got {value}")]
+#[error("servo `{field}` of joint {joint} must be a number >= 0 (speeds and accelerations > 0), got {value}")]
 pub struct ServoError {
-    /// `kp`, `kd` or `max_velocity`.
+    /// `kp`, `kd`, `max_velocity`, `max_acceleration` or `period`.
     pub field: &'static str,
     /// The joint, from 0.
     pub joint: usize,
@@ -68,7 +81,45 @@ impl<const N: usize> PositionServo<N> {
             kp,
             kd,
             max_velocity,
+            max_acceleration: SVector::repeat(f64::INFINITY),
+            period: 0.0,
+            velocity_feedforward: false,
         })
+    }
+
+    /// The same loop with an acceleration limit per joint
+    /// (`max_acceleration > 0`, infinity allowed) and its own `period`
+    /// (s, `>= 0`; 0: every integration step).
+    pub fn with_limits(
+        mut self,
+        max_acceleration: SVector<f64, N>,
+        period: f64,
+    ) -> Result<Self, ServoError> {
+        for j in 0..N {
+            if !(max_acceleration[j] > 0.0) {
+                return Err(ServoError {
+                    field: "max_acceleration",
+                    joint: j,
+                    value: max_acceleration[j],
+                });
+            }
+        }
+        if !(period.is_finite() && period >= 0.0) {
+            return Err(ServoError {
+                field: "period",
+                joint: 0,
+                value: period,
+            });
+        }
+        self.max_acceleration = max_acceleration;
+        self.period = period;
+        Ok(self)
+    }
+
+    /// The same loop with velocity feed-forward on or off.
+    pub fn with_velocity_feedforward(mut self, on: bool) -> Self {
+        self.velocity_feedforward = on;
+        self
     }
 
     /// Gains for a `bandwidth` (Hz) and damping ratio `zeta` on joints of
@@ -93,6 +144,47 @@ impl<const N: usize> PositionServo<N> {
             kp: SVector::zeros(),
             kd: SVector::zeros(),
             max_velocity: SVector::repeat(f64::INFINITY),
+            max_acceleration: SVector::repeat(f64::INFINITY),
+            period: 0.0,
+            velocity_feedforward: false,
+        }
+    }
+
+    /// [`track`](Self::track) with the acceleration limit: the set-point's
+    /// speed `velocity` moves towards the fastest speed from which it can
+    /// still stop at the target (`sqrt(2·a_max·|q_c − q_s|)`, at most
+    /// `v_max`) by at most `a_max·h`; a set-point that would pass the target
+    /// stops on it.
+    pub fn track_limited(
+        &self,
+        setpoint: &mut SVector<f64, N>,
+        velocity: &mut SVector<f64, N>,
+        target: &SVector<f64, N>,
+        h: f64,
+    ) {
+        for j in 0..N {
+            let a = self.max_acceleration[j];
+            if a == f64::INFINITY {
+                // as `track`
+                let step = self.max_velocity[j] * h;
+                let d = target[j] - setpoint[j];
+                let mv = if d.abs() <= step { d } else { step.copysign(d) };
+                setpoint[j] += mv;
+                velocity[j] = if h > 0.0 { mv / h } else { 0.0 };
+                continue;
+            }
+            let d = target[j] - setpoint[j];
+            let v_stop = (2.0 * a * d.abs()).sqrt().min(self.max_velocity[j]);
+            let wanted = v_stop.copysign(d);
+            let dv = (wanted - velocity[j]).clamp(-a * h, a * h);
+            velocity[j] += dv;
+            let step = velocity[j] * h;
+            if d != 0.0 && step.signum() == d.signum() && step.abs() >= d.abs() {
+                setpoint[j] = target[j];
+                velocity[j] = 0.0;
+            } else {
+                setpoint[j] += step;
+            }
         }
     }
 
@@ -128,6 +220,10 @@ pub struct Drive<const N: usize> {
     pub servo: PositionServo<N>,
     command: Command<f64, N>,
     setpoint: SVector<f64, N>,
+    velocity: SVector<f64, N>,
+    /// Time to the loop's next update, s (loops with a period).
+    until_tick: f64,
+    held: SVector<f64, N>,
 }
 
 impl<const N: usize> Drive<N> {
@@ -137,6 +233,9 @@ impl<const N: usize> Drive<N> {
             servo,
             command: Command::Torque(SVector::zeros()),
             setpoint: q0,
+            velocity: SVector::zeros(),
+            until_tick: 0.0,
+            held: SVector::zeros(),
         }
     }
 
@@ -162,10 +261,37 @@ impl<const N: usize> Drive<N> {
     ) -> SVector<f64, N> {
         match self.command {
             Command::Torque(t) => t,
-            Command::Position(target) => {
-                self.servo.track(&mut self.setpoint, &target, h);
-                self.servo.torque(&self.setpoint, q, qd, &gravity(q))
+            Command::Position(target) if self.servo.period > 0.0 => {
+                // a digital loop: update at its ticks, hold the torque between
+                if self.until_tick <= 1e-12 {
+                    let p = self.servo.period;
+                    self.servo
+                        .track_limited(&mut self.setpoint, &mut self.velocity, &target, p);
+                    self.held = self.servo_torque(q, qd, gravity);
+                    self.until_tick += p;
+                }
+                self.until_tick -= h;
+                self.held
             }
+            Command::Position(target) => {
+                self.servo
+                    .track_limited(&mut self.setpoint, &mut self.velocity, &target, h);
+                self.servo_torque(q, qd, gravity)
+            }
+        }
+    }
+
+    fn servo_torque(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        gravity: impl FnOnce(&SVector<f64, N>) -> SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let tau = self.servo.torque(&self.setpoint, q, qd, &gravity(q));
+        if self.servo.velocity_feedforward {
+            tau + self.servo.kd.component_mul(&self.velocity)
+        } else {
+            tau
         }
     }
 
@@ -174,6 +300,8 @@ impl<const N: usize> Drive<N> {
     pub fn settle(&mut self, q: &SVector<f64, N>) {
         if let Command::Torque(_) = self.command {
             self.setpoint = *q;
+            self.velocity = SVector::zeros();
+            self.until_tick = 0.0;
         }
     }
 }
@@ -182,6 +310,49 @@ impl<const N: usize> Drive<N> {
 mod tests {
     use super::*;
     use nalgebra::Vector2;
+
+    #[test]
+    fn the_acceleration_limit_and_the_loop_rate() {
+        let s = PositionServo::new(
+            Vector2::new(100.0, 100.0),
+            Vector2::new(10.0, 10.0),
+            Vector2::new(1.0, 1.0),
+        )
+        .unwrap()
+        .with_limits(Vector2::new(2.0, f64::INFINITY), 0.01)
+        .unwrap();
+        let (mut sp, mut v) = (Vector2::zeros(), Vector2::zeros());
+        s.track_limited(&mut sp, &mut v, &Vector2::new(1.0, 1.0), 0.01);
+        // joint 0 speeds up by a·h = 0.02 rad/s, joint 1 jumps to v_max
+        assert!((v[0] - 0.02).abs() < 1e-15 && (sp[0] - 2e-4).abs() < 1e-15);
+        assert!((sp[1] - 0.01).abs() < 1e-15);
+        // it arrives at rest, never faster than v_max, never past the target
+        let mut vmax: f64 = 0.0;
+        for _ in 0..400 {
+            s.track_limited(&mut sp, &mut v, &Vector2::new(1.0, 1.0), 0.01);
+            vmax = vmax.max(v[0].abs());
+            assert!(sp[0] <= 1.0);
+        }
+        assert_eq!(sp[0], 1.0);
+        assert_eq!(v[0], 0.0);
+        assert!(vmax <= 1.0 && vmax > 0.9);
+        // the digital loop holds its torque between its ticks (every 0.01 s)
+        let mut d = Drive::new(s, Vector2::zeros());
+        d.apply(&Command::Position(Vector2::new(0.1, 0.1)));
+        let q = Vector2::zeros();
+        let t0 = d.torque(&q, &q, |_| Vector2::zeros(), 0.0025);
+        for _ in 0..3 {
+            assert_eq!(
+                d.torque(&Vector2::new(0.05, 0.0), &q, |_| Vector2::zeros(), 0.0025),
+                t0
+            );
+        }
+        assert_ne!(
+            d.torque(&Vector2::new(0.05, 0.0), &q, |_| Vector2::zeros(), 0.0025),
+            t0
+        );
+        assert!(s.with_limits(Vector2::new(0.0, 1.0), 0.0).is_err());
+    }
 
     #[test]
     fn the_set_point_is_rate_limited_and_the_gains_sized() {

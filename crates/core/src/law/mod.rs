@@ -8,13 +8,19 @@
 //!   fuzzy scaling machine, [BaptistaPredictive] section 4.
 //! - [`fuzzy_adaptive`]: impedance control with the self-organising fuzzy
 //!   corrector of the wall location, [MarquesFuzzyAdaptive] eqs (9)-(13).
+//! - [`admittance`]: discrete admittance with feed-forward through a
+//!   position interface, [PositionInterface] eqs (2)-(6).
+//! - [`fuzzy_pi`]: the incremental Mamdani fuzzy PI through a position
+//!   interface, [PositionInterface] eqs (8)-(11), Table 1.
 //! - [`force_p`]: proportional force control through a position interface,
 //!   the fixed-gain baseline of [RobustAdaptiveImpedance].
 //!
 //! The keys in brackets are defined in `docs/references.md`.
 
+pub mod admittance;
 pub mod force_p;
 pub mod fuzzy_adaptive;
+pub mod fuzzy_pi;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;

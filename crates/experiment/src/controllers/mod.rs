@@ -10,8 +10,10 @@
 //! `/controller/state` and the series through its
 //! [`Internals`](Controller::Internals) record.
 
+pub mod admittance;
 pub mod force_p;
 pub mod fuzzy_adaptive;
+pub mod fuzzy_pi;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;

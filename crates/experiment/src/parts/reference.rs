@@ -4,8 +4,9 @@ use forcectl_config::ConfigError;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::context::Ctx;
+use crate::schema::HandSpec;
 use crate::schema::{ForceRefSpec, PositionRefSpec, ReferenceSpec};
-use crate::trajectory::{ForceRef, PositionRef, Trajectory};
+use crate::trajectory::{smoothstep5, ForceRef, PositionRef, Tracked, Trajectory};
 
 /// The trajectory of `r` over `dims` position coordinates (2: planar, 3:
 /// chains, base frame), starting from `default_from` when `from` is not
@@ -58,6 +59,28 @@ pub fn trajectory(
             start: cx.non_negative("reference.position.start", *start)?,
             duration: cx.positive("reference.position.duration", *duration)?,
         },
+        PositionRefSpec::Tracked {
+            rate,
+            delay,
+            samples,
+            hand,
+            ..
+        } => {
+            let p = "reference.position";
+            let rate = cx.positive(&format!("{p}.rate"), *rate)?;
+            let delay = cx.non_negative(&format!("{p}.delay"), *delay)?;
+            let path = match (samples, hand) {
+                (Some(rows), None) => recorded(cx, rows, dims, &point)?,
+                (None, Some(h)) => hand_path(cx, h, from, rate, &point)?,
+                _ => {
+                    return Err(cx.err(
+                        p,
+                        "a tracked target needs either `samples` (a recorded path) or `hand` (a generated one)",
+                    ))
+                }
+            };
+            PositionRef::Tracked(std::sync::Arc::new(Tracked { path, rate, delay }))
+        }
     };
     Ok(Trajectory {
         force,
@@ -65,4 +88,100 @@ pub fn trajectory(
         dims,
         frame,
     })
+}
+
+type Point<'a> = dyn Fn(&str, &[f64]) -> Result<Vector3<f64>, ConfigError> + 'a;
+
+/// `reference.position.samples`: rows `[t, point...]`, times increasing.
+fn recorded(
+    cx: &Ctx,
+    rows: &[Vec<f64>],
+    dims: usize,
+    point: &Point,
+) -> Result<Vec<(f64, Vector3<f64>)>, ConfigError> {
+    let p = "reference.position.samples";
+    if rows.is_empty() {
+        return Err(cx.err(p, "needs at least one row [t, x, y(, z)]"));
+    }
+    let mut out = Vec::with_capacity(rows.len());
+    for (i, row) in rows.iter().enumerate() {
+        let at = format!("{p}[{i}]");
+        if row.len() != dims + 1 {
+            return Err(cx.err(
+                &at,
+                format!("needs {} values: the time, then the point", dims + 1),
+            ));
+        }
+        let t = cx.finite(&format!("{at}[0]"), row[0])?;
+        if let Some((last, _)) = out.last() {
+            if t <= *last {
+                return Err(cx.err(&format!("{at}[0]"), "times must increase from row to row"));
+            }
+        }
+        for (j, v) in row.iter().enumerate().skip(1) {
+            cx.finite(&format!("{at}[{j}]"), *v)?;
+        }
+        out.push((t, point(&at, &row[1..])?));
+    }
+    Ok(out)
+}
+
+/// `reference.position.hand`: minimum-jerk strokes through the waypoints at
+/// the mean speed, a pause before each, a tremor; sampled at 1 kHz.
+fn hand_path(
+    cx: &Ctx,
+    h: &HandSpec,
+    from: Vector3<f64>,
+    rate: f64,
+    point: &Point,
+) -> Result<Vec<(f64, Vector3<f64>)>, ConfigError> {
+    let p = "reference.position.hand";
+    let speed = cx.positive(&format!("{p}.speed"), h.speed)?;
+    let dwell = cx.non_negative(&format!("{p}.dwell"), h.dwell)?;
+    let start = cx.non_negative(&format!("{p}.start"), h.start)?;
+    let amp = cx.non_negative(&format!("{p}.tremor_amplitude"), h.tremor_amplitude)?;
+    let freq = cx.positive(&format!("{p}.tremor_frequency"), h.tremor_frequency)?;
+    if amp > 0.0 && freq >= rate / 2.0 {
+        return Err(cx.err(
+            &format!("{p}.tremor_frequency"),
+            format!(
+                "{freq} Hz is at or above half the tracker's rate ({rate} Hz): the tracker would alias it"
+            ),
+        ));
+    }
+    if h.waypoints.is_empty() {
+        return Err(cx.err(&format!("{p}.waypoints"), "needs at least one point"));
+    }
+    // the strokes: (start time, duration, from, to)
+    let mut strokes = Vec::with_capacity(h.waypoints.len());
+    let (mut t, mut at) = (start, from);
+    for (i, w) in h.waypoints.iter().enumerate() {
+        let to = point(&format!("{p}.waypoints[{i}]"), w)?;
+        t += dwell;
+        let d = (to - at).norm() / speed;
+        strokes.push((t, d, at, to));
+        t += d;
+        at = to;
+    }
+    let end = t + dwell;
+    let dt = 1e-3;
+    let n = (end / dt).ceil() as usize + 1;
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let mut x = from;
+        for &(t0, d, a, b) in &strokes {
+            if t >= t0 {
+                let s = if d > 0.0 {
+                    smoothstep5((t - t0) / d).0
+                } else {
+                    1.0
+                };
+                x = a + (b - a) * s;
+            }
+        }
+        let tremor = amp * (2.0 * std::f64::consts::PI * freq * t).sin();
+        out.push((t, x + Vector3::repeat(tremor)));
+    }
+    Ok(out)
 }

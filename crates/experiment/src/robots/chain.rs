@@ -338,7 +338,12 @@ fn build_n<const N: usize, A: Assembler>(
     if axis < 3 {
         retract[axis] = -1.0;
     }
-    let servo = super::servo(cx, c.position_interface, &parts::joint_inertia(&task, &q0))?;
+    let servo = super::servo(
+        cx,
+        c.position_interface,
+        &parts::joint_inertia(&task, &q0),
+        inputs.dt,
+    )?;
     let mut world = ChainWorld::new(chain, q0)
         .with_substeps(inputs.substeps)
         .with_joint_losses(true)

@@ -49,6 +49,19 @@ pub struct PositionInterfaceSpec {
     /// `inf`: none): the interpolation of an industrial position interface.
     #[serde(default = "default_max_velocity")]
     pub max_velocity: Axes,
+    /// Largest acceleration of the internal set-point per joint, rad/s²
+    /// (default `inf`: none).
+    #[serde(default)]
+    pub max_acceleration: Option<Axes>,
+    /// The loop's rate, Hz (default: continuous, every integration step):
+    /// set-point and torque updated at this rate and held between. The
+    /// force loop (`run.control_period`) may not run faster.
+    #[serde(default)]
+    pub rate: Option<f64>,
+    /// Velocity feed-forward in the loop: `K_d·(q̇_s − q̇)` with the
+    /// set-point's speed, so that a ramp is tracked without lag (default false).
+    #[serde(default)]
+    pub velocity_feedforward: bool,
 }
 
 fn default_bandwidth() -> f64 {
@@ -69,6 +82,9 @@ impl Default for PositionInterfaceSpec {
             kp: None,
             kd: None,
             max_velocity: default_max_velocity(),
+            max_acceleration: None,
+            rate: None,
+            velocity_feedforward: false,
         }
     }
 }
@@ -83,11 +99,13 @@ mod servo {
 
     const JOINTS: &str = "one per joint";
 
-    /// The position loop of `s` for joints of inertia `inertia` (kg·m²).
+    /// The position loop of `s` for joints of inertia `inertia` (kg·m²),
+    /// under a controller of period `dt` (s).
     pub fn build<const N: usize>(
         cx: &Ctx,
         s: &PositionInterfaceSpec,
         inertia: &SVector<f64, N>,
+        dt: f64,
     ) -> Result<PositionServo<N>, ConfigError> {
         let p = "robot.position_interface";
         let bandwidth = cx.positive(&format!("{p}.bandwidth"), s.bandwidth)?;
@@ -101,8 +119,39 @@ mod servo {
         if let Some(kd) = &s.kd {
             servo.kd = cx.axes::<N>(&format!("{p}.kd"), kd, JOINTS)?;
         }
-        PositionServo::new(servo.kp, servo.kd, servo.max_velocity)
-            .map_err(|e| cx.err(&format!("{p}.{}[{}]", e.field, e.joint), e))
+        let servo = PositionServo::new(servo.kp, servo.kd, servo.max_velocity)
+            .map_err(|e| cx.err(&format!("{p}.{}[{}]", e.field, e.joint), e))?;
+        let amax = match &s.max_acceleration {
+            Some(a) => cx.axes::<N>(&format!("{p}.max_acceleration"), a, JOINTS)?,
+            None => SVector::repeat(f64::INFINITY),
+        };
+        let period = match s.rate {
+            Some(r) => {
+                let r = cx.positive(&format!("{p}.rate"), r)?;
+                // the force loop runs at its own rate, at most the position loop's
+                if dt < 1.0 / r * (1.0 - 1e-9) {
+                    return Err(cx.err(
+                        "run.control_period",
+                        format!(
+                            "the force loop would run at {} Hz, above the robot's position loop ({r} Hz, `{p}.rate`): a position-interface robot takes at most one set-point per period of its own loop; make the control period at least {} s",
+                            1.0 / dt,
+                            1.0 / r
+                        ),
+                    ));
+                }
+                1.0 / r
+            }
+            None => 0.0,
+        };
+        let servo = servo.with_velocity_feedforward(s.velocity_feedforward);
+        servo.with_limits(amax, period).map_err(|e| {
+            let at = if e.field == "period" {
+                format!("{p}.rate")
+            } else {
+                cx.element(&format!("{p}.{}", e.field), e.joint)
+            };
+            cx.err(&at, e)
+        })
     }
 }
 

@@ -230,7 +230,12 @@ pub fn build<A: Assembler>(
         None => None,
     };
     let sensor = parts::force_sensor::<2>(cx, inputs.sensor, inputs.dt, "f_x, f_y")?;
-    let servo = super::servo(cx, &r.position_interface, &parts::joint_inertia(&arm, &q0))?;
+    let servo = super::servo(
+        cx,
+        &r.position_interface,
+        &parts::joint_inertia(&arm, &q0),
+        inputs.dt,
+    )?;
     let world = PlanarArmWorld::new(arm, joint_friction, env, sensor, inputs.substeps, q0)
         .with_servo(servo);
     let inf = SVector::repeat(f64::INFINITY);

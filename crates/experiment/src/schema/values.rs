@@ -279,15 +279,64 @@ pub enum PositionRefSpec {
         /// Duration, s.
         duration: f64,
     },
+    /// A target read by a tracker ([PositionInterface]'s optical tracker):
+    /// a recorded (`samples`) or generated (`hand`) target path, sampled at
+    /// `rate` and seen `delay` seconds late, held between samples.
+    Tracked {
+        /// Start position, m (chains: default the tool at `robot.q0`):
+        /// where a `hand` path starts.
+        #[serde(default)]
+        from: Option<Vec<f64>>,
+        /// The tracker's sample rate, Hz.
+        rate: f64,
+        /// The tracker's transport delay, s (default 0).
+        #[serde(default)]
+        delay: f64,
+        /// A recorded target: rows `[t, x, y]` (planar) or `[t, x, y, z]`,
+        /// times increasing, interpolated linearly, held after the last.
+        #[serde(default)]
+        samples: Option<Vec<Vec<f64>>>,
+        /// A generated target: a hand moving through waypoints.
+        #[serde(default)]
+        hand: Option<HandSpec>,
+    },
+}
+
+/// `reference.position.hand`: a hand moving from `from` through `waypoints`,
+/// each move a minimum-jerk stroke at the mean `speed`, with a pause
+/// `dwell` before each and a tremor.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandSpec {
+    /// The points the hand moves to, in order, m.
+    pub waypoints: Vec<Vec<f64>>,
+    /// Mean speed of each stroke, m/s.
+    pub speed: f64,
+    /// Pause before each stroke, s (default 0).
+    #[serde(default)]
+    pub dwell: f64,
+    /// Start time of the first stroke, s (default 0).
+    #[serde(default)]
+    pub start: f64,
+    /// Tremor amplitude on every coordinate, m (default 0).
+    #[serde(default)]
+    pub tremor_amplitude: f64,
+    /// Tremor frequency, Hz (default 2; below half the tracker's rate).
+    #[serde(default = "default_tremor_frequency")]
+    pub tremor_frequency: f64,
+}
+
+fn default_tremor_frequency() -> f64 {
+    2.0
 }
 
 impl PositionRefSpec {
     /// The start position, if given.
     pub fn from(&self) -> Option<&Vec<f64>> {
         match self {
-            PositionRefSpec::Constant { from } | PositionRefSpec::Quintic { from, .. } => {
-                from.as_ref()
-            }
+            PositionRefSpec::Constant { from }
+            | PositionRefSpec::Quintic { from, .. }
+            | PositionRefSpec::Tracked { from, .. } => from.as_ref(),
         }
     }
 }
