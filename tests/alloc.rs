@@ -164,3 +164,115 @@ fn logging_to_mcap_allocates_only_as_its_buffers_grow() {
     assert!(n < 1000, "{n} allocations in 1000 periods");
     run.finish(false).unwrap();
 }
+
+#[test]
+fn fuzzy_adaptive_step_allocates_nothing() {
+    use forcectl::core::law::fuzzy_adaptive::{
+        AdaptiveReference, Correction, FuzzyAdaptive, FuzzyCorrector, Scaling, TABLE_1, TABLE_2,
+    };
+    use forcectl::core::law::icft::ImpedanceLoop;
+    use forcectl::core::law::impedance::Impedance;
+    use forcectl::core::model::Planar2Link;
+
+    let imp =
+        Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(250.0, 2500.0)).unwrap();
+    let inner = ImpedanceLoop::new(
+        imp,
+        0,
+        Vector2::new(5000.0, 5000.0),
+        Vector2::new(500.0, 500.0),
+        1e-3,
+    )
+    .unwrap();
+    let scaling = |out| Scaling {
+        e: 0.25,
+        de: 1.0,
+        out,
+    };
+    let corrector = FuzzyCorrector::new(
+        Correction::Adaptive,
+        scaling(0.012),
+        scaling(0.05),
+        TABLE_1,
+        TABLE_2,
+        0.0,
+    )
+    .unwrap();
+    let law = FuzzyAdaptive::new(inner, corrector, Planar2Link::puma_560_links_2_3()).unwrap();
+    let mut meas = baptista_predictive::measurement_in_contact();
+    let mut state = law.init(&meas);
+    let r = AdaptiveReference {
+        task: TaskReference {
+            f_d: 10.0,
+            x_d: Vector2::new(0.5, -0.3),
+            xd_d: Vector2::zeros(),
+        },
+        x_e: 0.432,
+        k_e: 10000.0,
+    };
+    let mut sink = 0.0;
+    let before = allocations();
+    for k in 0..1000 {
+        meas.time = k as f64 * 2e-3;
+        meas.wrench.force.x = 5.0 + (k % 7) as f64;
+        let out = law.update(&mut state, &meas, &r);
+        sink += out.command.torque().map_or(0.0, |t| t[0]) + out.internals.d;
+    }
+    let after = allocations();
+    assert!(sink.is_finite());
+    assert_eq!(after - before, 0, "fuzzy adaptive steps allocated");
+}
+
+#[test]
+fn position_interface_steps_allocate_nothing() {
+    use forcectl::core::law::admittance::{Admittance, PositionTask};
+    use forcectl::core::law::fuzzy_pi::{FuzzyPi, Variation, TABLE_1};
+    use forcectl::core::model::Planar2Link;
+
+    let arm = Planar2Link::<f64>::puma_560_links_2_3();
+    let task = PositionTask::new(
+        0,
+        Vector2::new(0.0, 2.0),
+        0.01,
+        1e-3,
+        0.02,
+        true,
+        1.0,
+        0.95,
+        1e-3,
+    )
+    .unwrap();
+    let admittance = Admittance::new(task, 9.0, 15.0, 270_000.0, arm).unwrap();
+    let fuzzy = FuzzyPi::new(
+        task,
+        0.0167,
+        0.3333,
+        9e-6,
+        Variation::Difference,
+        &TABLE_1,
+        101,
+        arm,
+    )
+    .unwrap();
+    let mut meas = baptista_predictive::measurement_in_contact();
+    let mut a = admittance.init(&meas);
+    let mut f = fuzzy.init(&meas);
+    let r = TaskReference {
+        f_d: 10.0,
+        x_d: Vector2::new(0.5, -0.31),
+        xd_d: Vector2::zeros(),
+    };
+    let mut sink = 0.0;
+    let before = allocations();
+    for k in 0..500 {
+        meas.time = k as f64 * 0.02;
+        meas.wrench.force.x = 5.0 + (k % 7) as f64;
+        let out = admittance.update(&mut a, &meas, &r);
+        sink += out.internals.dz;
+        let out = fuzzy.update(&mut f, &meas, &r);
+        sink += out.internals.dz;
+    }
+    let after = allocations();
+    assert!(sink.is_finite());
+    assert_eq!(after - before, 0, "position-interface steps allocated");
+}

@@ -4,9 +4,11 @@ mod alloc;
 mod chains;
 mod experiments;
 mod fuzzy;
+mod fuzzy_adaptive;
 mod hardware;
 mod layout;
 mod plants;
+mod position_interface;
 mod safety;
 
 /// A global allocator that counts allocations made on the current thread, so

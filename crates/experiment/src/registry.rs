@@ -91,4 +91,13 @@ controllers! {
     /// Proportional force control through a position interface (the
     /// fixed-gain baseline of [RobustAdaptiveImpedance]).
     "force_p" => ForceP(force_p),
+    /// Impedance control with the self-organising fuzzy corrector of the
+    /// wall location ([MarquesFuzzyAdaptive] section 3).
+    "fuzzy_adaptive" => FuzzyAdaptive(fuzzy_adaptive),
+    /// Discrete admittance with feed-forward through a position interface
+    /// ([PositionInterface] section 2.1).
+    "admittance" => Admittance(admittance),
+    /// The incremental Mamdani fuzzy PI through a position interface
+    /// ([PositionInterface] section 2.2).
+    "fuzzy_pi" => FuzzyPi(fuzzy_pi),
 }
