@@ -505,7 +505,7 @@ impl<const N: usize> Run for Session<N> {
         };
         let latched = self.sup_state.latched().is_some();
         if let Some(series) = &mut self.series {
-            let x_task = self.p.trajectory.task::<3>(&position);
+            let tool = self.p.trajectory.task::<3>(&position);
             let xd_task = self.p.trajectory.task::<3>(&r.x_d);
             series.push(&series::Row {
                 t,
@@ -513,13 +513,14 @@ impl<const N: usize> Run for Session<N> {
                 force_ref: r.f_d,
                 force_measured: f_measured,
                 friction: truth.map_or(f64::NAN, |tr| tr.friction_force),
-                position: x_task[pa],
+                position: tool[pa],
                 position_ref: xd_task[pa],
                 position_error: e_p,
-                x: x_task[fa],
-                position_task: [x_task[0], x_task[1], x_task[2]],
+                x: tool[fa],
+                position_task: [tool[0], tool[1], tool[2]],
                 orientation_error: if N >= 6 {
-                    self.p.model.position(&meas.q).fixed_rows::<3>(3).norm()
+                    // the rotational task coordinates, already computed above
+                    x_task.fixed_rows::<3>(3).norm()
                 } else {
                     f64::NAN
                 },
