@@ -276,3 +276,26 @@ fn position_interface_steps_allocate_nothing() {
     assert!(sink.is_finite());
     assert_eq!(after - before, 0, "position-interface steps allocated");
 }
+
+#[test]
+fn a_guarded_move_allocates_nothing() {
+    use forcectl::core::law::guarded::{GuardedMove, Interface};
+    use forcectl::core::model::Planar2Link;
+
+    let arm = Planar2Link::<f64>::puma_560_links_2_3();
+    let mut meas = baptista_predictive::measurement_in_contact();
+    let mut sink = 0.0;
+    let before = allocations();
+    for interface in [Interface::Torque, Interface::Position] {
+        let g = GuardedMove::new(0, true, 0.005, 0.01, 10.0, 1.0, interface, 1e-3, arm).unwrap();
+        let mut s = g.init(&meas);
+        for k in 0..500 {
+            meas.time = k as f64 * 1e-3;
+            let out = g.update(&mut s, &meas, &1e-3);
+            sink += out.internals.travelled;
+        }
+    }
+    let after = allocations();
+    assert!(sink.is_finite());
+    assert_eq!(after - before, 0, "guarded move allocated");
+}

@@ -391,6 +391,8 @@ fn extra_cell(name: &str, v: f64) -> (String, &'static str) {
         "s"
     } else if name.ends_with("_fraction") {
         "1"
+    } else if name.contains("force") {
+        "N"
     } else {
         ""
     };

@@ -14,7 +14,7 @@ use serde::Deserialize;
 use crate::registry::{LawSpec, RobotSpec};
 use crate::schema::{
     Axis, EnvironmentSpec, FaultSpec, InnerModelSpec, MetricsSpec, ReferenceSpec, ReplaySpec,
-    RunSpec, SafetySpec, SensorSpec,
+    RunSpec, SafetySpec, SensorSpec, TaskSpec,
 };
 
 /// A whole experiment.
@@ -41,6 +41,10 @@ pub struct Experiment {
     pub reference: ReferenceSpec,
     /// The control law.
     pub controller: ControllerSpec,
+    /// The task's phases: an approach before the law, a lift-off after it
+    /// (none: the law runs the whole run).
+    #[serde(default)]
+    pub task: Option<TaskSpec>,
     /// How the metrics are computed.
     #[serde(default)]
     pub metrics: MetricsSpec,

@@ -169,6 +169,33 @@ pub struct Trajectory {
     pub dims: usize,
     /// The task frame in the base frame (identity for planar arms).
     pub frame: Matrix3<f64>,
+    /// A blend of the force reference from another force (a task's switch
+    /// into contact), `None`: the profile as given.
+    pub blend: Option<Blend>,
+    /// The desired force unloaded to zero from a time on (a task's
+    /// lift-off), `None`: never.
+    pub unload: Option<Unload>,
+}
+
+/// The desired force scaled by `1 − s((t − start)/length)` from `start`
+/// on (a quintic smooth step to zero, zero after).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Unload {
+    /// When the unloading starts, s (the reference's time).
+    pub start: f64,
+    /// How long it takes, s (> 0).
+    pub length: f64,
+}
+
+/// The desired force blended from `from` into the profile over `[0, ramp]`:
+/// the offset from the profile's start decays with a quintic smooth step,
+/// `f_d'(t) = f_d(t) + (from − f_d(0))·(1 − s(t/ramp))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Blend {
+    /// The force blended from, N.
+    pub from: f64,
+    /// The blend's length, s (> 0).
+    pub ramp: f64,
 }
 
 impl Trajectory {
@@ -197,7 +224,20 @@ impl Trajectory {
 
     /// The reference at time `t`.
     pub fn sample(&self, t: f64) -> Setpoint {
-        let (f_d, force_transition) = self.force.sample(t);
+        let (mut f_d, mut force_transition) = self.force.sample(t);
+        if let Some(b) = self.blend.filter(|b| t < b.ramp) {
+            // the offset at the switch decays: a constant reference is reached
+            // by a smooth step from `from`, a rising one is not pulled down first
+            let (s, _) = smoothstep5(t / b.ramp);
+            let (at_start, _) = self.force.sample(0.0);
+            f_d += (b.from - at_start) * (1.0 - s);
+            force_transition = true;
+        }
+        if let Some(u) = self.unload.filter(|u| t >= u.start) {
+            let (s, _) = smoothstep5((t - u.start) / u.length);
+            f_d *= 1.0 - s;
+            force_transition = s < 1.0;
+        }
         let (x_d, xd_d) = self.position.sample(t);
         Setpoint {
             f_d,

@@ -12,6 +12,8 @@
 //!   position interface, [PositionInterface] eqs (2)-(6).
 //! - [`fuzzy_pi`]: the incremental Mamdani fuzzy PI through a position
 //!   interface, [PositionInterface] eqs (8)-(11), Table 1.
+//! - [`guarded`]: the guarded move of the approach and lift-off phases
+//!   (along one task axis at a set speed, the rest held).
 //! - [`force_p`]: proportional force control through a position interface,
 //!   the fixed-gain baseline of [RobustAdaptiveImpedance].
 //!
@@ -21,6 +23,7 @@ pub mod admittance;
 pub mod force_p;
 pub mod fuzzy_adaptive;
 pub mod fuzzy_pi;
+pub mod guarded;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;

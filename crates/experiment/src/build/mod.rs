@@ -186,6 +186,10 @@ impl Assembler for Assembly<'_> {
             model: model.clone(),
         };
         let controller = exp.controller.law.build(&ctx)?;
+        let task = match &exp.task {
+            Some(t) => Some(task_plan(cx, t, &ctx, controller.interface(), common)?),
+            None => None,
+        };
         let supervisor = safety::supervisor(cx, exp, common.dt, &robot, &model)?;
         let (faults, environment_faults) = safety::faults::<N>(cx, &exp.faults, common.duration)?;
         let mut replayed = false;
@@ -252,6 +256,105 @@ impl Assembler for Assembly<'_> {
             resolved: loaded.resolved.clone(),
             file: loaded.file.clone(),
             replayed,
+            task,
         })))
     }
+}
+
+/// The task's phases (`[task]`), built around the law's interface.
+fn task_plan<const N: usize>(
+    cx: &Ctx,
+    t: &crate::schema::TaskSpec,
+    ctx: &Context<N>,
+    interface: crate::controllers::Interface,
+    common: &Common,
+) -> Result<crate::runner::TaskPlan<N>, ConfigError> {
+    use forcectl_core::law::guarded::GuardedMove;
+    type Boxed<const N: usize> = Box<dyn crate::controllers::LoopController<N>>;
+    let guarded = |p: &str, towards: bool, speed: f64, distance: f64, bw: f64, zeta: f64| {
+        let law = GuardedMove::new(
+            ctx.force_axis,
+            towards,
+            speed,
+            distance,
+            bw,
+            zeta,
+            interface,
+            crate::controllers::impedance::default_singular_damping(),
+            ctx.model.clone(),
+        )
+        .map_err(|e| {
+            let key = match e.field() {
+                "distance" if towards => "max_distance",
+                f => f,
+            };
+            cx.err(&format!("{p}.{key}"), e)
+        })?;
+        Ok::<Boxed<N>, ConfigError>(crate::controllers::Driven::<_, (), N>::boxed(law))
+    };
+    let approach = match &t.approach {
+        Some(a) => {
+            let p = "task.approach";
+            let threshold = cx.positive(&format!("{p}.threshold"), a.threshold)?;
+            let ramp = cx.non_negative(&format!("{p}.ramp"), a.ramp)?;
+            let law = guarded(
+                p,
+                true,
+                a.speed,
+                a.max_distance,
+                a.bandwidth,
+                a.damping_ratio,
+            )?;
+            Some(crate::runner::Approach {
+                law,
+                threshold,
+                max_distance: a.max_distance,
+                travel_time: a.max_distance / a.speed,
+                ramp,
+            })
+        }
+        None => None,
+    };
+    let lift_off = match &t.lift_off {
+        Some(l) => {
+            let p = "task.lift_off";
+            let law = guarded(p, false, l.speed, l.distance, l.bandwidth, l.damping_ratio)?;
+            let start = match l.start {
+                Some(s) => {
+                    let s = cx.non_negative(&format!("{p}.start"), s)?;
+                    if s >= common.duration {
+                        return Err(cx.err(
+                            &format!("{p}.start"),
+                            format!(
+                                "must be before the run's end ({} s), got {s} s",
+                                common.duration
+                            ),
+                        ));
+                    }
+                    s
+                }
+                None => {
+                    let s = common.duration - l.unload - l.distance / l.speed - 0.1;
+                    if !(s > 0.0) {
+                        return Err(cx.err(
+                            &format!("{p}.distance"),
+                            format!(
+                                "a lift-off of {} m at {} m/s after {} s of unloading takes {} s and does not fit in the {} s run; give task.lift_off.start, or a shorter distance or unloading, or a higher speed",
+                                l.distance,
+                                l.speed,
+                                l.unload,
+                                l.unload + l.distance / l.speed,
+                                common.duration
+                            ),
+                        ));
+                    }
+                    s
+                }
+            };
+            let unload = cx.non_negative(&format!("{p}.unload"), l.unload)?;
+            Some(crate::runner::LiftOff { law, start, unload })
+        }
+        None => None,
+    };
+    Ok(crate::runner::TaskPlan { approach, lift_off })
 }

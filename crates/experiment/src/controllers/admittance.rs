@@ -11,7 +11,7 @@ use forcectl_core::model::Manipulator;
 use serde::Deserialize;
 
 use super::impedance::default_singular_damping;
-use super::{Context, Driven, Kind, LoopController};
+use super::{Context, Driven, Interface, Kind, LoopController};
 use crate::schema::Axes;
 use crate::trajectory::Trajectory;
 
@@ -154,6 +154,8 @@ pub fn build<const N: usize>(
 }
 
 impl<const N: usize, R: Manipulator<f64, N>> Kind<N> for Admittance<f64, N, R> {
+    const INTERFACE: Interface = Interface::Position;
+
     fn reference(&self, trajectory: &Trajectory, t: f64, _: f64) -> TaskReference<f64, N> {
         trajectory.task_reference(t)
     }

@@ -10,7 +10,7 @@ use forcectl_core::model::Manipulator;
 use serde::Deserialize;
 
 use super::admittance::{position_task, TaskSpec};
-use super::{Context, Driven, Kind, LoopController};
+use super::{Context, Driven, Interface, Kind, LoopController};
 use crate::schema::Axes;
 use crate::trajectory::Trajectory;
 
@@ -190,6 +190,8 @@ pub fn build<const N: usize>(
 }
 
 impl<const N: usize, R: Manipulator<f64, N>> Kind<N> for FuzzyPi<f64, N, R> {
+    const INTERFACE: Interface = Interface::Position;
+
     fn reference(&self, trajectory: &Trajectory, t: f64, _: f64) -> TaskReference<f64, N> {
         trajectory.task_reference(t)
     }

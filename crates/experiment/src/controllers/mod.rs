@@ -22,6 +22,7 @@ use std::time::Instant;
 
 use forcectl_config::ConfigError;
 use forcectl_core::controller::Controller;
+pub use forcectl_core::law::guarded::Interface;
 use forcectl_core::model::Estimated;
 use forcectl_core::plant::{Command, Measurement};
 use forcectl_core::record::Record;
@@ -45,12 +46,17 @@ pub trait LoopController<const N: usize>: Send {
     fn internals(&self) -> Option<&dyn Record<f64>>;
     /// Figures over the run so far: extra keys of the metrics.
     fn summary(&self) -> &dyn Record<f64>;
+    /// How the law commands the robot (the approach and lift-off phases
+    /// command it the same way).
+    fn interface(&self) -> Interface;
 }
 
 /// How a kind takes its law's reference from the experiment's trajectory.
 pub trait Kind<const N: usize>: Controller<f64, N> {
     /// The reference at time `t` (a predictive law looks ahead in steps of `dt`).
     fn reference(&self, trajectory: &Trajectory, t: f64, dt: f64) -> Self::Reference;
+    /// How the law commands the robot: joint torques unless it says otherwise.
+    const INTERFACE: Interface = Interface::Torque;
 }
 
 /// Run figures a kind accumulates from its internals (the MPA's solver
@@ -125,6 +131,20 @@ where
 
     fn summary(&self) -> &dyn Record<f64> {
         &self.summary
+    }
+
+    fn interface(&self) -> Interface {
+        C::INTERFACE
+    }
+}
+
+/// The guarded move of the approach and lift-off phases, driven like a law
+/// (its reference is the period).
+impl<const N: usize, R: forcectl_core::model::Manipulator<f64, N>> Kind<N>
+    for forcectl_core::law::guarded::GuardedMove<f64, N, R>
+{
+    fn reference(&self, _: &Trajectory, _: f64, dt: f64) -> f64 {
+        dt
     }
 }
 

@@ -87,6 +87,8 @@ pub fn trajectory(
         position,
         dims,
         frame,
+        blend: None,
+        unload: None,
     })
 }
 

@@ -5,6 +5,7 @@
 
 mod log;
 mod series;
+mod task;
 mod timing;
 
 use std::collections::BTreeMap;
@@ -34,6 +35,7 @@ use crate::trajectory::Trajectory;
 
 pub use log::{RunLog, Slot};
 pub use series::Series;
+pub use task::{Approach, LiftOff, Stage, TaskPlan};
 
 /// Most joints a run logs names for without allocating.
 const MAX_JOINTS: usize = 8;
@@ -84,6 +86,8 @@ pub struct SessionParts<const N: usize> {
     pub file: Option<PathBuf>,
     /// The plant replays a log.
     pub replayed: bool,
+    /// The task's phases (`None`: the law runs the whole run).
+    pub task: Option<TaskPlan<N>>,
 }
 
 /// A built run, stepped by whoever drives it (the CLI, Python, a test).
@@ -167,6 +171,8 @@ pub struct Session<const N: usize> {
     phase: Phase,
     phase_votes: usize,
     timing: Option<timing::LoopTiming>,
+    stage: Stage,
+    landing: task::Landing,
 }
 
 /// A sensor reading under this force (N) is no contact, for the task phases.
@@ -180,7 +186,6 @@ impl<const N: usize> Session<N> {
         let metrics = MetricsAccumulator::new(p.window, p.dt, p.contact_threshold);
         let (p_realtime, p_steps) = (p.realtime, p.steps);
         Self {
-            p,
             sup_state: SupervisorState::default(),
             k: 0,
             stop_at: f64::INFINITY,
@@ -193,6 +198,12 @@ impl<const N: usize> Session<N> {
             phase: Phase::Approach,
             phase_votes: 0,
             timing: p_realtime.then(|| timing::LoopTiming::new(p_steps)),
+            stage: match p.task.as_ref().and_then(|t| t.approach.as_ref()) {
+                Some(_) => Stage::Approach { since: 0.0 },
+                None => Stage::Contact { since: 0.0 },
+            },
+            landing: task::Landing::default(),
+            p,
         }
     }
 
@@ -256,6 +267,10 @@ impl<const N: usize> Session<N> {
     }
 
     fn update_phase(&mut self, t: f64, in_contact: bool) -> Result<(), Error> {
+        if self.p.task.is_some() && self.sup_state.latched().is_none() {
+            // the task's own phases are logged as they switch (switch_stage)
+            return Ok(());
+        }
         let target = if self.sup_state.latched().is_some() {
             Phase::Reaction
         } else if in_contact {
@@ -294,6 +309,102 @@ impl<const N: usize> Session<N> {
         Ok(())
     }
 }
+
+impl<const N: usize> Session<N> {
+    /// The task's phase switches at run time `t`, with the measured force
+    /// `f_axis` along the force axis (N). `false`: the run stops (an
+    /// approach that found no surface).
+    fn switch_stage(&mut self, t: f64, f_axis: f64) -> Result<bool, Error> {
+        let Some(plan) = &self.p.task else {
+            return Ok(true);
+        };
+        let axis = ["x", "y", "z", "rx", "ry", "rz"]
+            .get(self.p.force_axis)
+            .copied()
+            .unwrap_or("?");
+        let mut next = None;
+        if let (Stage::Approach { since }, Some(a)) = (self.stage, &plan.approach) {
+            if f_axis > a.threshold {
+                let cause = format!(
+                    "the measured force along {axis} reached {f_axis:.3} N (> {} N, task.approach.threshold) after {:.3} s of approach",
+                    a.threshold,
+                    t - since
+                );
+                self.p.trajectory.blend = (a.ramp > 0.0).then_some(crate::trajectory::Blend {
+                    from: f_axis,
+                    ramp: a.ramp,
+                });
+                self.landing.at = Some(t);
+                next = Some((Stage::Contact { since: t }, cause));
+            } else if t - since > a.travel_time + APPROACH_GRACE {
+                let reason = format!(
+                    "approach: no contact within {} m (task.approach.max_distance): the force along {axis} is {f_axis:.3} N, below task.approach.threshold = {} N, at t = {t:.3} s",
+                    a.max_distance, a.threshold
+                );
+                self.stop(t, reason)?;
+                return Ok(false);
+            }
+        }
+        if let Some(l) = &plan.lift_off {
+            let stage = next.as_ref().map_or(self.stage, |n| n.0);
+            let (t_ref, _) = stage.reference_time(t);
+            let lift = (
+                Stage::LiftOff { since: t, t_ref },
+                format!("the tool moves away from the surface at t = {t:.3} s"),
+            );
+            match stage {
+                Stage::Contact { since } if t >= l.start - 1e-9 * self.p.dt => {
+                    next = Some(if l.unload > 0.0 {
+                        self.p.trajectory.unload = Some(crate::trajectory::Unload {
+                            start: t - since,
+                            length: l.unload,
+                        });
+                        (
+                            Stage::Unload { since: t, contact: since },
+                            format!(
+                                "the lift-off starts at t = {} s (task.lift_off.start): the desired force falls to 0 N over {} s",
+                                l.start, l.unload
+                            ),
+                        )
+                    } else {
+                        lift
+                    });
+                }
+                Stage::Unload { since, .. } if t >= since + l.unload - 1e-9 * self.p.dt => {
+                    next = Some(lift);
+                }
+                Stage::Approach { .. } if t >= l.start - 1e-9 * self.p.dt => {
+                    next = Some((
+                        Stage::LiftOff { since: t, t_ref },
+                        format!(
+                            "the lift-off starts at t = {} s (task.lift_off.start), before any contact",
+                            l.start
+                        ),
+                    ));
+                }
+                _ => {}
+            }
+        }
+        if let Some((stage, cause)) = next {
+            self.stage = stage;
+            if let Some(log) = &mut self.log {
+                log.write(
+                    Slot::Task,
+                    t,
+                    &TaskPhase {
+                        t,
+                        phase: stage.name(),
+                        cause: &cause,
+                    },
+                )?;
+            }
+        }
+        Ok(true)
+    }
+}
+
+/// How long an approach may take beyond its target's travel (the tool lags), s.
+const APPROACH_GRACE: f64 = 0.25;
 
 /// Visits `r` for its real-valued fields (the metrics' extra keys).
 struct Reals(BTreeMap<String, f64>);
@@ -369,7 +480,11 @@ impl<const N: usize> Run for Session<N> {
             0.0,
             &TaskPhase {
                 t: 0.0,
-                phase: "approach",
+                phase: if self.p.task.is_some() {
+                    self.stage.name()
+                } else {
+                    "approach"
+                },
                 cause: "the run starts",
             },
         )?;
@@ -422,10 +537,20 @@ impl<const N: usize> Run for Session<N> {
             return Ok(false);
         }
         let meas: Measurement<f64, N> = self.p.faults.measurement(t, raw);
-        let r = self.p.trajectory.sample(t);
+        let x_task = self.p.model.position(&meas.q);
+        let f_task = self.p.model.task_force(&meas.q, &meas.wrench);
+        if !self.switch_stage(t, f_task.get(fa).copied().unwrap_or(f64::NAN))? {
+            return Ok(false);
+        }
+        let (t_ref, pushing) = self.stage.reference_time(t);
+        let mut r = self.p.trajectory.sample(t_ref);
+        if !pushing {
+            // approach and lift-off: no force wanted, the path held
+            r.f_d = 0.0;
+            r.xd_d = nalgebra::Vector3::zeros();
+            r.force_transition = false;
+        }
         let model = &self.p.model;
-        let x_task = model.position(&meas.q);
-        let f_task = model.task_force(&meas.q, &meas.wrench);
         // supervisor before the controller, then on its command
         let mut fault = None;
         if let Some(sup) = &self.p.supervisor {
@@ -438,9 +563,26 @@ impl<const N: usize> Run for Session<N> {
                 r.f_d > self.p.contact_threshold,
             );
         }
-        let ran = self.sup_state.latched().is_none();
-        let command = if ran {
-            let c = self.p.controller.update(&meas, &self.p.trajectory, t, dt);
+        let unlatched = self.sup_state.latched().is_none();
+        // the law's internals are logged while it runs (not the guarded moves')
+        let ran = unlatched && matches!(self.stage, Stage::Contact { .. } | Stage::Unload { .. });
+        let command = if unlatched {
+            let traj = &self.p.trajectory;
+            let c = match (self.stage, &mut self.p.task) {
+                (
+                    Stage::Approach { since },
+                    Some(TaskPlan {
+                        approach: Some(a), ..
+                    }),
+                ) => a.law.update(&meas, traj, t - since, dt),
+                (
+                    Stage::LiftOff { since, .. },
+                    Some(TaskPlan {
+                        lift_off: Some(l), ..
+                    }),
+                ) => l.law.update(&meas, traj, t - since, dt),
+                _ => self.p.controller.update(&meas, traj, t_ref, dt),
+            };
             if let Some(sup) = &self.p.supervisor {
                 fault = sup.check_command(&mut self.sup_state, t, &c, &x_task);
             }
@@ -498,6 +640,9 @@ impl<const N: usize> Run for Session<N> {
             f_m: f_measured,
             e_p,
         });
+        if let Stage::Contact { .. } = self.stage {
+            self.landing.push(t, f_n, r.f_d);
+        }
         let zero = SVector::<f64, N>::zeros();
         let tau = match &command {
             Command::Torque(tau) => tau,
@@ -623,6 +768,9 @@ impl<const N: usize> Run for Session<N> {
         metrics.extra = extra.0;
         if let Some(t) = &self.timing {
             t.report(&mut metrics.extra);
+        }
+        if self.p.task.as_ref().is_some_and(|p| p.approach.is_some()) {
+            self.landing.report(self.p.dt, &mut metrics.extra);
         }
         if let Some(mut log) = self.log.take() {
             let end = self.p.steps as f64 * self.p.dt;

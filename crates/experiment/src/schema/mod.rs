@@ -9,12 +9,14 @@
 
 mod environment;
 mod safety;
+mod task;
 mod values;
 
 use serde::Deserialize;
 
 pub use environment::*;
 pub use safety::*;
+pub use task::*;
 pub use values::*;
 
 /// The `[run]` table.
