@@ -246,3 +246,64 @@ fn the_force_p_experiment_holds_its_force_while_sliding() {
         r.metrics.position_error_max
     );
 }
+
+/// The law stepped on its own (`forcectl::experiment::stepper`, Python's
+/// `forcectl.controllers`) gives the run's commands from the run's logged
+/// measurements and references, to the bit.
+#[test]
+fn the_stepped_law_gives_the_runs_commands_to_the_bit() {
+    use forcectl::experiment::stepper::{self, StepCommand, StepInput};
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments/baptista-predictive/icft.toml");
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("forcectl-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("stepper_icft.mcap");
+    let loaded = forcectl::load_file(&path, &[]).unwrap();
+    forcectl::run(
+        &loaded,
+        forcectl::RunOptions {
+            log: Some(log.clone()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let read = forcectl::log::read_log(&log).unwrap();
+    let mut law = stepper::build(&loaded).unwrap();
+    assert_eq!((law.dof(), law.period()), (2, 1e-3));
+    let floats = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let js = &read.messages["/robot/joint_state"];
+    let w = &read.messages["/sensor/wrench"];
+    let r = &read.messages["/reference"];
+    assert_eq!(js.len(), 3000);
+    for k in 0..js.len() {
+        let (j, w, r) = (&js[k].1, &w[k].1, &r[k].1);
+        let input = StepInput {
+            time: j["stamp"].as_f64().unwrap(),
+            q: floats(&j["position"]),
+            qd: floats(&j["velocity"]),
+            force: floats(&w["force"]).try_into().unwrap(),
+            torque: floats(&w["torque"]).try_into().unwrap(),
+            f_d: r["force"].as_f64().unwrap(),
+            x_d: floats(&r["position"]),
+            xd_d: floats(&r["velocity"]),
+        };
+        let StepCommand::Torque(tau) = law.step(&input).unwrap() else {
+            panic!("ICFT commands torques")
+        };
+        assert_eq!(tau, floats(&j["effort"]), "period {k}");
+    }
+    assert!(law.internals().contains_key("x_v"));
+    let e = law
+        .step(&StepInput {
+            q: vec![0.0],
+            ..Default::default()
+        })
+        .unwrap_err();
+    assert!(e.contains("q: expected 2 values"), "{e}");
+}

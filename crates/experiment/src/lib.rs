@@ -53,6 +53,7 @@ pub mod robot;
 pub mod robots;
 pub mod runner;
 pub mod schema;
+pub mod stepper;
 pub mod trajectory;
 
 use std::path::{Path, PathBuf};

@@ -57,6 +57,9 @@ macro_rules! controllers {
         }
 
         impl LawSpec {
+            /// Every kind's name, in the registry's order.
+            pub const NAMES: &'static [&'static str] = &[$($name,)*];
+
             /// The kind's name.
             pub fn name(&self) -> &'static str {
                 match self { $(LawSpec::$variant(_) => $name,)* }

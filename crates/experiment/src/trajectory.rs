@@ -124,6 +124,16 @@ pub enum PositionRef {
     },
     /// A tracked target (its velocity is not measured: `ẋ_d = 0`).
     Tracked(std::sync::Arc<Tracked>),
+    /// Through `at` at `t0`, at a constant `velocity` (a caller's reference
+    /// of one period, continued).
+    Linear {
+        /// The position at `t0`, m.
+        at: Vector3<f64>,
+        /// The velocity, m/s.
+        velocity: Vector3<f64>,
+        /// The time of `at`, s.
+        t0: f64,
+    },
 }
 
 impl PositionRef {
@@ -132,6 +142,7 @@ impl PositionRef {
         match *self {
             PositionRef::Constant(p) => (p, Vector3::zeros()),
             PositionRef::Tracked(ref tr) => (tr.read(t), Vector3::zeros()),
+            PositionRef::Linear { at, velocity, t0 } => (at + velocity * (t - t0), velocity),
             PositionRef::Quintic {
                 from,
                 to,
@@ -148,7 +159,7 @@ impl PositionRef {
     /// Points along the path (for reachability checks).
     pub fn path_points(&self, n: usize) -> Vec<Vector3<f64>> {
         match *self {
-            PositionRef::Constant(p) => vec![p],
+            PositionRef::Constant(p) | PositionRef::Linear { at: p, .. } => vec![p],
             PositionRef::Quintic { from, to, .. } => (0..=n)
                 .map(|i| from + (to - from) * (i as f64 / n as f64))
                 .collect(),

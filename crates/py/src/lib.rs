@@ -17,6 +17,7 @@ use forcectl::{load_file, load_str, Loaded};
 
 mod mpa;
 
+mod controllers;
 mod dynamics;
 
 /// The outcome of a run: `.metrics` (dict), `.series` (dict of numpy arrays),
@@ -238,6 +239,7 @@ fn _forcectl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     fuzzy::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     mpa::register(m)?;
+    controllers::register(m)?;
     dynamics::register(m)?;
     Ok(())
 }

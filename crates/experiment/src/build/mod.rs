@@ -114,7 +114,7 @@ pub fn build(loaded: &Loaded) -> Result<Box<dyn Run>, ConfigError> {
 }
 
 /// The controller's estimate of the robot (`[controller.model]`).
-fn estimate<const N: usize>(
+pub(crate) fn estimate<const N: usize>(
     cx: &Ctx,
     m: &InnerModelSpec,
     model: Model<N>,

@@ -49,6 +49,9 @@ pub trait LoopController<const N: usize>: Send {
     /// How the law commands the robot (the approach and lift-off phases
     /// command it the same way).
     fn interface(&self) -> Interface;
+    /// Back to before the first update: the state is made again from the
+    /// next measurement, the internals and the run figures cleared.
+    fn reset(&mut self);
 }
 
 /// How a kind takes its law's reference from the experiment's trajectory.
@@ -135,6 +138,12 @@ where
 
     fn interface(&self) -> Interface {
         C::INTERFACE
+    }
+
+    fn reset(&mut self) {
+        self.state = None;
+        self.last = None;
+        self.summary = S::default();
     }
 }
 

@@ -407,7 +407,7 @@ impl<const N: usize> Session<N> {
 const APPROACH_GRACE: f64 = 0.25;
 
 /// Visits `r` for its real-valued fields (the metrics' extra keys).
-struct Reals(BTreeMap<String, f64>);
+pub(crate) struct Reals(pub(crate) BTreeMap<String, f64>);
 
 impl Visitor<f64> for Reals {
     fn real(&mut self, name: &str, _: &str, value: f64) {

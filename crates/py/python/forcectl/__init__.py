@@ -11,11 +11,12 @@ position_ref, position_error, x, tau1 ... tauN (one per joint),
 penetration, supervised, and every numeric internal of the controller by
 name: x_v for ICFT, also gamma, e_m, e_mf, cost, nodes... for the MPA,
 force_error for force_p) and `.log` (the MCAP path written, or None).
-`check(path)` builds an experiment without running it. Invalid input
+`check(path)` builds an experiment without running it.
+`forcectl.controllers.<Law>` steps any control law in your own loop. Invalid input
 raises ValueError with the message the CLI prints.
 """
 
 from ._forcectl import Result, __version__, check, run, run_toml
-from . import dynamics, fuzzy, mpa  # noqa: E402  forcectl.dynamics.Robot, forcectl.fuzzy.System, forcectl.mpa.ForceMpa
+from . import controllers, dynamics, fuzzy, mpa  # noqa: E402  forcectl.controllers.<Law>, forcectl.dynamics.Robot, forcectl.fuzzy.System, forcectl.mpa.ForceMpa
 
-__all__ = ["Result", "check", "dynamics", "fuzzy", "mpa", "run", "run_toml", "__version__"]
+__all__ = ["Result", "check", "controllers", "dynamics", "fuzzy", "mpa", "run", "run_toml", "__version__"]
