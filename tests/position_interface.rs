@@ -184,3 +184,91 @@ fn a_fuzzy_pi_table_of_the_wrong_size_is_placed() {
     let e = err_of(&t);
     assert!(e.contains("a rule table of 1 rows"), "{e}");
 }
+
+/// A recorded target from a CSV file runs as the same rows inline
+/// (`samples`), and a bad file is refused at its line.
+#[test]
+fn a_tracked_target_from_a_csv_file_runs_as_the_same_samples_inline() {
+    use forcectl::{load_file, run, RunOptions};
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("forcectl-csv");
+    std::fs::create_dir_all(&dir).unwrap();
+    let rows: Vec<[f64; 4]> = (0..=40)
+        .map(|k| {
+            let t = 0.05 * k as f64;
+            [t, 0.6002 + 0.01 * t, 0.002 * t, 0.25]
+        })
+        .collect();
+    let mut csv = String::from("# a target recorded at 20 Hz\nt, x, y, z\n");
+    for r in &rows {
+        csv.push_str(&format!("{:?}, {:?}, {:?}, {:?}\n", r[0], r[1], r[2], r[3]));
+    }
+    std::fs::write(dir.join("target.csv"), &csv).unwrap();
+    let inline: Vec<String> = rows
+        .iter()
+        .map(|r| format!("[{:?}, {:?}, {:?}, {:?}]", r[0], r[1], r[2], r[3]))
+        .collect();
+    let base = std::fs::read_to_string(experiment("admittance")).unwrap();
+    let line = base
+        .lines()
+        .find(|l| l.starts_with("position = { kind = \"tracked\""))
+        .unwrap();
+    let with = |position: &str| {
+        let text = base.replace(line, position);
+        let file = dir.join("x.toml");
+        std::fs::write(&file, text).unwrap();
+        let sets = [("run.duration", "2.0"), ("metrics.window", "[0.0, 2.0]")]
+            .map(|(k, v)| (k.to_string(), v.to_string()));
+        load_file(&file, &sets)
+    };
+    let a = with(&format!(
+        "position = {{ kind = \"tracked\", rate = 20.0, delay = 0.05, samples = [{}] }}",
+        inline.join(", ")
+    ))
+    .unwrap();
+    let b =
+        with("position = { kind = \"tracked\", rate = 20.0, delay = 0.05, file = \"target.csv\" }")
+            .unwrap();
+    let (ra, rb) = (
+        run(&a, RunOptions::default()).unwrap(),
+        run(&b, RunOptions::default()).unwrap(),
+    );
+    assert_eq!(ra.metrics.stopped, None);
+    assert_eq!(ra.metrics.force_error_norm, rb.metrics.force_error_norm);
+    assert_eq!(
+        ra.metrics.position_error_norm,
+        rb.metrics.position_error_norm
+    );
+    // bad files, each at its line
+    for (content, expect) in [
+        (
+            "t,x,y,z\n0,0.6,0,0.25\n0.05,0.6,abc,0.25\n",
+            "target.csv:3: not a number",
+        ),
+        (
+            "0,0.6,0,0.25\n0.05,0.6,0\n",
+            "target.csv:2: 3 values, expected 4",
+        ),
+        (
+            "0,0.6,0,0.25\n0,0.6,0,0.25\n",
+            "target.csv:2: the time 0 s does not increase",
+        ),
+        ("0,0.6,0,inf\n", "target.csv:1: inf is not a finite number"),
+        ("# nothing\n", "no rows"),
+    ] {
+        std::fs::write(dir.join("target.csv"), content).unwrap();
+        let e = with("position = { kind = \"tracked\", rate = 20.0, file = \"target.csv\" }")
+            .and_then(|l| check(&l).map(|_| l))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(expect) && e.contains("reference.position.file"),
+            "{e}"
+        );
+    }
+    std::fs::remove_file(dir.join("target.csv")).unwrap();
+    let e = with("position = { kind = \"tracked\", rate = 20.0, file = \"target.csv\" }")
+        .and_then(|l| check(&l).map(|_| l))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cannot read"), "{e}");
+}

@@ -63,19 +63,21 @@ pub fn trajectory(
             rate,
             delay,
             samples,
+            file,
             hand,
             ..
         } => {
             let p = "reference.position";
             let rate = cx.positive(&format!("{p}.rate"), *rate)?;
             let delay = cx.non_negative(&format!("{p}.delay"), *delay)?;
-            let path = match (samples, hand) {
-                (Some(rows), None) => recorded(cx, rows, dims, &point)?,
-                (None, Some(h)) => hand_path(cx, h, from, rate, &point)?,
+            let path = match (samples, file, hand) {
+                (Some(rows), None, None) => recorded(cx, rows, dims, &point)?,
+                (None, Some(f), None) => recorded_file(cx, f, dims)?,
+                (None, None, Some(h)) => hand_path(cx, h, from, rate, &point)?,
                 _ => {
                     return Err(cx.err(
                         p,
-                        "a tracked target needs either `samples` (a recorded path) or `hand` (a generated one)",
+                        "a tracked target needs one of `samples` (a recorded path), `file` (a recorded path in a CSV file) or `hand` (a generated one)",
                     ))
                 }
             };
@@ -124,6 +126,76 @@ fn recorded(
             cx.finite(&format!("{at}[{j}]"), *v)?;
         }
         out.push((t, point(&at, &row[1..])?));
+    }
+    Ok(out)
+}
+
+/// `reference.position.file`: a recorded path in a CSV file, each error
+/// at its line.
+fn recorded_file(
+    cx: &Ctx,
+    file: &str,
+    dims: usize,
+) -> Result<Vec<(f64, Vector3<f64>)>, ConfigError> {
+    let key = "reference.position.file";
+    let path = cx.base_dir().join(file);
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| cx.err(key, format!("cannot read {shown}: {e}")))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let columns = if dims == 2 { "t, x, y" } else { "t, x, y, z" };
+    let mut out: Vec<(f64, Vector3<f64>)> = Vec::new();
+    for (i, record) in reader.records().enumerate() {
+        let line = |r: &csv::StringRecord| r.position().map_or(i as u64 + 1, |p| p.line());
+        let record = record.map_err(|e| cx.err(key, format!("{shown}: {e}")))?;
+        let at = line(&record);
+        let values: Result<Vec<f64>, _> = record.iter().map(str::parse::<f64>).collect();
+        let values = match values {
+            Ok(v) => v,
+            // a first line of names is the header
+            Err(_) if out.is_empty() && i == 0 => continue,
+            Err(_) => {
+                return Err(cx.err(
+                    key,
+                    format!(
+                        "{shown}:{at}: not a number in {:?}: the columns are {columns}",
+                        record.iter().collect::<Vec<_>>()
+                    ),
+                ))
+            }
+        };
+        if values.len() != dims + 1 {
+            return Err(cx.err(
+                key,
+                format!(
+                    "{shown}:{at}: {} values, expected {} ({columns})",
+                    values.len(),
+                    dims + 1
+                ),
+            ));
+        }
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(cx.err(key, format!("{shown}:{at}: {v} is not a finite number")));
+        }
+        let t = values[0];
+        if let Some((last, _)) = out.last() {
+            if t <= *last {
+                return Err(cx.err(
+                    key,
+                    format!("{shown}:{at}: the time {t} s does not increase (the line before: {last} s)"),
+                ));
+            }
+        }
+        let z = if dims == 3 { values[3] } else { 0.0 };
+        out.push((t, Vector3::new(values[1], values[2], z)));
+    }
+    if out.is_empty() {
+        return Err(cx.err(key, format!("{shown}: no rows ({columns})")));
     }
     Ok(out)
 }

@@ -296,6 +296,11 @@ pub enum PositionRefSpec {
         /// times increasing, interpolated linearly, held after the last.
         #[serde(default)]
         samples: Option<Vec<Vec<f64>>>,
+        /// A recorded target in a CSV file (relative to the experiment
+        /// file): columns `t, x, y` (planar) or `t, x, y, z`, s and m, times
+        /// increasing; a first line of names is a header, `#` starts a comment.
+        #[serde(default)]
+        file: Option<String>,
         /// A generated target: a hand moving through waypoints.
         #[serde(default)]
         hand: Option<HandSpec>,
