@@ -276,3 +276,74 @@ fn position_interface_steps_allocate_nothing() {
     assert!(sink.is_finite());
     assert_eq!(after - before, 0, "position-interface steps allocated");
 }
+
+#[test]
+fn hybrid_step_allocates_nothing() {
+    use forcectl::core::law::hybrid::{ForceGain, Hybrid, HybridGains, KpfSupervisor, Projection};
+    use forcectl::core::model::Planar2Link;
+
+    let arm = Planar2Link::<f64>::puma_560_links_2_3();
+    for k_pf in [
+        ForceGain::Fuzzy(KpfSupervisor::llama_pa10()),
+        ForceGain::Fixed(Vector2::repeat(0.15)),
+    ] {
+        let gains = HybridGains {
+            kp: Vector2::new(400.0, 900.0),
+            kv: Vector2::new(40.0, 60.0),
+            k_pf,
+            k_vf: Vector2::repeat(0.1),
+            k_if: Vector2::repeat(3.0),
+        };
+        let law = Hybrid::new(1, gains, true, Projection::Dual, 0.005, 1e-3, arm).unwrap();
+        let mut meas = baptista_predictive::measurement_in_contact();
+        let mut state = law.init(&meas);
+        let r = TaskReference {
+            f_d: 10.0,
+            x_d: Vector2::new(0.5, -0.3),
+            xd_d: Vector2::new(0.01, 0.0),
+        };
+        let mut sink = 0.0;
+        let before = allocations();
+        for k in 0..1000 {
+            meas.wrench.force.y = 5.0 + (k % 7) as f64;
+            let out = law.update(&mut state, &meas, &r);
+            sink += out.command.torque().map_or(0.0, |t| t[0]) + out.internals.k_pf[0];
+        }
+        let after = allocations();
+        assert!(sink.is_finite());
+        assert_eq!(
+            after - before,
+            0,
+            "hybrid steps allocated {} times",
+            after - before
+        );
+    }
+}
+
+/// A whole control period of the [LlamaPA10] hybrid experiment on the PA10
+/// (6-DOF chain, 5 ms) allocates nothing once under way.
+#[test]
+fn a_whole_hybrid_period_allocates_nothing() {
+    use forcectl::log::NullSink;
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments");
+    for case in [
+        "llama-pa10/hybrid_fuzzy.toml",
+        "llama-pa10/hybrid_fixed.toml",
+    ] {
+        let loaded = forcectl::load_file(&root.join(case), &[]).unwrap();
+        let mut run = forcectl::experiment::build::build(&loaded).unwrap();
+        run.attach_log(Box::new(NullSink::with_capacity(1 << 12)))
+            .unwrap();
+        run.collect_series();
+        for _ in 0..300 {
+            assert!(run.step().unwrap(), "{case}");
+        }
+        let before = allocations();
+        for _ in 0..400 {
+            assert!(run.step().unwrap(), "{case}");
+        }
+        let n = allocations() - before;
+        assert_eq!(n, 0, "{case}: 400 control periods allocated {n} times");
+        run.finish(false).unwrap();
+    }
+}

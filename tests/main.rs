@@ -7,6 +7,7 @@ mod fuzzy;
 mod fuzzy_adaptive;
 mod hardware;
 mod layout;
+mod llama_pa10;
 mod plants;
 mod position_interface;
 mod safety;

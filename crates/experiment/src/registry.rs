@@ -100,4 +100,7 @@ controllers! {
     /// The incremental Mamdani fuzzy PI through a position interface
     /// ([PositionInterface] section 2.2).
     "fuzzy_pi" => FuzzyPi(fuzzy_pi),
+    /// Hybrid force/position control in joint space, fixed or fuzzy-tuned
+    /// force gain ([LlamaPA10] sections 7.3-7.4).
+    "hybrid" => Hybrid(hybrid),
 }

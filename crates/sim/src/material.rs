@@ -57,6 +57,9 @@ impl Material {
 
 /// Every preset.
 pub const MATERIALS: [Material; 7] = [
+    // [LlamaPA10]'s sponge. k: PU foam E ≈ 30 kPa, ν ≈ 0.3: k_s = 2·3e4·5e-3/0.91
+    // ≈ 330 N/m (≪ k_t), rounded to 300. α = 2 s/m: the lossiest preset (an
+    // open-cell foam dissipates most of the work of compressing it).
     Material {
         name: "sponge",
         stiffness: 3.0e2,
@@ -64,6 +67,9 @@ pub const MATERIALS: [Material; 7] = [
         mu: 0.6,
         viscous: 5.0,
     },
+    // [LlamaPA10]'s expanded polystyrene. k: EPS ~20 kg/m³, E ≈ 5 MPa, ν ≈ 0.1:
+    // k_s ≈ 5.05e4 N/m, in series with k_t: 4.9e4, rounded to 5e4 (the test
+    // below). α = 0.8 s/m: a closed-cell foam, crushable, less lossy than the sponge.
     Material {
         name: "polystyrene",
         stiffness: 5.0e4,
@@ -71,6 +77,7 @@ pub const MATERIALS: [Material; 7] = [
         mu: 0.5,
         viscous: 1.0,
     },
+    // k: E ≈ 5 MPa, ν ≈ 0.5: k_s ≈ 6.7e4 N/m, rounded to 6.5e4. α = 0.5 s/m.
     Material {
         name: "rubber",
         stiffness: 6.5e4,
@@ -78,6 +85,9 @@ pub const MATERIALS: [Material; 7] = [
         mu: 0.8,
         viscous: 1.0,
     },
+    // [LlamaPA10]'s ¾ in. wood board. k: pine across the grain E ≈ 0.5 GPa,
+    // ν ≈ 0.3: k_s ≈ 5.5e6 N/m, in series with k_t = 2e6: 1.47e6, rounded down
+    // to 1.4e6. α = 0.3 s/m: wood is markedly more lossy than glass or metal.
     Material {
         name: "wood",
         stiffness: 1.4e6,
@@ -85,6 +95,12 @@ pub const MATERIALS: [Material; 7] = [
         mu: 0.4,
         viscous: 0.0,
     },
+    // [LlamaPA10]'s ¼ in. glass. k: soda-lime E = 70 GPa, ν ≈ 0.22: k_s ≈ 7.4e8
+    // N/m, so the tool/sensor/wrist k_t = 2e6 sets the preset (k ≈ 1.99e6).
+    // α = 0.08 s/m: the least lossy preset, the bottom of the 0.08-0.32 s/m
+    // Hunt & Crossley (1975) report for impacts of hard solids (steel, bronze,
+    // ivory); the foams' and wood's larger α are ASSUMED, ordered by how lossy
+    // the materials are.
     Material {
         name: "glass",
         stiffness: 2.0e6,
@@ -92,6 +108,7 @@ pub const MATERIALS: [Material; 7] = [
         mu: 0.3,
         viscous: 0.0,
     },
+    // k: E = 200 GPa: k_s ≫ k_t, so k = k_t = 2e6. α = 0.1 s/m (hard metal).
     Material {
         name: "steel",
         stiffness: 2.0e6,
@@ -99,6 +116,7 @@ pub const MATERIALS: [Material; 7] = [
         mu: 0.5,
         viscous: 0.0,
     },
+    // k: E = 70 GPa: k_s ≫ k_t, so k = k_t = 2e6. α = 0.1 s/m (hard metal).
     Material {
         name: "aluminium",
         stiffness: 2.0e6,

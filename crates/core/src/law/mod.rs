@@ -12,6 +12,8 @@
 //!   position interface, [PositionInterface] eqs (2)-(6).
 //! - [`fuzzy_pi`]: the incremental Mamdani fuzzy PI through a position
 //!   interface, [PositionInterface] eqs (8)-(11), Table 1.
+//! - [`hybrid`]: hybrid force/position control in joint space with the
+//!   fuzzy supervisor of the force gain, [LlamaPA10] eqs (7.18)-(7.27).
 //! - [`force_p`]: proportional force control through a position interface,
 //!   the fixed-gain baseline of [RobustAdaptiveImpedance].
 //!
@@ -21,6 +23,7 @@ pub mod admittance;
 pub mod force_p;
 pub mod fuzzy_adaptive;
 pub mod fuzzy_pi;
+pub mod hybrid;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;

@@ -14,6 +14,7 @@ pub mod admittance;
 pub mod force_p;
 pub mod fuzzy_adaptive;
 pub mod fuzzy_pi;
+pub mod hybrid;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;
