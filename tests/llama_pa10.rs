@@ -169,3 +169,21 @@ fn bad_gains_are_placed() {
     let e = err_of(&t);
     assert!(e.contains("adaptive") && e.contains("fixed"), "{e}");
 }
+
+#[test]
+fn the_supervisor_is_the_fuzzy_system_file() {
+    // tests/fuzzy/llama_pa10_kpf.toml, through the fuzzy-system schema,
+    // gives the law's K̂_pf (eq. 7.27) at every error
+    use forcectl::core::law::hybrid::KpfSupervisor;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fuzzy/llama_pa10_kpf.toml");
+    let mut fis = forcectl::fuzzy::System::from_file(&path).unwrap();
+    let law = KpfSupervisor::<f64>::llama_pa10();
+    for i in 0..=200 {
+        let x = i as f64 * 0.05;
+        let a = fis.eval(&[x]).unwrap();
+        let (b, _) = law.gain(x);
+        assert!((a - b).abs() < 1e-12, "|f̃| = {x}: file {a}, law {b}");
+    }
+    // the chapter's shape: the big gain at small errors, the small one at big errors
+    assert!(law.gain(0.0).0 > 0.18 && (law.gain(50.0).0 - 0.1).abs() < 1e-9);
+}
