@@ -14,6 +14,8 @@
 //!   interface, [PositionInterface] eqs (8)-(11), Table 1.
 //! - [`guarded`]: the guarded move of the approach and lift-off phases
 //!   (along one task axis at a set speed, the rest held).
+//! - [`hybrid`]: hybrid force/position control in joint space with the
+//!   fuzzy supervisor of the force gain, [LlamaPA10] eqs (7.18)-(7.27).
 //! - [`force_p`]: proportional force control through a position interface,
 //!   the fixed-gain baseline of [RobustAdaptiveImpedance].
 //!
@@ -24,6 +26,7 @@ pub mod force_p;
 pub mod fuzzy_adaptive;
 pub mod fuzzy_pi;
 pub mod guarded;
+pub mod hybrid;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;
