@@ -276,3 +276,52 @@ fn position_interface_steps_allocate_nothing() {
     assert!(sink.is_finite());
     assert_eq!(after - before, 0, "position-interface steps allocated");
 }
+
+#[test]
+fn contour_force_steps_allocate_nothing() {
+    use forcectl::core::law::adaptive_force::{
+        ContourForce, ContourReference, ContourSetup, Gains, Mrac, TargetImpedance,
+    };
+    use forcectl::core::model::Planar2Link;
+    let setup = ContourSetup {
+        plane: [0, 1],
+        initial_normal: [1.0, 0.0],
+        travel: 1.0,
+        filter_cutoff: 5.0,
+        min_force: 2.0,
+        k_p: Vector2::zeros(),
+        max_speed: 0.25,
+        period: 1.0 / 120.0,
+        singular_damping: 1e-3,
+    };
+    let mrac = |k| Mrac::new(0.075, 0.075, 0.85, 5.0, [k, 0.0], 0.0, 0.7, 10.0).unwrap();
+    let law = ContourForce::new(
+        setup,
+        Gains::Adaptive(mrac(0.008)),
+        Gains::Adaptive(mrac(3.25)),
+        Some(TargetImpedance {
+            mass: 10.0,
+            damping: 1000.0,
+        }),
+        Planar2Link::<f64>::puma_560_links_2_3(),
+    )
+    .unwrap();
+    let mut meas = baptista_predictive::measurement_in_contact();
+    let mut state = law.init(&meas);
+    let r = ContourReference {
+        f_d: 25.0,
+        speed: 0.045,
+        x_d: Vector2::zeros(),
+    };
+    let mut sink = 0.0;
+    let before = allocations();
+    for k in 0..1000 {
+        meas.wrench.force.x = 20.0 + (k % 7) as f64;
+        meas.wrench.force.y = (k % 5) as f64;
+        let out = law.update(&mut state, &meas, &r);
+        sink += out.internals.theta_f[0] + out.internals.angle;
+    }
+    let after = allocations();
+    assert!(sink.is_finite());
+    assert_eq!(after - before, 0, "contour force steps allocated {} times", after - before);
+}

@@ -9,6 +9,7 @@ mod hardware;
 mod layout;
 mod plants;
 mod position_interface;
+mod robust_adaptive;
 mod safety;
 
 /// A global allocator that counts allocations made on the current thread, so

@@ -100,4 +100,7 @@ controllers! {
     /// The incremental Mamdani fuzzy PI through a position interface
     /// ([PositionInterface] section 2.2).
     "fuzzy_pi" => FuzzyPi(fuzzy_pi),
+    /// Force control along an unknown contour, fixed-gain P or the
+    /// position-based adaptive law ([RobustAdaptiveImpedance] sections 5-7).
+    "contour_force" => ContourForce(contour_force),
 }

@@ -17,6 +17,15 @@
 //! `period` seconds and the torque held in between, as a digital joint
 //! controller does.
 //!
+//! With [`PositionServo::with_velocity_mode`] the robot is driven in
+//! velocity mode, as [RobustAdaptiveImpedance]'s KUKA servos are (a PI on
+//! the tachometer velocity, fed desired velocities): each new set-point
+//! `q_c(k)` is taken as the joint velocity `q̇_c = (q_c(k) − q_s)/T_c` held
+//! over the controller's period `T_c`, the set-point integrates it and the
+//! loop damps the error to it. The loop is then
+//! `τ = K_d·(q̇_c − q̇) + K_p·∫(q̇_c − q̇) + g(q)`: a PI velocity loop
+//! (`K_v = K_d`, `K_i = K_p`) on the commanded joint velocities.
+//!
 //! The gains are per joint. [`PositionServo::with_bandwidth`] sizes them
 //! from the joint inertia the loop sees (`K_p = M_ii·ω²`, `K_d = 2ζ·M_ii·ω`,
 //! `ω = 2π·bandwidth`), which is how a servo designer would pick them.
@@ -40,6 +49,9 @@ pub struct PositionServo<const N: usize> {
     /// Damp the error to the set-point's velocity, `K_d·(q̇_s − q̇)`, not
     /// `−K_d·q̇`: velocity feed-forward, no lag on a ramp (default off).
     pub velocity_feedforward: bool,
+    /// Velocity mode: the period `T_c` (s) over which each new set-point
+    /// is reached at constant speed (0: off; see the module doc).
+    pub velocity_mode: f64,
 }
 
 /// A gain or limit of the servo is not valid.
@@ -84,6 +96,7 @@ impl<const N: usize> PositionServo<N> {
             max_acceleration: SVector::repeat(f64::INFINITY),
             period: 0.0,
             velocity_feedforward: false,
+            velocity_mode: 0.0,
         })
     }
 
@@ -122,6 +135,23 @@ impl<const N: usize> PositionServo<N> {
         self
     }
 
+    /// The same loop in velocity mode for a controller of period
+    /// `command_period` (s, `> 0`): each set-point is a joint velocity
+    /// `(q_c − q_s)/T_c` held over the period (at most `max_velocity`),
+    /// with velocity feed-forward (a PI loop on velocity).
+    pub fn with_velocity_mode(mut self, command_period: f64) -> Result<Self, ServoError> {
+        if !(command_period.is_finite() && command_period > 0.0) {
+            return Err(ServoError {
+                field: "velocity_mode",
+                joint: 0,
+                value: command_period,
+            });
+        }
+        self.velocity_mode = command_period;
+        self.velocity_feedforward = true;
+        Ok(self)
+    }
+
     /// Gains for a `bandwidth` (Hz) and damping ratio `zeta` on joints of
     /// inertia `inertia` (the diagonal of `M(q)` at the start, kg·m²).
     pub fn with_bandwidth(
@@ -147,6 +177,7 @@ impl<const N: usize> PositionServo<N> {
             max_acceleration: SVector::repeat(f64::INFINITY),
             period: 0.0,
             velocity_feedforward: false,
+            velocity_mode: 0.0,
         }
     }
 
@@ -244,9 +275,18 @@ impl<const N: usize> Drive<N> {
         &self.command
     }
 
-    /// Takes a new command.
+    /// Takes a new command (in velocity mode, a position command sets the
+    /// joint velocity that reaches it over the command period).
     pub fn apply(&mut self, command: &Command<f64, N>) {
         self.command = *command;
+        if let (Command::Position(target), true) = (command, self.servo.velocity_mode > 0.0) {
+            let tc = self.servo.velocity_mode;
+            for j in 0..N {
+                let v = (target[j] - self.setpoint[j]) / tc;
+                let vmax = self.servo.max_velocity[j];
+                self.velocity[j] = v.clamp(-vmax, vmax);
+            }
+        }
     }
 
     /// The joint torque over the next `h` seconds from `(q, q̇)`: a torque
@@ -261,6 +301,20 @@ impl<const N: usize> Drive<N> {
     ) -> SVector<f64, N> {
         match self.command {
             Command::Torque(t) => t,
+            Command::Position(target) if self.servo.velocity_mode > 0.0 => {
+                // velocity mode: the set-point integrates the commanded velocity
+                for j in 0..N {
+                    let d = target[j] - self.setpoint[j];
+                    let step = self.velocity[j] * h;
+                    if d == 0.0 || (step.signum() == d.signum() && step.abs() >= d.abs()) {
+                        self.setpoint[j] = target[j];
+                        self.velocity[j] = 0.0;
+                    } else {
+                        self.setpoint[j] += step;
+                    }
+                }
+                self.servo_torque(q, qd, gravity)
+            }
             Command::Position(target) if self.servo.period > 0.0 => {
                 // a digital loop: update at its ticks, hold the torque between
                 if self.until_tick <= 1e-12 {

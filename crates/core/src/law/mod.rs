@@ -14,9 +14,12 @@
 //!   interface, [PositionInterface] eqs (8)-(11), Table 1.
 //! - [`force_p`]: proportional force control through a position interface,
 //!   the fixed-gain baseline of [RobustAdaptiveImpedance].
+//! - [`adaptive_force`]: position-based adaptive force control on a contour
+//!   (and its fixed-gain P comparison), [RobustAdaptiveImpedance] eqs (22), (31)-(40).
 //!
 //! The keys in brackets are defined in `docs/references.md`.
 
+pub mod adaptive_force;
 pub mod admittance;
 pub mod force_p;
 pub mod fuzzy_adaptive;

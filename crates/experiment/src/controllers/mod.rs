@@ -11,6 +11,7 @@
 //! [`Internals`](Controller::Internals) record.
 
 pub mod admittance;
+pub mod contour_force;
 pub mod force_p;
 pub mod fuzzy_adaptive;
 pub mod fuzzy_pi;

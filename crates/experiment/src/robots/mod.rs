@@ -62,6 +62,12 @@ pub struct PositionInterfaceSpec {
     /// set-point's speed, so that a ramp is tracked without lag (default false).
     #[serde(default)]
     pub velocity_feedforward: bool,
+    /// Velocity mode ([RobustAdaptiveImpedance]'s KUKA: a PI loop on the
+    /// joint velocity, fed desired velocities): each set-point is taken as
+    /// the joint velocity that reaches it over the control period, with
+    /// velocity feed-forward (default false; not with `rate`).
+    #[serde(default)]
+    pub velocity_mode: bool,
 }
 
 fn default_bandwidth() -> f64 {
@@ -85,6 +91,7 @@ impl Default for PositionInterfaceSpec {
             max_acceleration: None,
             rate: None,
             velocity_feedforward: false,
+            velocity_mode: false,
         }
     }
 }
@@ -144,14 +151,26 @@ mod servo {
             None => 0.0,
         };
         let servo = servo.with_velocity_feedforward(s.velocity_feedforward);
-        servo.with_limits(amax, period).map_err(|e| {
+        let servo = servo.with_limits(amax, period).map_err(|e| {
             let at = if e.field == "period" {
                 format!("{p}.rate")
             } else {
                 cx.element(&format!("{p}.{}", e.field), e.joint)
             };
             cx.err(&at, e)
-        })
+        })?;
+        if !s.velocity_mode {
+            return Ok(servo);
+        }
+        if s.rate.is_some() {
+            return Err(cx.err(
+                &format!("{p}.velocity_mode"),
+                "a velocity-mode loop takes each command over the control period: leave out `rate`",
+            ));
+        }
+        servo
+            .with_velocity_mode(dt)
+            .map_err(|e| cx.err(&format!("{p}.velocity_mode"), e))
     }
 }
 
