@@ -16,6 +16,7 @@
 //!   the fixed-gain baseline of [RobustAdaptiveImpedance].
 //! - [`adaptive_force`]: position-based adaptive force control on a contour
 //!   (and its fixed-gain P comparison), [RobustAdaptiveImpedance] eqs (22), (31)-(40).
+//! - [`hybrid_impedance`]: hybrid impedance control, [RobustAdaptiveImpedance] eqs (18)-(20).
 //!
 //! The keys in brackets are defined in `docs/references.md`.
 
@@ -24,6 +25,7 @@ pub mod admittance;
 pub mod force_p;
 pub mod fuzzy_adaptive;
 pub mod fuzzy_pi;
+pub mod hybrid_impedance;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;
