@@ -294,7 +294,7 @@ fn contour_force_steps_allocate_nothing() {
         period: 1.0 / 120.0,
         singular_damping: 1e-3,
     };
-    let mrac = |k| Mrac::new(0.075, 0.075, 0.85, 5.0, [k, 0.0], 0.0, 0.7, 10.0).unwrap();
+    let mrac = |k| Mrac::new(0.075, 0.075, 0.85, 0.85, 5.0, [k, 0.0], 0.0, 0.7, 10.0).unwrap();
     let law = ContourForce::new(
         setup,
         Gains::Adaptive(mrac(0.008)),

@@ -49,8 +49,12 @@ pub struct Mrac<T: Real> {
     pub gamma: T,
     /// Adaptation gain `Γ_α` of the bound estimate `α̂` (eq. 38b).
     pub gamma_alpha: T,
-    /// Sigma modification `σ` (eq. 38).
+    /// Sigma modification `σ` of `θ` (eq. 38a).
     pub sigma: T,
+    /// Sigma modification `σ_α` of `α̂` (eq. 38b). The paper has one `σ`
+    /// for both; its two terms have different units, so a change of the
+    /// length unit (the paper's mm to SI m) scales them differently.
+    pub sigma_alpha: T,
     /// Boundary layer `ε` of the auxiliary signal (eq. 32).
     pub epsilon: T,
     /// `θ(0) = [k_p(0), k_v(0)]` (eq. 38: `θ(0) > 0`).
@@ -66,13 +70,15 @@ pub struct Mrac<T: Real> {
 }
 
 impl<T: Real> Mrac<T> {
-    /// Gains `gamma > 0`, `gamma_alpha >= 0`, `sigma >= 0`, `epsilon > 0`,
-    /// `theta0` finite, `alpha0 >= 0`, reference model `zeta > 0`, `omega > 0`.
+    /// Gains `gamma > 0`, `gamma_alpha >= 0`, `sigma >= 0`,
+    /// `sigma_alpha >= 0`, `epsilon > 0`, `theta0` finite, `alpha0 >= 0`,
+    /// reference model `zeta > 0`, `omega > 0`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         gamma: T,
         gamma_alpha: T,
         sigma: T,
+        sigma_alpha: T,
         epsilon: T,
         theta0: [T; 2],
         alpha0: T,
@@ -82,6 +88,7 @@ impl<T: Real> Mrac<T> {
         check::positive(gamma, "gamma")?;
         check::non_negative(gamma_alpha, "gamma_alpha")?;
         check::non_negative(sigma, "sigma")?;
+        check::non_negative(sigma_alpha, "sigma_alpha")?;
         check::positive(epsilon, "epsilon")?;
         for (i, t) in theta0.iter().enumerate() {
             check::finite(*t, "theta0").map_err(|e| e.at(i))?;
@@ -99,6 +106,7 @@ impl<T: Real> Mrac<T> {
             gamma,
             gamma_alpha,
             sigma,
+            sigma_alpha,
             epsilon,
             theta0,
             alpha0,
@@ -146,7 +154,8 @@ impl<T: Real> Mrac<T> {
         ];
         // eq. (38b): α̂̇ = Γ_α·‖b_mᵀ·P·E‖·|ẋ_p| − σ·Γ_α·α̂
         let ga = self.gamma_alpha;
-        let alpha = s.alpha + dt * (ga * bpe_big.abs() * speed.abs() - self.sigma * ga * s.alpha);
+        let alpha =
+            s.alpha + dt * (ga * bpe_big.abs() * speed.abs() - self.sigma_alpha * ga * s.alpha);
         // eqs (36)/(40): ė_m = A_m·e_m + b_m·0, from e_m(0) = 0 (so e_m stays 0)
         let w = self.omega;
         let em = s.e_m;
@@ -622,7 +631,7 @@ mod tests {
     use nalgebra::{Vector2, Vector3};
 
     fn mrac() -> Mrac<f64> {
-        Mrac::new(0.075, 0.075, 0.85, 5.0, [0.008, 0.0], 0.0, 0.7, 10.0).unwrap()
+        Mrac::new(0.075, 0.075, 0.85, 0.85, 5.0, [0.008, 0.0], 0.0, 0.7, 10.0).unwrap()
     }
 
     #[test]
@@ -670,7 +679,7 @@ mod tests {
         // e_m stays at 0 from e_m(0) = 0
         assert_eq!(s.e_m, [0.0, 0.0]);
         assert_eq!(
-            Mrac::new(0.0, 0.1, 0.1, 1.0, [0.0, 0.0], 0.0, 0.7, 10.0).unwrap_err(),
+            Mrac::new(0.0, 0.1, 0.1, 0.1, 1.0, [0.0, 0.0], 0.0, 0.7, 10.0).unwrap_err(),
             ParamError::not_positive("gamma").got(0.0)
         );
     }

@@ -76,8 +76,11 @@ pub struct MracSpec {
     /// `Γ_α` of the bound estimate (eq. 38b; default `gamma`).
     #[serde(default)]
     pub gamma_alpha: Option<f64>,
-    /// Sigma modification `σ` (eq. 38).
+    /// Sigma modification `σ` of the gains (eq. 38a).
     pub sigma: f64,
+    /// Sigma modification of the bound estimate (eq. 38b; default `sigma`).
+    #[serde(default)]
+    pub sigma_alpha: Option<f64>,
     /// Boundary layer `ε` of the auxiliary signal (eq. 32).
     pub epsilon: f64,
     /// The reference model's damping ratio `ζ` (eq. 40).
@@ -289,6 +292,7 @@ pub fn build<const N: usize>(
                     m.gamma,
                     m.gamma_alpha.unwrap_or(m.gamma),
                     m.sigma,
+                    m.sigma_alpha.unwrap_or(m.sigma),
                     m.epsilon,
                     [k, m.derivative_gain],
                     m.alpha0,
@@ -303,6 +307,7 @@ pub fn build<const N: usize>(
                             ("gamma", &format!("{p}.gamma")),
                             ("gamma_alpha", &format!("{p}.gamma_alpha")),
                             ("sigma", &format!("{p}.sigma")),
+                            ("sigma_alpha", &format!("{p}.sigma_alpha")),
                             ("epsilon", &format!("{p}.epsilon")),
                             ("theta0", &format!("{p}.derivative_gain")),
                             ("alpha0", &format!("{p}.alpha0")),
