@@ -65,7 +65,10 @@ pub struct Mrac<T: Real> {
     pub zeta: T,
     /// See [`zeta`](Self::zeta).
     pub omega: T,
-    /// `P` of `A_mᵀP + P·A_m = −I` (the Lyapunov equation of the proof, `Q = I`).
+    /// `P` of `A_mᵀP + P·A_m = −Q` (the Lyapunov equation of the proof),
+    /// `Q = diag(1, 1/ω²)`: the paper does not give `Q`; this one weighs
+    /// `e` and `ė/ω` alike, so `b_mᵀ·P·e_f ∝ e + ė/(ζω)` (with `Q = I` the
+    /// rate would weigh `ω/(2ζ)` seconds and the noisy `ė` dominate).
     p: [[T; 2]; 2],
 }
 
@@ -96,11 +99,11 @@ impl<T: Real> Mrac<T> {
         check::non_negative(alpha0, "alpha0")?;
         check::positive(zeta, "zeta")?;
         check::positive(omega, "omega")?;
-        // A_m = [[0, 1], [−ω², −2ζω]], Q = I: the closed-form solution
+        // A_m = [[0, 1], [−ω², −2ζω]], Q = diag(1, 1/ω²): the closed-form solution
         let two = c::<T>(2.0);
         let w2 = omega * omega;
         let p12 = T::one() / (two * w2);
-        let p22 = (T::one() + two * p12) / (c::<T>(4.0) * zeta * omega);
+        let p22 = (T::one() / w2 + two * p12) / (c::<T>(4.0) * zeta * omega);
         let p11 = two * zeta * omega * p12 + w2 * p22;
         Ok(Self {
             gamma,
@@ -116,7 +119,7 @@ impl<T: Real> Mrac<T> {
         })
     }
 
-    /// `P` of the Lyapunov equation.
+    /// `P` of the Lyapunov equation `A_mᵀP + P·A_m = −diag(1, 1/ω²)`.
     pub fn p(&self) -> [[T; 2]; 2] {
         self.p
     }
@@ -640,14 +643,14 @@ mod tests {
         let p = m.p();
         let (w, z) = (10.0, 0.7);
         let a = [[0.0, 1.0], [-w * w, -2.0 * z * w]];
-        // AᵀP + PA = −I
+        // AᵀP + PA = −Q, Q = diag(1, 1/ω²)
         for i in 0..2 {
             for j in 0..2 {
                 let mut s = 0.0;
                 for k in 0..2 {
                     s += a[k][i] * p[k][j] + p[i][k] * a[k][j];
                 }
-                let want = if i == j { -1.0 } else { 0.0 };
+                let want = [-1.0, -1.0 / (w * w)][i] * if i == j { 1.0 } else { 0.0 };
                 assert!((s - want).abs() < 1e-12, "{i}{j}: {s}");
             }
         }
