@@ -323,7 +323,12 @@ fn contour_force_steps_allocate_nothing() {
     }
     let after = allocations();
     assert!(sink.is_finite());
-    assert_eq!(after - before, 0, "contour force steps allocated {} times", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "contour force steps allocated {} times",
+        after - before
+    );
 }
 
 #[test]
@@ -331,10 +336,9 @@ fn hybrid_impedance_step_allocates_nothing() {
     use forcectl::core::law::hybrid_impedance::HybridImpedance;
     use forcectl::core::law::impedance::Impedance;
     use forcectl::core::model::Planar2Link;
-    let imp = Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(0.0, 2500.0))
-        .unwrap();
-    let law =
-        HybridImpedance::new(0, imp, 1e-3, Planar2Link::<f64>::puma_560_links_2_3()).unwrap();
+    let imp =
+        Impedance::critically_damped(Vector2::new(2.5, 2.5), Vector2::new(0.0, 2500.0)).unwrap();
+    let law = HybridImpedance::new(0, imp, 1e-3, Planar2Link::<f64>::puma_560_links_2_3()).unwrap();
     let mut meas = baptista_predictive::measurement_in_contact();
     let r = TaskReference {
         f_d: 10.0,
@@ -350,5 +354,10 @@ fn hybrid_impedance_step_allocates_nothing() {
     }
     let after = allocations();
     assert!(sink.is_finite());
-    assert_eq!(after - before, 0, "hybrid impedance steps allocated {} times", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "hybrid impedance steps allocated {} times",
+        after - before
+    );
 }

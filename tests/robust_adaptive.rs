@@ -33,7 +33,11 @@ fn sweep(name: &str, sets: &[(&str, &str)]) -> Vec<(f64, f64, f64)> {
         .iter()
         .map(|&v| {
             let r = at_speed(name, v, sets);
-            assert!(r.metrics.stopped.is_none(), "{name} at {v}: {:?}", r.metrics.stopped);
+            assert!(
+                r.metrics.stopped.is_none(),
+                "{name} at {v}: {:?}",
+                r.metrics.stopped
+            );
             (
                 r.metrics.contact_lost_s,
                 r.metrics.force_error_rms,
@@ -114,8 +118,10 @@ fn bad_contour_force_keys_are_placed() {
     );
     let e = err(&text.replace("plane = [\"x\", \"y\"]", "plane = [\"x\", \"q\"]"));
     assert!(e.contains("`controller.plane[1]`: no task axis `q`"), "{e}");
-    let e = err(&text.replace("sigma = 0.85", "sigma = -1.0"));
-    assert!(e.contains("controller.adaptation"), "{e}");
+    let e = err(&text.replace("sigma = 850.0", "sigma = -1.0"));
+    assert!(e.contains("`controller.adaptation.force.sigma`"), "{e}");
+    let e = err(&text.replace("gains = \"adaptive\"", "gains = \"fixed\""));
+    assert!(e.contains("`controller.adaptation`: is for `gains = \"adaptive\"`"), "{e}");
     let e = err(&text.replace("distance = 0.30", "distance = 0.01"));
     assert!(e.contains("`controller.distance`"), "{e}");
     // the loaded file runs as it is

@@ -409,6 +409,34 @@ mod tests {
     }
 
     #[test]
+    fn velocity_mode_holds_the_commanded_velocity_over_the_period() {
+        let s = PositionServo::new(
+            Vector2::new(100.0, 100.0),
+            Vector2::new(10.0, 10.0),
+            Vector2::new(1.0, 1.0),
+        )
+        .unwrap()
+        .with_velocity_mode(0.01)
+        .unwrap();
+        assert!(s.velocity_feedforward);
+        let mut d = Drive::new(s, Vector2::zeros());
+        // 0.004 rad over 0.01 s: 0.4 rad/s; joint 1 asks 2 rad/s, limited to 1
+        d.apply(&Command::Position(Vector2::new(0.004, 0.02)));
+        let q = Vector2::zeros();
+        let t = d.torque(&q, &q, |_| Vector2::zeros(), 0.0025);
+        // K_p·(q_s − q) + K_d·(q̇_c − q̇): the set-point moved 0.001 rad, FF 0.4 rad/s
+        assert!((t[0] - (100.0 * 0.001 + 10.0 * 0.4)).abs() < 1e-12, "{t}");
+        assert!((t[1] - (100.0 * 0.0025 + 10.0 * 1.0)).abs() < 1e-12, "{t}");
+        for _ in 0..3 {
+            d.torque(&q, &q, |_| Vector2::zeros(), 0.0025);
+        }
+        // at the end of the period joint 0 is on its target and stops there
+        let t = d.torque(&q, &q, |_| Vector2::zeros(), 0.0025);
+        assert!((t[0] - 100.0 * 0.004).abs() < 1e-12, "{t}");
+        assert!(s.with_velocity_mode(0.0).is_err());
+    }
+
+    #[test]
     fn the_set_point_is_rate_limited_and_the_gains_sized() {
         let s = PositionServo::with_bandwidth(
             &Vector2::new(2.0, 0.5),

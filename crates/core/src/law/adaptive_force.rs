@@ -375,24 +375,64 @@ pub struct ContourForceInternals<T: Real, const N: usize> {
 impl<T: Real, const N: usize> Record<T> for ContourForceInternals<T, N> {
     fn visit(&self, v: &mut dyn Visitor<T>) {
         v.real("f_n", "low-passed normal force f̂·n̂, N", self.f_n);
-        v.real("force_error", "force error e_f = f_d − f̂·n̂, N", self.force_error);
+        v.real(
+            "force_error",
+            "force error e_f = f_d − f̂·n̂, N",
+            self.force_error,
+        );
         v.real("force_error_rate", "ė_f, N/s", self.force_error_rate);
-        v.real("angle_error", "task frame orientation error Δα, rad", self.angle_error);
-        v.real("angle", "task frame angle in the contour plane, rad", self.angle);
+        v.real(
+            "angle_error",
+            "task frame orientation error Δα, rad",
+            self.angle_error,
+        );
+        v.real(
+            "angle",
+            "task frame angle in the contour plane, rad",
+            self.angle,
+        );
         v.real("xd_f", "force law velocity ẋ_df, eq. (39), m/s", self.xd_f);
         v.real("l_f", "auxiliary signal l_f, eq. (32), m/s", self.l_f);
-        v.reals("theta_f", "force gains θ_f = [k_p, k_v], m/(N·s), m/N", &self.theta_f);
+        v.reals(
+            "theta_f",
+            "force gains θ_f = [k_p, k_v], m/(N·s), m/N",
+            &self.theta_f,
+        );
         v.real("alpha_f", "bound estimate α̂_f, eq. (38b)", self.alpha_f);
-        v.reals("e_m", "force reference model state e_m, eq. (36)", &self.e_m);
-        v.real("v_n", "normal velocity after the target impedance, eq. (22), m/s", self.v_n);
+        v.reals(
+            "e_m",
+            "force reference model state e_m, eq. (36)",
+            &self.e_m,
+        );
+        v.real(
+            "v_n",
+            "normal velocity after the target impedance, eq. (22), m/s",
+            self.v_n,
+        );
         v.real("omega", "task frame turn rate ω, rad/s", self.omega);
         v.real("l_t", "tracking auxiliary signal l_t, rad/s", self.l_t);
-        v.reals("theta_t", "tracking gains θ_t = [k_p, k_v], 1/s, 1", &self.theta_t);
+        v.reals(
+            "theta_t",
+            "tracking gains θ_t = [k_p, k_v], 1/s, 1",
+            &self.theta_t,
+        );
         v.real("alpha_t", "tracking bound estimate α̂_t, 1/m", self.alpha_t);
-        v.reals("xd_c", "task velocity command ẋ_c, m/s (rad/s)", self.xd_c.as_slice());
-        v.reals("q_c", "joint position set-point q_c, rad", self.q_c.as_slice());
+        v.reals(
+            "xd_c",
+            "task velocity command ẋ_c, m/s (rad/s)",
+            self.xd_c.as_slice(),
+        );
+        v.reals(
+            "q_c",
+            "joint position set-point q_c, rad",
+            self.q_c.as_slice(),
+        );
         v.flag("contact", "in-plane force above min_force", self.contact);
-        v.flag("singular", "the Jacobian was singular: damped least squares used", self.singular);
+        v.flag(
+            "singular",
+            "the Jacobian was singular: damped least squares used",
+            self.singular,
+        );
         v.flag(
             "invalid_input",
             "the measurement held NaN or infinity: the set-point was held",
@@ -771,7 +811,9 @@ mod tests {
         setup.plane = [0, 1];
         setup.filter_cutoff = 60.0;
         assert_eq!(
-            ContourForce::new(setup, g, g, None, arm).unwrap_err().field(),
+            ContourForce::new(setup, g, g, None, arm)
+                .unwrap_err()
+                .field(),
             "filter_cutoff"
         );
     }

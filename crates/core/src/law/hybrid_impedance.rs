@@ -94,9 +94,7 @@ impl<T: Real, const N: usize> Record<T> for HybridImpedanceInternals<T, N> {
     }
 }
 
-impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N>
-    for HybridImpedance<T, N, R>
-{
+impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for HybridImpedance<T, N, R> {
     type State = ();
     type Reference = TaskReference<T, N>;
     type Internals = HybridImpedanceInternals<T, N>;
@@ -213,10 +211,7 @@ mod tests {
         };
         let f = Vector2::new(8.0, 1.0);
         let j = arm.jacobian(&q);
-        let qdd = arm
-            .mass_matrix(&q)
-            .try_inverse()
-            .unwrap()
+        let qdd = arm.mass_matrix(&q).try_inverse().unwrap()
             * (tau - arm.coriolis(&q, &qd) - arm.gravity(&q) - j.transpose() * f);
         let acc = j * qdd + arm.jdot_qdot(&q, &qd);
         assert!((acc - out.internals.a).norm() < 1e-6, "{acc}");

@@ -244,10 +244,7 @@ pub fn build<const N: usize>(
         })?;
     }
     if plane[0] == plane[1] || plane.iter().any(|&i| i >= 3.min(N)) {
-        return Err(c.err(
-            "plane",
-            "two different translational task axes (x, y or z)",
-        ));
+        return Err(c.err("plane", "two different translational task axes (x, y or z)"));
     }
     let k_p =
         c.cx.axes::<N>("controller.position_gain", &s.position_gain, c.axis_names)?;
@@ -339,25 +336,26 @@ pub fn build<const N: usize>(
         mass: z.mass,
         damping: z.damping,
     });
-    let law = ContourForce::new(setup, force, tracking, impedance, c.model.clone()).map_err(|e| {
-        c.cx.param(
-            e,
-            &[
-                ("plane", "controller.plane"),
-                ("initial_normal", "controller.normal"),
-                ("filter_cutoff", "controller.filter_cutoff"),
-                ("min_force", "controller.min_force"),
-                ("k_p", "controller.position_gain"),
-                ("k", "controller.force_gain"),
-                ("max_speed", "controller.max_speed"),
-                ("singular_damping", "controller.singular_damping"),
-                ("impedance_mass", "controller.impedance.mass"),
-                ("impedance_damping", "controller.impedance.damping"),
-                ("period", "run.control_period"),
-            ],
-            "controller",
-        )
-    })?;
+    let law =
+        ContourForce::new(setup, force, tracking, impedance, c.model.clone()).map_err(|e| {
+            c.cx.param(
+                e,
+                &[
+                    ("plane", "controller.plane"),
+                    ("initial_normal", "controller.normal"),
+                    ("filter_cutoff", "controller.filter_cutoff"),
+                    ("min_force", "controller.min_force"),
+                    ("k_p", "controller.position_gain"),
+                    ("k", "controller.force_gain"),
+                    ("max_speed", "controller.max_speed"),
+                    ("singular_damping", "controller.singular_damping"),
+                    ("impedance_mass", "controller.impedance.mass"),
+                    ("impedance_damping", "controller.impedance.damping"),
+                    ("period", "run.control_period"),
+                ],
+                "controller",
+            )
+        })?;
     let profile = SpeedProfile {
         speed: s.speed,
         start: s.start,
