@@ -280,7 +280,7 @@ fn position_interface_steps_allocate_nothing() {
 #[test]
 fn contour_force_steps_allocate_nothing() {
     use forcectl::core::law::adaptive_force::{
-        ContourForce, ContourReference, ContourSetup, Gains, Mrac, TargetImpedance,
+        ContourForce, ContourReference, ContourSetup, Estimate, Gains, Mrac, TargetImpedance,
     };
     use forcectl::core::model::Planar2Link;
     let setup = ContourSetup {
@@ -289,6 +289,7 @@ fn contour_force_steps_allocate_nothing() {
         travel: 1.0,
         filter_cutoff: 5.0,
         min_force: 2.0,
+        estimate: Estimate::Velocity,
         k_p: Vector2::zeros(),
         max_speed: 0.25,
         period: 1.0 / 120.0,

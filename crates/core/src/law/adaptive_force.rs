@@ -262,6 +262,7 @@ pub struct ContourForce<T: Real, const N: usize, R> {
     impedance: Option<TargetImpedance<T>>,
     filter: LowPass1<T>,
     min_force: T,
+    estimate: Estimate,
     initial_normal: Vector2<T>,
     k_p: SVector<T, N>,
     max_speed: T,
@@ -286,6 +287,8 @@ pub struct ContourSetup<T: Real, const N: usize> {
     pub filter_cutoff: T,
     /// In-plane force below which the frame is not turned (no contact), N.
     pub min_force: T,
+    /// What the frame's orientation error is estimated from.
+    pub estimate: Estimate,
     /// Position gains on the other task axes, 1/s (the plane's entries unused).
     pub k_p: SVector<T, N>,
     /// The largest task speed (in-plane magnitude, and per other axis), m/s.
@@ -294,6 +297,18 @@ pub struct ContourSetup<T: Real, const N: usize> {
     pub period: T,
     /// Damping of the least-squares Jacobian inverse.
     pub singular_damping: T,
+}
+
+/// What the task frame's orientation error `Δα` is estimated from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Estimate {
+    /// The direction of the low-passed measured force against `n̂`.
+    Force,
+    /// The direction of the measured tool velocity against `t̂` (the
+    /// paper's choice, section 7 after its ref. [6]: sliding along the
+    /// contour, the tool moves along its tangent), while the tool moves
+    /// at more than a fifth of the commanded tangential speed.
+    Velocity,
 }
 
 /// The reference: the force along the normal and the speed along the tangent.
@@ -487,6 +502,7 @@ impl<T: Real, const N: usize, R> ContourForce<T, N, R> {
             impedance,
             filter,
             min_force: s.min_force,
+            estimate: s.estimate,
             initial_normal: n / n.norm(),
             k_p: s.k_p,
             max_speed: s.max_speed,
@@ -575,10 +591,20 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for Contour
         let e = r.f_d - f_n;
         let contact = f.norm() > self.min_force;
         // the orientation error: the measured force's direction from n̂
-        let d_angle = if contact {
-            (n.x * f.y - n.y * f.x).atan2(f.dot(&n))
-        } else {
-            T::zero()
+        let d_angle = match (contact, self.estimate) {
+            (false, _) => T::zero(),
+            (true, Estimate::Force) => (n.x * f.y - n.y * f.x).atan2(f.dot(&n)),
+            (true, Estimate::Velocity) => {
+                // the tool's velocity against t̂: the angle the contour's tangent is turned by
+                let v_task = self.model.jacobian(&q) * meas.qd;
+                let v = Vector2::new(v_task[a], v_task[b]);
+                let (_, t) = self.frame(st.angle);
+                if v.norm() > c::<T>(0.2) * r.speed.abs() && r.speed.abs() > T::zero() {
+                    (t.x * v.y - t.y * v.x).atan2(t.dot(&v))
+                } else {
+                    T::zero()
+                }
+            }
         };
         let (e_dot, d_angle_dot) = match st.last {
             Some((e0, a0)) => ((e - e0) / dt, (d_angle - a0) / dt),
@@ -727,19 +753,24 @@ mod tests {
         );
     }
 
+    fn c_setup() -> ContourSetup<f64, 2> {
+        ContourSetup {
+            plane: [0, 1],
+            initial_normal: [1.0, 0.0],
+            travel: 1.0,
+            filter_cutoff: 5.0,
+            min_force: 2.0,
+            estimate: Estimate::Force,
+            k_p: Vector2::zeros(),
+            max_speed: 0.25,
+            period: 0.01,
+            singular_damping: 1e-4,
+        }
+    }
+
     fn law(gains: Gains<f64>) -> ContourForce<f64, 2, Planar2Link<f64>> {
         ContourForce::new(
-            ContourSetup {
-                plane: [0, 1],
-                initial_normal: [1.0, 0.0],
-                travel: 1.0,
-                filter_cutoff: 5.0,
-                min_force: 2.0,
-                k_p: Vector2::zeros(),
-                max_speed: 0.25,
-                period: 0.01,
-                singular_damping: 1e-4,
-            },
+            c_setup(),
             gains,
             Gains::Fixed(3.25),
             None,
@@ -794,6 +825,21 @@ mod tests {
         let out = c.update(&mut s, &bad, &r);
         assert!(out.internals.invalid_input);
         assert_eq!(out.command, Command::Position(s.q_c));
+        // the velocity estimate: the tool moving 0.1 rad off t̂ (turned towards n̂)
+        let mut setup = c_setup();
+        setup.estimate = Estimate::Velocity;
+        let cv = ContourForce::new(setup, Gains::Fixed(0.008), Gains::Fixed(3.25), None, arm)
+            .unwrap();
+        let (n0, t0) = cv.frame(0.0);
+        let v = (t0 * 0.1f64.cos() + n0 * 0.1f64.sin()) * 0.05;
+        let j = arm.jacobian(&q);
+        let qd = j.try_inverse().unwrap() * v;
+        let moving = Measurement { qd, ..meas };
+        let out = cv.update(&mut cv.init(&moving), &moving, &r).internals;
+        assert!((out.angle_error - 0.1).abs() < 1e-9, "{}", out.angle_error);
+        // at rest (below a fifth of the speed) no estimate
+        let out = cv.update(&mut cv.init(&meas), &meas, &r).internals;
+        assert_eq!(out.angle_error, 0.0);
         // bad setup
         let mut setup = ContourSetup {
             plane: [0, 0],
@@ -801,6 +847,7 @@ mod tests {
             travel: 1.0,
             filter_cutoff: 5.0,
             min_force: 2.0,
+            estimate: Estimate::Force,
             k_p: Vector2::zeros(),
             max_speed: 0.25,
             period: 0.01,

@@ -15,8 +15,8 @@
 use forcectl_config::ConfigError;
 use forcectl_core::controller::{Controller, Output};
 use forcectl_core::law::adaptive_force::{
-    ContourForce, ContourForceInternals, ContourForceState, ContourReference, ContourSetup, Gains,
-    Mrac, TargetImpedance,
+    ContourForce, ContourForceInternals, ContourForceState, ContourReference, ContourSetup,
+    Estimate, Gains, Mrac, TargetImpedance,
 };
 use forcectl_core::model::Manipulator;
 use forcectl_core::plant::Measurement;
@@ -35,6 +35,17 @@ pub enum GainsKind {
     Fixed,
     /// The adaptive law (section 5), `[controller.adaptation]`.
     Adaptive,
+}
+
+/// `estimate`: what the frame's orientation error is taken from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum EstimateKind {
+    /// The measured force's direction (default).
+    #[default]
+    Force,
+    /// The measured tool velocity's direction (the paper's, after its ref. [6]).
+    Velocity,
 }
 
 /// Which side of the path the material is on.
@@ -160,6 +171,9 @@ pub struct Spec {
     /// In-plane force below which the frame is not turned, N (default 2).
     #[serde(default = "default_min_force")]
     pub min_force: f64,
+    /// The frame's orientation error from `"force"` (default) or `"velocity"`.
+    #[serde(default)]
+    pub estimate: EstimateKind,
     /// Position gains on the other task axes, 1/s.
     #[serde(default)]
     pub position_gain: Axes,
@@ -327,6 +341,10 @@ pub fn build<const N: usize>(
         travel: if s.material == Side::Left { 1.0 } else { -1.0 },
         filter_cutoff: s.filter_cutoff,
         min_force: s.min_force,
+        estimate: match s.estimate {
+            EstimateKind::Force => Estimate::Force,
+            EstimateKind::Velocity => Estimate::Velocity,
+        },
         k_p,
         max_speed: s.max_speed,
         period: c.dt,
