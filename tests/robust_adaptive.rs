@@ -121,7 +121,10 @@ fn bad_contour_force_keys_are_placed() {
     let e = err(&text.replace("sigma = 850.0", "sigma = -1.0"));
     assert!(e.contains("`controller.adaptation.force.sigma`"), "{e}");
     let e = err(&text.replace("gains = \"adaptive\"", "gains = \"fixed\""));
-    assert!(e.contains("`controller.adaptation`: is for `gains = \"adaptive\"`"), "{e}");
+    assert!(
+        e.contains("`controller.adaptation`: is for `gains = \"adaptive\"`"),
+        "{e}"
+    );
     let e = err(&text.replace("distance = 0.30", "distance = 0.01"));
     assert!(e.contains("`controller.distance`"), "{e}");
     // the loaded file runs as it is

@@ -828,8 +828,8 @@ mod tests {
         // the velocity estimate: the tool moving 0.1 rad off t̂ (turned towards n̂)
         let mut setup = c_setup();
         setup.estimate = Estimate::Velocity;
-        let cv = ContourForce::new(setup, Gains::Fixed(0.008), Gains::Fixed(3.25), None, arm)
-            .unwrap();
+        let cv =
+            ContourForce::new(setup, Gains::Fixed(0.008), Gains::Fixed(3.25), None, arm).unwrap();
         let (n0, t0) = cv.frame(0.0);
         let v = (t0 * 0.1f64.cos() + n0 * 0.1f64.sin()) * 0.05;
         let j = arm.jacobian(&q);
