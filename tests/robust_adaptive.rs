@@ -27,8 +27,11 @@ fn at_speed(name: &str, speed: f64, more: &[(&str, &str)]) -> RunResult {
 
 const SPEEDS: [f64; 4] = [0.025, 0.035, 0.045, 0.055];
 
-/// `(contact_lost_s, force_error_rms, force_error_max)` per speed.
-fn sweep(name: &str, sets: &[(&str, &str)]) -> Vec<(f64, f64, f64)> {
+/// `(contact_lost_s, force_error_rms, force_error_max)` of one run.
+type Figures = (f64, f64, f64);
+
+/// The figures per speed.
+fn sweep(name: &str, sets: &[(&str, &str)]) -> Vec<Figures> {
     SPEEDS
         .iter()
         .map(|&v| {
@@ -47,7 +50,7 @@ fn sweep(name: &str, sets: &[(&str, &str)]) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-fn table(rows: &[(&str, &[(f64, f64, f64)])]) -> String {
+fn table(rows: &[(&str, &[Figures])]) -> String {
     let mut s = String::from("speed mm/s | controller | contact_lost_s | e_f rms N | e_f max N\n");
     for (k, v) in SPEEDS.iter().enumerate() {
         for (name, r) in rows {
