@@ -10,6 +10,7 @@ mod layout;
 mod llama_pa10;
 mod plants;
 mod position_interface;
+mod robust_adaptive;
 mod safety;
 mod transitions;
 

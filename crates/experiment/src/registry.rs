@@ -106,4 +106,7 @@ controllers! {
     /// Hybrid force/position control in joint space, fixed or fuzzy-tuned
     /// force gain ([LlamaPA10] sections 7.3-7.4).
     "hybrid" => Hybrid(hybrid),
+    /// Force control along an unknown contour, fixed-gain P or the
+    /// position-based adaptive law ([RobustAdaptiveImpedance] sections 5-7).
+    "contour_force" => ContourForce(contour_force),
 }

@@ -18,15 +18,20 @@
 //!   fuzzy supervisor of the force gain, [LlamaPA10] eqs (7.18)-(7.27).
 //! - [`force_p`]: proportional force control through a position interface,
 //!   the fixed-gain baseline of [RobustAdaptiveImpedance].
+//! - [`adaptive_force`]: position-based adaptive force control on a contour
+//!   (and its fixed-gain P comparison), [RobustAdaptiveImpedance] eqs (22), (31)-(40).
+//! - [`hybrid_impedance`]: hybrid impedance control, [RobustAdaptiveImpedance] eqs (18)-(20).
 //!
 //! The keys in brackets are defined in `docs/references.md`.
 
+pub mod adaptive_force;
 pub mod admittance;
 pub mod force_p;
 pub mod fuzzy_adaptive;
 pub mod fuzzy_pi;
 pub mod guarded;
 pub mod hybrid;
+pub mod hybrid_impedance;
 pub mod icft;
 pub mod impedance;
 pub mod mpa;
