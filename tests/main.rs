@@ -5,6 +5,7 @@ mod chains;
 mod experiments;
 mod fuzzy;
 mod fuzzy_adaptive;
+mod fuzzylite_suite;
 mod hardware;
 mod layout;
 mod plants;

@@ -53,6 +53,7 @@
 
 mod fis;
 mod fll;
+mod lite;
 mod rules;
 pub mod sample;
 mod spec;
@@ -65,6 +66,7 @@ use forcectl_core::fuzzy::{Fis, FisFiring};
 use forcectl_config::Locator;
 use forcectl_config::{toml_error, ConfigError, Place};
 
+pub use lite::{Lite, LiteNames};
 pub use rules::{parse_rule, rule_text, RuleError};
 pub use spec::{
     build, AggregationName, AndName, BuildError, DefuzzifierName, FuzzySpec, ImplicationName,

@@ -38,6 +38,7 @@
 //! # Ok::<(), FuzzyError>(())
 //! ```
 
+pub mod fl;
 mod mf;
 mod system;
 
