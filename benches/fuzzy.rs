@@ -1,13 +1,16 @@
 //! Fuzzy inference benchmarks: one evaluation of [PositionInterface]'s 2-input, 49-rule
 //! Mamdani fuzzy PI at resolution 101, and of [MarquesFuzzyAdaptive]'s 2-input, 25-rule
-//! Sugeno fuzzy inverse model (the 1 kHz-loop case), on self-generated inputs.
+//! Sugeno fuzzy inverse model (the 1 kHz-loop case), and of a 2-input, 25-rule
+//! first-order Sugeno system (Linear consequents) on the fuzzylite engine, on
+//! self-generated inputs.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::path::Path;
 
+use forcectl::core::fuzzy::fl::LiteState;
 use forcectl::core::fuzzy::FisFiring;
-use forcectl::fuzzy::System;
+use forcectl::fuzzy::{Lite, System};
 
 fn load(name: &str) -> System {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -48,6 +51,21 @@ fn fuzzy(c: &mut Criterion) {
     let inv = load("marques_inverse.toml");
     assert_eq!(inv.core().n_rules(), 25);
     bench_eval(c, "fuzzy/sugeno_5x5", &inv, &inputs(4.0, 1.0));
+
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzzy/sugeno_linear_5x5.fll");
+    let lin = Lite::from_file(&path).expect("fuzzy fixture");
+    assert_eq!(lin.core().n_rules(), 25);
+    let engine = lin.core();
+    let mut state = Box::new(LiteState::new());
+    let xs = inputs(1.0, 1.0);
+    let mut k = 0usize;
+    c.bench_function("fuzzy/sugeno_linear_5x5", |b| {
+        b.iter(|| {
+            k = (k + 1) % xs.len();
+            let x = xs.get(k).copied().unwrap_or([0.0, 0.0]);
+            black_box(engine.evaluate(black_box(&x), &mut state).first().copied())
+        })
+    });
 }
 
 criterion_group!(benches, fuzzy);

@@ -235,3 +235,57 @@ fn fuzzylite_example_suite() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert_eq!(loaded + listed, cases.len());
 }
+
+/// Every t-norm, s-norm, integral defuzzifier, activation method, hedge and
+/// output lock on copies of two examples (pyfuzzylite changes them and writes
+/// the FLL), row by row with NaN inputs among them: forcectl reproduces
+/// pyfuzzylite to 1e-9.
+#[test]
+fn fuzzylite_operators_activations_hedges() {
+    let Some(data) = reference() else { return };
+    let variants = data["variants"].as_array().unwrap();
+    assert!(variants.len() >= 40);
+    let mut failures = Vec::new();
+    for v in variants {
+        let name = v["name"].as_str().unwrap();
+        let text = v["fll"].as_str().unwrap();
+        let mut sys = Lite::from_fll(text, None).unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
+        let mut again = Lite::from_fll(&sys.to_fll(), None).unwrap();
+        let mut bad = None;
+        let (mut fired, mut nans) = (0, 0);
+        for (x, want) in v["inputs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(v["expected"].as_array().unwrap())
+        {
+            let x: Vec<f64> = x.as_array().unwrap().iter().map(num).collect();
+            let got = sys.eval(&x);
+            let back = again.eval(&x);
+            for (o, w) in want.as_array().unwrap().iter().enumerate() {
+                let w = num(w);
+                assert!(same_bits(got[o], back[o]), "{name}: round trip");
+                if w.is_nan() {
+                    nans += 1;
+                } else {
+                    fired += 1;
+                }
+                if !close(got[o], w, 1e-9) && bad.is_none() {
+                    bad = Some(format!(
+                        "{name} at {x:?}: forcectl {} pyfuzzylite {w}",
+                        got[o]
+                    ));
+                }
+            }
+        }
+        assert!(
+            fired > 0,
+            "{name}: every output NaN, the case tests nothing"
+        );
+        eprintln!("{name}: {fired} values, {nans} NaN");
+        if let Some(b) = bad {
+            failures.push(b);
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -63,7 +63,7 @@ pub(super) fn import(text: &str, file: Option<PathBuf>) -> Result<System, Config
 
     for (n, raw) in text.lines().enumerate() {
         let line = n + 1;
-        let t = raw.split('%').next().unwrap_or("").trim();
+        let t = strip_comment(raw).trim();
         if t.is_empty() {
             continue;
         }
@@ -301,8 +301,21 @@ pub(super) fn import(text: &str, file: Option<PathBuf>) -> Result<System, Config
                 format!("malformed .fis rule `{t}`: expected `i1 i2, o1 (w) : c`"),
             )
         };
+        // MATLAB writes `1 2, 1 (1) : 1`; tools write `1.000 2.000 , 1.000 (1.000) : 1`;
+        // the comma, the weight and the spaces are optional as in MATLAB's reader.
         let (body, conn) = t.split_once(':').ok_or_else(malformed)?;
-        let conn: i32 = conn.trim().parse().map_err(|_| malformed())?;
+        let whole = |s: &str| -> Option<i64> {
+            let x: f64 = s.trim().parse().ok()?;
+            (x.fract() == 0.0 && x.abs() < 1e9).then_some(x as i64)
+        };
+        let conn = whole(conn).ok_or_else(|| {
+            fail(
+                line,
+                format!(
+                    "malformed .fis rule `{t}`: the connection after `:` must be 1 (and) or 2 (or)"
+                ),
+            )
+        })? as i32;
         let (idx, weight) = match body.split_once('(') {
             Some((idx, w)) => {
                 let w: f64 = w
@@ -313,11 +326,21 @@ pub(super) fn import(text: &str, file: Option<PathBuf>) -> Result<System, Config
                     .map_err(|_| malformed())?;
                 (idx.replace(',', " "), w)
             }
-            None => return Err(malformed()),
+            None => (body.replace(',', " "), 1.0),
         };
         let idx: Vec<i64> = idx
             .split_whitespace()
-            .map(|s| s.parse().map_err(|_| malformed()))
+            .map(|s| {
+                whole(s).ok_or_else(|| {
+                    fail(
+                        line,
+                        format!(
+                            "malformed .fis rule `{t}`: `{s}` is not a whole MF index \
+                             (0 = any, negative = NOT)"
+                        ),
+                    )
+                })
+            })
             .collect::<Result<_, _>>()?;
         if idx.len() != ni + no {
             return Err(fail(
@@ -360,6 +383,20 @@ pub(super) fn import(text: &str, file: Option<PathBuf>) -> Result<System, Config
         }
         e
     })
+}
+
+/// The line without its comment (`%` as MATLAB, `#` as fuzzylite and other
+/// tools write them), outside quotes.
+fn strip_comment(raw: &str) -> &str {
+    let mut quoted = false;
+    for (i, ch) in raw.char_indices() {
+        match ch {
+            '\'' => quoted = !quoted,
+            '%' | '#' if !quoted => return &raw[..i],
+            _ => {}
+        }
+    }
+    raw
 }
 
 /// `'N':'trimf',[-1 -1 0]` → a set.

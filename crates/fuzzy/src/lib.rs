@@ -73,6 +73,9 @@ pub use spec::{
     InputSpec, KindName, Names, OrName, OutputSpec, RuleSpec, SetSpec, TableSpec,
 };
 
+/// What errors in a text without a file name it (`<string>:LINE:COL: …`).
+pub const STRING: &str = "<string>";
+
 /// A fuzzy system ready to evaluate: the core engine, its last firing record
 /// and the names of its variables and sets. What the Python binding wraps.
 #[derive(Debug, Clone)]
@@ -206,7 +209,7 @@ impl System {
 
     /// Builds a system from a TOML text of the schema.
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
-        Self::from_toml_in(text, None)
+        Self::from_toml_in(text, Some(PathBuf::from(STRING)))
     }
 
     /// Like [`from_toml`](Self::from_toml), naming `file` in errors.
@@ -226,13 +229,15 @@ impl System {
     }
 
     /// Imports a fuzzylite FLL text.
+    /// Errors name `file`, or `<string>` when it is `None`.
     pub fn from_fll(text: &str, file: Option<PathBuf>) -> Result<Self, ConfigError> {
-        fll::import(text, file)
+        fll::import(text, file.or_else(|| Some(PathBuf::from(STRING))))
     }
 
     /// Imports a MATLAB Fuzzy Logic Toolbox `.fis` text.
+    /// Errors name `file`, or `<string>` when it is `None`.
     pub fn from_fis(text: &str, file: Option<PathBuf>) -> Result<Self, ConfigError> {
-        fis::import(text, file)
+        fis::import(text, file.or_else(|| Some(PathBuf::from(STRING))))
     }
 
     /// Reads a file: `.toml` (the schema), `.fll` (fuzzylite) or `.fis` (MATLAB), by extension.

@@ -135,7 +135,7 @@ def test_errors_are_value_errors_with_the_message():
         System.from_dict({"kind": "mamdani"})
     with pytest.raises(ValueError, match="not a finite number"):
         System.from_dict(dict(SUGENO, inputs=[dict(SUGENO["inputs"][0], gain=float("nan"))]))
-    with pytest.raises(ValueError, match=r"^<experiment>:2:1: unknown field `bogus`"):
+    with pytest.raises(ValueError, match=r"^<string>:2:1: unknown field `bogus`"):
         System.from_toml('kind = "mamdani"\nbogus = 1\n')
     with pytest.raises(ValueError, match="cannot read"):
         System.from_file(str(FIXTURES / "missing.toml"))
