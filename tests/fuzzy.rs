@@ -375,3 +375,219 @@ fn eval_checks_arity_and_handles_nan() {
     assert_eq!(ys.len(), 3);
     assert!(d.eval_many(&[0.0, 0.0, 0.1], 2).is_err());
 }
+
+// ---- MATLAB .fis onto the fuzzylite engine (forcectl::fuzzy::Lite) ----
+
+mod matlab {
+    //! MATLAB's membership functions and operators, written out here from
+    //! the Fuzzy Logic Toolbox documentation, to check the `.fis` mapping.
+    pub fn gbell(x: f64, a: f64, b: f64, c: f64) -> f64 {
+        1.0 / (1.0 + ((x - c) / a).abs().powf(2.0 * b))
+    }
+    pub fn gauss(x: f64, s: f64, c: f64) -> f64 {
+        (-(x - c).powi(2) / (2.0 * s * s)).exp()
+    }
+    pub fn sig(x: f64, a: f64, c: f64) -> f64 {
+        1.0 / (1.0 + (-a * (x - c)).exp())
+    }
+    pub fn smf(x: f64, a: f64, b: f64) -> f64 {
+        if x <= a {
+            0.0
+        } else if x <= (a + b) / 2.0 {
+            2.0 * ((x - a) / (b - a)).powi(2)
+        } else if x <= b {
+            1.0 - 2.0 * ((x - b) / (b - a)).powi(2)
+        } else {
+            1.0
+        }
+    }
+    pub fn zmf(x: f64, a: f64, b: f64) -> f64 {
+        1.0 - smf(x, a, b)
+    }
+    pub fn trimf(x: f64, a: f64, b: f64, c: f64) -> f64 {
+        let l = if b > a {
+            (x - a) / (b - a)
+        } else if x >= a {
+            1.0
+        } else {
+            0.0
+        };
+        let r = if c > b {
+            (c - x) / (c - b)
+        } else if x <= c {
+            1.0
+        } else {
+            0.0
+        };
+        l.min(r).max(0.0)
+    }
+    pub fn gauss2(x: f64, s1: f64, c1: f64, s2: f64, c2: f64) -> f64 {
+        let a = if x < c1 { gauss(x, s1, c1) } else { 1.0 };
+        let b = if x > c2 { gauss(x, s2, c2) } else { 1.0 };
+        a * b
+    }
+    pub fn probor(a: f64, b: f64) -> f64 {
+        a + b - a * b
+    }
+}
+
+fn grid_points(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+#[test]
+fn first_order_sugeno_fis_as_anfis_writes_it() {
+    use forcectl::fuzzy::Lite;
+    use matlab::*;
+    let mut lite = Lite::from_file(&fixture("anfis_linear.fis")).unwrap();
+    assert_eq!(lite.core().n_rules(), 4);
+    let mut worst: f64 = 0.0;
+    for &x in &grid_points(-2.5, 2.5, 41) {
+        for &y in &grid_points(-1.2, 1.2, 41) {
+            // MATLAB clamps the inputs to their ranges
+            let (xc, yc) = (x.clamp(-2.0, 2.0), y.clamp(-1.0, 1.0));
+            let (xl, xh) = (gbell(xc, 2.0, 2.5, -2.0), gbell(xc, 2.0, 2.5, 2.0));
+            let (yl, yh) = (gauss(yc, 0.6, -1.0), gauss(yc, 0.6, 1.0));
+            let w = [xl * yl, xl * yh, 0.5 * (xh * yl), probor(xh, 1.0 - yl)];
+            let z = [
+                1.5 * xc - 0.5 * yc + 0.25,
+                -0.75 * xc + 2.0 * yc + 1.0,
+                0.3 * xc + 0.3 * yc - 2.0,
+                4.0,
+            ];
+            let want = w.iter().zip(z).map(|(w, z)| w * z).sum::<f64>() / w.iter().sum::<f64>();
+            let got = lite.eval(&[x, y])[0];
+            worst = worst.max((got - want).abs());
+            assert!((got - want).abs() <= 1e-12, "({x}, {y}): {got} vs {want}");
+        }
+    }
+    eprintln!("anfis_linear.fis: max |forcectl − by hand| = {worst:.1e}");
+}
+
+#[test]
+fn matlab_membership_functions_and_sum_aggregation() {
+    use forcectl::fuzzy::Lite;
+    use matlab::*;
+    let mut lite = Lite::from_file(&fixture("mamdani_shapes.fis")).unwrap();
+    let xs = grid_points(0.0, 1.0, 101);
+    for &a in &grid_points(0.0, 10.0, 23) {
+        for &b in &grid_points(0.0, 10.0, 23) {
+            let low = zmf(a, 1.0, 5.0);
+            let mid = smf(a, 2.0, 4.0) * zmf(a, 6.0, 8.0);
+            let high = smf(a, 5.0, 9.0);
+            let band = sig(b, 3.0, 3.0) - sig(b, 3.0, 7.0);
+            let bump = sig(b, 2.0, 4.0) * sig(b, -2.0, 6.0);
+            let w = [
+                low.min(band),
+                mid,
+                probor(high, bump),
+                (1.0 - low).min(bump),
+                1.0 - bump,
+            ];
+            let sets = [0usize, 1, 2, 1, 0];
+            let mu = |x: f64, s: usize| match s {
+                0 => trimf(x, 0.0, 0.0, 0.5),
+                1 => gauss2(x, 0.1, 0.4, 0.1, 0.6),
+                _ => gbell(x, 0.2, 2.0, 1.0),
+            };
+            let weight = [1.0, 1.0, 1.0, 0.7, 1.0];
+            let (mut num, mut den) = (0.0, 0.0);
+            for &x in &xs {
+                // prod implication, MATLAB's unbounded sum aggregation
+                let y: f64 = (0..5).map(|r| weight[r] * w[r] * mu(x, sets[r])).sum();
+                num += x * y;
+                den += y;
+            }
+            let want = if den > 0.0 { num / den } else { 0.5 };
+            let got = lite.eval(&[a, b])[0];
+            assert!((got - want).abs() <= 1e-9, "({a}, {b}): {got} vs {want}");
+        }
+    }
+}
+
+#[test]
+fn fis_on_the_fuzzylite_engine_agrees_with_the_matlab_engine() {
+    use forcectl::fuzzy::Lite;
+    let mut lite = Lite::from_file(&fixture("marques_direct.fis")).unwrap();
+    let mut sys = load("marques_direct.fis");
+    for [e, de] in square(41) {
+        let a = lite.eval(&[e, de])[0];
+        let b = sys.eval(&[e, de]).unwrap();
+        assert!((a - b).abs() <= 1e-12, "({e}, {de}): {a} vs {b}");
+    }
+}
+
+#[test]
+fn fis_round_trip_through_the_writer() {
+    use forcectl::fuzzy::Lite;
+    for name in [
+        "marques_direct.fis",
+        "anfis_linear.fis",
+        "mamdani_shapes.fis",
+    ] {
+        let mut a = Lite::from_file(&fixture(name)).unwrap();
+        let text = a.to_fis().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut b = Lite::from_fis(&text, None).unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
+        assert_eq!(
+            text,
+            b.to_fis().unwrap(),
+            "{name}: the writer is a fixed point"
+        );
+        for [x, y] in square(31) {
+            let (x, y) = (5.0 * (x + 1.0), 5.0 * (y + 1.0) - 4.0);
+            let (p, q) = (a.eval(&[x, y]), b.eval(&[x, y]));
+            assert!(
+                p.iter().zip(&q).all(|(p, q)| p.to_bits() == q.to_bits()),
+                "{name} at ({x}, {y}): {p:?} vs {q:?}"
+            );
+        }
+        // FLL cannot express MATLAB's endpoint grid; weighted outputs are fine
+        let fll = a.to_fll();
+        if name == "mamdani_shapes.fis" {
+            assert!(fll.unwrap_err().contains("MATLAB's grid"));
+        } else {
+            let mut c = Lite::from_fll(&fll.unwrap(), None).unwrap();
+            assert_eq!(c.eval(&[0.3, -0.2]), a.eval(&[0.3, -0.2]));
+        }
+    }
+}
+
+#[test]
+fn lite_errors_name_the_file_line_and_column() {
+    use forcectl::fuzzy::Lite;
+    let text = std::fs::read_to_string(fixture("anfis_linear.fis")).unwrap();
+    let e = Lite::from_fis(&text.replace("2 -1, 4 (1) : 2", "2 -1, 4 (1) : 7"), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("<string>:44:1: malformed .fis rule"), "{e}");
+    let e = Lite::from_fis(
+        &text.replace("'gbellmf',[2 2.5 -2]", "'gbellmf',[2 2.5]"),
+        Some("a.fis".into()),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("a.fis:20:5:") && e.contains("`gbellmf` takes 3"),
+        "{e}"
+    );
+    let fll = "Engine: x\nInputVariable: a\n  range: 0 1\n  term: t Triangle 0 0.5 1\n\
+               OutputVariable: u\n  range: 0 1\n  aggregation: Maximum\n  defuzzifier: Centroid\n  \
+               term: s Triangle 0 0.5 1\nRuleBlock: b\n  conjunction: Minimum\n  implication: Minimum\n  \
+               rule: if a is t and a is q then u is s\n";
+    let e = Lite::from_fll(fll, Some("x.fll".into()))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("x.fll:13:28: `a` has no term `q`"), "{e}");
+    let e = Lite::from_fll(
+        &fll.replace("Triangle 0 0.5 1\nOutput", "Function x*2\nOutput"),
+        None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("<string>:4:9:") && e.contains("`Function` terms"),
+        "{e}"
+    );
+}

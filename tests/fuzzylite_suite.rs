@@ -169,8 +169,8 @@ fn fuzzylite_example_suite() {
         let expected = case["expected"].as_array().unwrap();
         let ni = sys.core().n_inputs();
         let no = sys.core().n_outputs();
-        let mut again = Lite::from_fll(&sys.to_fll(), None)
-            .unwrap_or_else(|e| panic!("{file} rewritten: {e}\n{}", sys.to_fll()));
+        let mut again = Lite::from_fll(&sys.to_fll().unwrap(), None)
+            .unwrap_or_else(|e| panic!("{file} rewritten: {e}\n{}", sys.to_fll().unwrap()));
         let (mut worst_py, mut worst_fld) = (0.0f64, 0.0f64);
         let mut first_bad: Option<String> = None;
         let mut fld_bad: Option<String> = None;
@@ -250,7 +250,7 @@ fn fuzzylite_operators_activations_hedges() {
         let name = v["name"].as_str().unwrap();
         let text = v["fll"].as_str().unwrap();
         let mut sys = Lite::from_fll(text, None).unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
-        let mut again = Lite::from_fll(&sys.to_fll(), None).unwrap();
+        let mut again = Lite::from_fll(&sys.to_fll().unwrap(), None).unwrap();
         let mut bad = None;
         let (mut fired, mut nans) = (0, 0);
         for (x, want) in v["inputs"]

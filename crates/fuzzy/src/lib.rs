@@ -54,6 +54,7 @@
 mod fis;
 mod fll;
 mod lite;
+mod lite_fis;
 mod rules;
 pub mod sample;
 mod spec;

@@ -16,7 +16,7 @@ use std::path::PathBuf;
 
 use forcectl_config::{ConfigError, Place};
 use forcectl_core::fuzzy::fl::{
-    Activation, Block, Comparator, Conclusion, Defuzzifier, Hedge, Input, Lite as Engine,
+    Activation, Block, Comparator, Conclusion, Defuzzifier, Grid, Hedge, Input, Lite as Engine,
     LiteError, LiteState, Output, Rule, SNorm, TNorm, Term, TermKind, Token, Var, WeightedType,
     MAX_HEDGES,
 };
@@ -50,7 +50,7 @@ impl LiteNames {
             .position(|n| n == name)
             .map(|o| Var::Output(o as u8))
     }
-    fn terms(&self, v: Var) -> &[String] {
+    pub(crate) fn terms(&self, v: Var) -> &[String] {
         match v {
             Var::Input(i) => self.input_terms.get(i as usize).map_or(&[], Vec::as_slice),
             Var::Output(o) => self.output_terms.get(o as usize).map_or(&[], Vec::as_slice),
@@ -699,7 +699,7 @@ struct PendingOutput {
 impl Lite {
     /// Reads a fuzzylite FLL text (`file` names it in errors; `None` is `<string>`).
     pub fn from_fll(text: &str, file: Option<PathBuf>) -> Result<Self, ConfigError> {
-        let file = file.or_else(|| Some(PathBuf::from("<string>")));
+        let file = file.or_else(|| Some(PathBuf::from(super::STRING)));
         let fail = |line: usize, col: usize, m: String| placed(&file, line, col, m);
         let mut b = Builder::new();
         let mut section = Section::None;
@@ -771,6 +771,7 @@ impl Lite {
                             default: f64::NAN,
                             aggregation: None,
                             defuzzifier: Defuzzifier::Centroid(1000),
+                            grid: Grid::Midpoints,
                         },
                         has_defuzzifier: false,
                         line,
@@ -921,7 +922,7 @@ impl Lite {
         Ok(b.finish())
     }
 
-    /// Reads a `.fll` file.
+    /// Reads a `.fll` or `.fis` file, by extension.
     pub fn from_file(path: &std::path::Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
             place: None,
@@ -932,18 +933,32 @@ impl Lite {
             Some(e) if e.eq_ignore_ascii_case("fll") => {
                 Self::from_fll(&text, Some(path.to_path_buf()))
             }
+            Some(e) if e.eq_ignore_ascii_case("fis") => {
+                Self::from_fis(&text, Some(path.to_path_buf()))
+            }
             _ => Err(ConfigError {
                 place: None,
                 file: Some(path.to_path_buf()),
-                message: "expected a .fll file".into(),
+                message: "expected a .fll (fuzzylite) or .fis (MATLAB) file".into(),
             }),
         }
     }
 
-    /// Writes the system as FLL (reading it back gives the same engine).
-    pub fn to_fll(&self) -> String {
+    /// Writes the system as FLL (reading it back gives the same engine), or
+    /// says why FLL cannot express it (MATLAB's endpoint grid, from a `.fis`).
+    pub fn to_fll(&self) -> Result<String, String> {
         let e = &*self.engine;
         let n = &self.names;
+        for o in 0..e.n_outputs() {
+            if e.output(o)
+                .is_some_and(|v| v.grid == Grid::Endpoints && v.defuzzifier.resolution().is_some())
+            {
+                return Err(format!(
+                    "output `{}` is sampled on MATLAB's grid (both ends of the range), which FLL                      cannot express: fuzzylite samples midpoints",
+                    n.outputs[o]
+                ));
+            }
+        }
         let mut s = String::new();
         let _ = writeln!(s, "Engine: {}", n.engine);
         if !n.description.is_empty() {
@@ -1039,7 +1054,7 @@ impl Lite {
                 let _ = writeln!(s, "  rule: {}", rule_text(r, n));
             }
         }
-        s
+        Ok(s)
     }
 
     /// Evaluates: one value per input in order (missing ones count as NaN),

@@ -881,6 +881,19 @@ pub struct Output<T> {
     pub aggregation: Option<SNorm>,
     /// The defuzzifier.
     pub defuzzifier: Defuzzifier,
+    /// Where integral defuzzifiers sample the range.
+    pub grid: Grid,
+}
+
+/// Where an integral defuzzifier samples the output range with resolution `n`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Grid {
+    /// fuzzylite: the midpoints `min + (i + ½)(max − min)/n`, `i < n`.
+    #[default]
+    Midpoints,
+    /// MATLAB (and `numpy.linspace`): `min + i(max − min)/(n − 1)`, both ends
+    /// included (`n ≥ 2`).
+    Endpoints,
 }
 
 /// A variable a proposition names.
@@ -1273,7 +1286,8 @@ impl<
             return Err(LiteError::Range);
         }
         if let Some(n) = output.defuzzifier.resolution() {
-            if !(1..=MAX_RESOLUTION).contains(&n) {
+            let least = if output.grid == Grid::Endpoints { 2 } else { 1 };
+            if !(least..=MAX_RESOLUTION).contains(&n) {
                 return Err(LiteError::Resolution);
             }
         }
@@ -2109,9 +2123,23 @@ impl<
                 let Some(agg) = out.aggregation else {
                     return if acts.is_empty() { nan() } else { nan() };
                 };
-                let dx = (out.max - out.min) / c::<T>(n as f64);
                 let half = c::<T>(0.5);
-                let x_at = |i: usize| out.min + (c::<T>(i as f64) + half) * dx;
+                let endpoints = out.grid == Grid::Endpoints;
+                let last = n.saturating_sub(1);
+                let dx = if endpoints {
+                    (out.max - out.min) / c::<T>(last.max(1) as f64)
+                } else {
+                    (out.max - out.min) / c::<T>(n as f64)
+                };
+                let x_at = |i: usize| {
+                    if !endpoints {
+                        out.min + (c::<T>(i as f64) + half) * dx
+                    } else if i == last {
+                        out.max
+                    } else {
+                        c::<T>(i as f64) * dx + out.min
+                    }
+                };
                 let mu = |x: T| self.aggregated(o, agg, acts, x, inputs);
                 match out.defuzzifier {
                     Defuzzifier::Centroid(_) => {
