@@ -591,3 +591,21 @@ fn lite_errors_name_the_file_line_and_column() {
         "{e}"
     );
 }
+
+#[test]
+fn fuzzylite_engine_evaluation_allocates_nothing() {
+    use forcectl::fuzzy::Lite;
+    use forcectl_core::fuzzy::fl::LiteState;
+    let lin = Lite::from_file(&fixture("sugeno_linear_5x5.fll")).unwrap();
+    let shapes = Lite::from_file(&fixture("mamdani_shapes.fis")).unwrap();
+    let mut state = Box::new(LiteState::new());
+    let mut other = Box::new(LiteState::new());
+    let before = crate::counting::allocations();
+    let mut acc = 0.0;
+    for x in [[0.1, 0.2], [-3.0, 0.5], [f64::NAN, 1.0], [4.0, 6.0]] {
+        acc += lin.core().evaluate(&x, &mut state)[0];
+        acc += shapes.core().evaluate(&x, &mut other)[0];
+    }
+    assert_eq!(crate::counting::allocations(), before);
+    assert!(acc.is_nan()); // the NaN input gives NaN (default 0 is not NaN: lin's is 0)
+}

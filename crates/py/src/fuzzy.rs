@@ -10,7 +10,7 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::{Map, Number, Value};
 
 use forcectl::core::fuzzy::Kind;
-use forcectl::fuzzy::{FuzzySpec, System};
+use forcectl::fuzzy::{FuzzySpec, Lite, System};
 use forcectl::ConfigError;
 
 fn value_error(e: ConfigError) -> PyErr {
@@ -254,9 +254,82 @@ impl PySystem {
     }
 }
 
-/// Adds the fuzzy classes to the extension module (`FuzzySystem`, which
-/// python/forcectl/fuzzy.py re-exports as `forcectl.fuzzy.System`).
+/// A fuzzy system with fuzzylite's semantics (or MATLAB's, from a .fis):
+/// every FLL term, hedge, norm, activation, several rule blocks, first-order
+/// Sugeno, Tsukamoto, `default: nan`, `lock-previous`, `lock-range`.
+///
+///     lite = Lite.from_file("examples/mamdani/simple_dimmer.fll")  # .fll or .fis
+///     lite.eval([0.3])          # -> list[float], every output (NaN as fuzzylite gives it)
+///     lite.to_fll(), lite.to_fis()
+///
+/// Texts are named `<string>` in errors (ValueError, FILE:LINE:COL: message).
+#[pyclass(module = "forcectl.fuzzy", name = "Lite")]
+pub struct PyLite {
+    inner: Lite,
+}
+
+#[pymethods]
+impl PyLite {
+    /// Lite.from_fll(text) -> Lite: a fuzzylite FLL text.
+    #[staticmethod]
+    fn from_fll(text: &str) -> PyResult<Self> {
+        let inner = Lite::from_fll(text, None).map_err(value_error)?;
+        Ok(Self { inner })
+    }
+
+    /// Lite.from_fis(text) -> Lite: a MATLAB .fis text (linear outputs too).
+    #[staticmethod]
+    fn from_fis(text: &str) -> PyResult<Self> {
+        let inner = Lite::from_fis(text, None).map_err(value_error)?;
+        Ok(Self { inner })
+    }
+
+    /// Lite.from_file(path) -> Lite: .fll or .fis, by extension.
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        let inner = Lite::from_file(&path).map_err(value_error)?;
+        Ok(Self { inner })
+    }
+
+    /// eval(inputs) -> list[float]: one value per input; every output. The
+    /// previous values stay for `lock-previous` (see `restart`).
+    fn eval(&mut self, inputs: Vec<f64>) -> Vec<f64> {
+        self.inner.eval(&inputs)
+    }
+
+    /// restart(): forget the previous output values.
+    fn restart(&mut self) {
+        self.inner.restart();
+    }
+
+    /// to_fll() -> str (ValueError when FLL cannot express the system).
+    fn to_fll(&self) -> PyResult<String> {
+        self.inner.to_fll().map_err(PyValueError::new_err)
+    }
+
+    /// to_fis() -> str (ValueError when .fis cannot express the system).
+    fn to_fis(&self) -> PyResult<String> {
+        self.inner.to_fis().map_err(PyValueError::new_err)
+    }
+
+    /// Input names.
+    #[getter]
+    fn inputs(&self) -> Vec<String> {
+        self.inner.names().inputs.clone()
+    }
+
+    /// Output names.
+    #[getter]
+    fn outputs(&self) -> Vec<String> {
+        self.inner.names().outputs.clone()
+    }
+}
+
+/// Adds the fuzzy classes to the extension module (`FuzzySystem` and
+/// `FuzzyLite`, which python/forcectl/fuzzy.py re-exports as
+/// `forcectl.fuzzy.System` and `forcectl.fuzzy.Lite`).
 pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     parent.add("FuzzySystem", parent.py().get_type::<PySystem>())?;
+    parent.add("FuzzyLite", parent.py().get_type::<PyLite>())?;
     Ok(())
 }

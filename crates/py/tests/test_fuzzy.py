@@ -141,3 +141,18 @@ def test_errors_are_value_errors_with_the_message():
         System.from_file(str(FIXTURES / "missing.toml"))
     with pytest.raises(ValueError, match=r"\.toml, \.fll or \.fis"):
         System.from_file(str(FIXTURES / "parity.json"))
+
+
+def test_lite_reads_fll_and_fis_texts_and_names_string_in_errors():
+    from forcectl.fuzzy import Lite
+
+    fll = (FIXTURES / "sugeno_linear_5x5.fll").read_text()
+    lite = Lite.from_fll(fll)
+    assert lite.inputs == ["e", "de"] and lite.outputs == ["u"]
+    (u,) = lite.eval([0.1, -0.2])
+    again = Lite.from_fll(lite.to_fll())
+    assert again.eval([0.1, -0.2]) == [u]
+    fis = Lite.from_file(str(FIXTURES / "anfis_linear.fis"))
+    assert Lite.from_fis(fis.to_fis()).eval([0.5, 0.5]) == fis.eval([0.5, 0.5])
+    with pytest.raises(ValueError, match=r"^<string>:3:9: .*unknown term type `Foo`"):
+        Lite.from_fll("Engine: e\nInputVariable: a\n  term: t Foo 1 2\n")

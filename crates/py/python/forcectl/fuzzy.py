@@ -12,8 +12,18 @@ INTERFACE.md ("Fuzzy systems"); `from_fll(text)` and `from_fis(text)` import
 fuzzylite and MATLAB texts. Also `eval_outputs(list)` (every output) and
 `shift_output_set(output, set, delta)`. Invalid input raises ValueError with
 the message the CLI prints.
+
+`Lite` runs fuzzylite's semantics (and MATLAB's, from a .fis): every FLL
+term, hedge, norm, activation, several rule blocks, first-order Sugeno
+(`Linear` / MATLAB `linear`), Tsukamoto, `default: nan`, `lock-previous`:
+
+    >>> from forcectl.fuzzy import Lite
+    >>> lite = Lite.from_file("anfis.fis")   # .fll or .fis; from_fll(text), from_fis(text)
+    >>> lite.eval([0.1, -0.2])               # -> every output, NaN where fuzzylite gives NaN
+    >>> lite.to_fll(), lite.to_fis()
 """
 
+from ._forcectl import FuzzyLite as Lite
 from ._forcectl import FuzzySystem as System
 
-__all__ = ["System"]
+__all__ = ["Lite", "System"]
