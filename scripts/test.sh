@@ -26,6 +26,8 @@ if [ ! -x .venv/bin/python ]; then
 fi
 PY=.venv/bin/python
 "$PY" -m pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
+# pyfuzzylite: the parity tests and fuzzylite's example suite (tests/fuzzylite_suite.rs,
+# which fails rather than skips when FORCECTL_PYTHON is set, as below)
 "$PY" -m pip install --quiet --disable-pip-version-check --no-deps "pyfuzzylite>=8,<9"
 
 step "cargo fmt --check"

@@ -26,6 +26,12 @@
 //! # Ok::<(), forcectl_config::ConfigError>(())
 //! ```
 //!
+//! [`Lite`] is the other engine, [`forcectl_core::fuzzy::fl`]: fuzzylite's
+//! semantics for FLL files (every term, hedge, norm, activation, rule blocks,
+//! first-order Sugeno, Tsukamoto, NaN defaults, `lock-previous`) and MATLAB's
+//! for `.fis` files onto it (`linear` outputs, every MATLAB MF), with writers
+//! for both. The conventions below are those of [`System`].
+//!
 //! # Conventions (where the reference implementations differ)
 //!
 //! - **Grid.** Mamdani outputs are sampled at `x_i = lo + i·(hi − lo)/(n − 1)`,

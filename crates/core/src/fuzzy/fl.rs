@@ -2121,7 +2121,7 @@ impl<
             _ => {
                 let n = out.defuzzifier.resolution().unwrap_or(1000);
                 let Some(agg) = out.aggregation else {
-                    return if acts.is_empty() { nan() } else { nan() };
+                    return nan();
                 };
                 let half = c::<T>(0.5);
                 let endpoints = out.grid == Grid::Endpoints;
@@ -2155,16 +2155,12 @@ impl<
                     Defuzzifier::Bisector(_) => {
                         // nancumsum, |area/total − ½|, mean of x at the minimum
                         let mut total = zero;
-                        let mut any_nan = false;
                         for i in 0..n {
                             let y = mu(x_at(i));
-                            if nan_q(y) {
-                                any_nan = true;
-                            } else {
+                            if !nan_q(y) {
                                 total += y;
                             }
                         }
-                        let _ = any_nan;
                         let mut run = zero;
                         let mut best = nan::<T>();
                         let (mut sum, mut count) = (zero, 0usize);
@@ -2285,7 +2281,7 @@ fn interp<T: Real>(x: T, xy: &[T]) -> T {
         return nan();
     }
     if x <= px(0) {
-        return if x < px(0) || n == 1 { py(0) } else { py(0) };
+        return py(0);
     }
     if x >= px(n - 1) {
         return py(n - 1);
