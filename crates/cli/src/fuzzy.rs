@@ -53,7 +53,18 @@ pub fn eval(
     names: bool,
     fired: bool,
 ) -> Result<(), forcectl::Error> {
-    let mut sys = System::from_file(file)?;
+    let mut sys = match System::from_file(file) {
+        Ok(s) => s,
+        Err(mut e) => {
+            let ext = file.extension().and_then(|e| e.to_str()).unwrap_or("");
+            if matches!(ext, "fll" | "fis") && forcectl::fuzzy::Lite::from_file(file).is_ok() {
+                e.message.push_str(
+                    " (the file loads with `--lite`: fuzzylite's engine, or MATLAB's semantics for .fis)",
+                );
+            }
+            return Err(e.into());
+        }
+    };
     let x = sample::parse_inputs(&sys, values).map_err(|e| config_error(file, e.message))?;
     if sys.core().n_rules() == 0 {
         eprintln!(
@@ -73,6 +84,41 @@ pub fn eval(
         for &(r, w) in sys.fired() {
             let text = sys.rule_text(r).unwrap_or_default();
             println!("rule {r}: {w:.6}  {text}");
+        }
+    }
+    Ok(())
+}
+
+/// `forcectl fuzzy eval --lite FILE X1 X2 ...`: the fuzzylite engine
+/// ([`forcectl::fuzzy::Lite`]); NaN inputs are allowed (fuzzylite's NaN rules).
+pub fn eval_lite(file: &Path, values: &[String], names: bool) -> Result<(), forcectl::Error> {
+    let mut sys = forcectl::fuzzy::Lite::from_file(file)?;
+    let inputs = &sys.names().inputs;
+    if values.len() != inputs.len() {
+        return Err(config_error(
+            file,
+            format!(
+                "expected {} input value(s) ({}), got {}",
+                inputs.len(),
+                inputs.join(", "),
+                values.len()
+            ),
+        ));
+    }
+    let mut x = Vec::with_capacity(values.len());
+    for (v, name) in values.iter().zip(inputs) {
+        x.push(
+            v.trim()
+                .parse::<f64>()
+                .map_err(|_| config_error(file, format!("input `{name}`: `{v}` is not a number")))?,
+        );
+    }
+    let y = sys.eval(&x);
+    for (name, v) in sys.names().outputs.iter().zip(&y) {
+        if names {
+            println!("{name} = {v}");
+        } else {
+            println!("{v}");
         }
     }
     Ok(())

@@ -94,6 +94,11 @@ enum FuzzyCommand {
         /// Also print the rules that fired and their strengths.
         #[arg(long)]
         fired: bool,
+        /// Evaluate .fll with fuzzylite's semantics and .fis with MATLAB's on
+        /// the fuzzylite engine (every FLL term, hedge, norm, activation, rule
+        /// blocks, Linear / MATLAB `linear` outputs, NaN defaults, lock-previous).
+        #[arg(long, conflicts_with = "fired")]
+        lite: bool,
     },
     /// Draw the membership functions of every variable and, for two inputs,
     /// the control surface (one input: the control curve). PNG, or SVG by extension.
@@ -192,7 +197,14 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
                     inputs,
                     names,
                     fired,
-                } => fuzzy::eval(&file, &inputs, names, fired)?,
+                    lite,
+                } => {
+                    if lite {
+                        fuzzy::eval_lite(&file, &inputs, names)?
+                    } else {
+                        fuzzy::eval(&file, &inputs, names, fired)?
+                    }
+                }
                 FuzzyCommand::Plot { file, output, grid } => {
                     fuzzy::plot(&file, &output, grid)?;
                     println!("{}", output.display());

@@ -1024,3 +1024,22 @@ fn every_command_the_readme_shows_runs_as_printed() {
     assert!(ran >= 10, "only {ran} commands found");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+#[test]
+fn fuzzy_eval_lite_runs_first_order_sugeno_fis() {
+    let dir = workdir("fuzzy-eval-lite");
+    let fis = fuzzy_fixture("anfis_linear.fis");
+    let mut lite = forcectl::fuzzy::Lite::from_file(&fis).unwrap();
+    let want = lite.eval(&[0.5, -0.25])[0];
+    let o = forcectl(
+        &["fuzzy", "eval", "--lite", fis.to_str().unwrap(), "0.5", "-0.25"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got: f64 = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
+    assert_eq!(got.to_bits(), want.to_bits());
+    // without --lite the MATLAB-semantics engine refuses linear outputs and says so
+    let o = forcectl(&["fuzzy", "eval", fis.to_str().unwrap(), "0.5", "-0.25"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--lite"));
+}
