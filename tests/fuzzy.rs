@@ -607,5 +607,6 @@ fn fuzzylite_engine_evaluation_allocates_nothing() {
         acc += shapes.core().evaluate(&x, &mut other)[0];
     }
     assert_eq!(crate::counting::allocations(), before);
-    assert!(acc.is_nan()); // the NaN input gives NaN (default 0 is not NaN: lin's is 0)
+    // the NaN input fires nothing: the defaults (0 and the middle of the range)
+    assert!(acc.is_finite());
 }

@@ -108,9 +108,9 @@ pub fn eval_lite(file: &Path, values: &[String], names: bool) -> Result<(), forc
     let mut x = Vec::with_capacity(values.len());
     for (v, name) in values.iter().zip(inputs) {
         x.push(
-            v.trim()
-                .parse::<f64>()
-                .map_err(|_| config_error(file, format!("input `{name}`: `{v}` is not a number")))?,
+            v.trim().parse::<f64>().map_err(|_| {
+                config_error(file, format!("input `{name}`: `{v}` is not a number"))
+            })?,
         );
     }
     let y = sys.eval(&x);

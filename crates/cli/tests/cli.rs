@@ -1032,14 +1032,24 @@ fn fuzzy_eval_lite_runs_first_order_sugeno_fis() {
     let mut lite = forcectl::fuzzy::Lite::from_file(&fis).unwrap();
     let want = lite.eval(&[0.5, -0.25])[0];
     let o = forcectl(
-        &["fuzzy", "eval", "--lite", fis.to_str().unwrap(), "0.5", "-0.25"],
+        &[
+            "fuzzy",
+            "eval",
+            "--lite",
+            fis.to_str().unwrap(),
+            "0.5",
+            "-0.25",
+        ],
         &dir,
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let got: f64 = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
     assert_eq!(got.to_bits(), want.to_bits());
     // without --lite the MATLAB-semantics engine refuses linear outputs and says so
-    let o = forcectl(&["fuzzy", "eval", fis.to_str().unwrap(), "0.5", "-0.25"], &dir);
+    let o = forcectl(
+        &["fuzzy", "eval", fis.to_str().unwrap(), "0.5", "-0.25"],
+        &dir,
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--lite"));
 }

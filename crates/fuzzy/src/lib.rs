@@ -61,6 +61,7 @@ mod fis;
 mod fll;
 mod lite;
 mod lite_fis;
+mod lite_rules;
 mod rules;
 pub mod sample;
 mod spec;
