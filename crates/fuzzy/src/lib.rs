@@ -54,7 +54,8 @@
 //! - **Clamping.** Inputs are always clamped to their range (fuzzylite only with
 //!   `lock-range: true`).
 //! - **Default.** An output's `default` is returned as is (not times the gain)
-//!   when nothing fires; fuzzylite's `default: nan` imports as 0.
+//!   when nothing fires; fuzzylite's `default: nan` imports as 0 ([`Lite`]
+//!   keeps fuzzylite's NaN).
 //! - **NaN input.** Any NaN input: no rule fires and every output is its default.
 
 mod fis;
