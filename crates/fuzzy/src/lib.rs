@@ -26,6 +26,12 @@
 //! # Ok::<(), forcectl_config::ConfigError>(())
 //! ```
 //!
+//! [`Lite`] is the other engine, [`forcectl_core::fuzzy::fl`]: fuzzylite's
+//! semantics for FLL files (every term, hedge, norm, activation, rule blocks,
+//! first-order Sugeno, Tsukamoto, NaN defaults, `lock-previous`) and MATLAB's
+//! for `.fis` files onto it (`linear` outputs, every MATLAB MF), with writers
+//! for both. The conventions below are those of [`System`].
+//!
 //! # Conventions (where the reference implementations differ)
 //!
 //! - **Grid.** Mamdani outputs are sampled at `x_i = lo + i·(hi − lo)/(n − 1)`,
@@ -48,11 +54,15 @@
 //! - **Clamping.** Inputs are always clamped to their range (fuzzylite only with
 //!   `lock-range: true`).
 //! - **Default.** An output's `default` is returned as is (not times the gain)
-//!   when nothing fires; fuzzylite's `default: nan` imports as 0.
+//!   when nothing fires; fuzzylite's `default: nan` imports as 0 ([`Lite`]
+//!   keeps fuzzylite's NaN).
 //! - **NaN input.** Any NaN input: no rule fires and every output is its default.
 
 mod fis;
 mod fll;
+mod lite;
+mod lite_fis;
+mod lite_rules;
 mod rules;
 pub mod sample;
 mod spec;
@@ -65,11 +75,15 @@ use forcectl_core::fuzzy::{Fis, FisFiring};
 use forcectl_config::Locator;
 use forcectl_config::{toml_error, ConfigError, Place};
 
+pub use lite::{Lite, LiteNames};
 pub use rules::{parse_rule, rule_text, RuleError};
 pub use spec::{
     build, AggregationName, AndName, BuildError, DefuzzifierName, FuzzySpec, ImplicationName,
     InputSpec, KindName, Names, OrName, OutputSpec, RuleSpec, SetSpec, TableSpec,
 };
+
+/// What errors in a text without a file name it (`<string>:LINE:COL: …`).
+pub const STRING: &str = "<string>";
 
 /// A fuzzy system ready to evaluate: the core engine, its last firing record
 /// and the names of its variables and sets. What the Python binding wraps.
@@ -204,7 +218,7 @@ impl System {
 
     /// Builds a system from a TOML text of the schema.
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
-        Self::from_toml_in(text, None)
+        Self::from_toml_in(text, Some(PathBuf::from(STRING)))
     }
 
     /// Like [`from_toml`](Self::from_toml), naming `file` in errors.
@@ -224,13 +238,15 @@ impl System {
     }
 
     /// Imports a fuzzylite FLL text.
+    /// Errors name `file`, or `<string>` when it is `None`.
     pub fn from_fll(text: &str, file: Option<PathBuf>) -> Result<Self, ConfigError> {
-        fll::import(text, file)
+        fll::import(text, file.or_else(|| Some(PathBuf::from(STRING))))
     }
 
     /// Imports a MATLAB Fuzzy Logic Toolbox `.fis` text.
+    /// Errors name `file`, or `<string>` when it is `None`.
     pub fn from_fis(text: &str, file: Option<PathBuf>) -> Result<Self, ConfigError> {
-        fis::import(text, file)
+        fis::import(text, file.or_else(|| Some(PathBuf::from(STRING))))
     }
 
     /// Reads a file: `.toml` (the schema), `.fll` (fuzzylite) or `.fis` (MATLAB), by extension.
