@@ -10,6 +10,7 @@ mod layout;
 mod plants;
 mod position_interface;
 mod safety;
+mod sweep;
 
 /// A global allocator that counts allocations made on the current thread, so
 /// a test can show that a control step allocates nothing.

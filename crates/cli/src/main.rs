@@ -3,6 +3,7 @@
 mod fuzzy;
 mod report;
 mod sim_device;
+mod sweep;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -65,6 +66,9 @@ enum Command {
     /// Start a device simulator that speaks the device's real protocol
     /// (netft, ft300, cia402, ur) and print where it listens.
     SimDevice(sim_device::Options),
+    /// Run an experiment over a grid or a seeded sample of overrides, in
+    /// parallel: a CSV table of one row per run, optionally a stability map.
+    Sweep(sweep::Args),
     /// Recompute the metrics from a log written by `run`, and plot force and
     /// position against their references.
     Report {
@@ -142,6 +146,7 @@ fn parse_sets(set: &[String]) -> Result<Vec<(String, String)>, forcectl::Error> 
 
 fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
     match cli.command {
+        Command::Sweep(a) => sweep::run(a),
         Command::SimDevice(o) => {
             sim_device::run(&o)?;
             Ok(ExitCode::SUCCESS)

@@ -49,7 +49,13 @@ pub fn apply(text: &str, overrides: &[(String, String)]) -> Result<String, Confi
                 )));
             }
             if i + 1 == parts.len() {
-                table.insert(part, toml_edit::Item::Value(value.clone()));
+                match index(part) {
+                    // `kd[0]=300`: one element of an array already there
+                    Some((name, at)) => set_element(table, name, at, &value, key, raw)?,
+                    None => {
+                        table.insert(part, toml_edit::Item::Value(value.clone()));
+                    }
+                }
                 break;
             }
             if table.get(part).is_none() {
@@ -68,6 +74,48 @@ pub fn apply(text: &str, overrides: &[(String, String)]) -> Result<String, Confi
         }
     }
     Ok(doc.to_string())
+}
+
+/// `name[i]` as `(name, i)`; `None` for a plain key.
+fn index(part: &str) -> Option<(&str, &str)> {
+    let (name, rest) = part.split_once('[')?;
+    Some((name, rest.strip_suffix(']')?))
+}
+
+/// Sets element `at` of the array `name` of `table` (the last segment of
+/// `KEY[i]=VALUE`): the array must exist and hold an element `i`.
+fn set_element(
+    table: &mut dyn toml_edit::TableLike,
+    name: &str,
+    at: &str,
+    value: &toml_edit::Value,
+    key: &str,
+    raw: &str,
+) -> Result<(), ConfigError> {
+    let err = |m: String| ConfigError::new(format!("--set {key}={raw}: {m}"));
+    let i: usize = at
+        .parse()
+        .map_err(|_| err(format!("`[{at}]` is not an index (0, 1, ...)")))?;
+    let Some(item) = table.get_mut(name) else {
+        return Err(err(format!(
+            "`{name}` is not set, so it has no element {i}: set the whole array"
+        )));
+    };
+    let Some(arr) = item.as_array_mut() else {
+        return Err(err(format!("`{name}` is not an array")));
+    };
+    let n = arr.len();
+    match arr.get_mut(i) {
+        Some(slot) => {
+            let decor = slot.decor().clone();
+            *slot = value.clone();
+            *slot.decor_mut() = decor;
+            Ok(())
+        }
+        None => Err(err(format!(
+            "`{name}` has {n} element(s): no index {i}"
+        ))),
+    }
 }
 
 /// For each line of `resolved` (the text after [`apply`]), the line of
@@ -128,6 +176,23 @@ mod line_map_tests {
             }
         }
         assert!(map.iter().any(Option::is_none));
+    }
+
+    #[test]
+    fn an_index_sets_one_element() {
+        let text = "[pd]\nkd = [500.0, 500.0] # K_D\n";
+        let out = apply(text, &[parse("pd.kd[1]=300.0").unwrap()]).unwrap();
+        assert_eq!(out, "[pd]\nkd = [500.0, 300.0] # K_D\n");
+        for (set, says) in [
+            ("pd.kd[2]=1", "has 2 element(s): no index 2"),
+            ("pd.kp[0]=1", "`kp` is not set"),
+            ("pd.kd[x]=1", "is not an index"),
+        ] {
+            let e = apply(text, &[parse(set).unwrap()]).unwrap_err().to_string();
+            assert!(e.contains(says), "{set}: {e}");
+        }
+        let e = apply("[pd]\nkd = 1.0\n", &[parse("pd.kd[0]=2").unwrap()]).unwrap_err();
+        assert!(e.to_string().contains("not an array"), "{e}");
     }
 
     #[test]

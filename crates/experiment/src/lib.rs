@@ -21,6 +21,7 @@
 //!   ground truth when it has one; a replay of a log.
 //! - [`runner`]: the loop, stepped period by period ([`runner::Run`]).
 //! - [`metrics`], [`report`] (metrics recomputed from a log), [`trajectory`].
+//! - [`sweep`]: an experiment over a grid or a sample of overrides, in parallel.
 //! - [`mpa_solver`]: the predictive force problem on its own (Python's `ForceMpa`).
 //!
 //! ```no_run
@@ -53,6 +54,7 @@ pub mod robot;
 pub mod robots;
 pub mod runner;
 pub mod schema;
+pub mod sweep;
 pub mod trajectory;
 
 use std::path::{Path, PathBuf};
