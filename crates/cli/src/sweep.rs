@@ -59,7 +59,7 @@ pub struct Args {
     #[arg(long, default_value = "status", value_name = "M")]
     metric: String,
     /// Contact lost for longer than this (s) counts as `contact lost` in a status map.
-    #[arg(long, default_value_t = 0.05, value_name = "S")]
+    #[arg(long, default_value_t = 0.5, value_name = "S")]
     lost_after: f64,
     /// No progress bar.
     #[arg(short, long)]
@@ -312,7 +312,7 @@ fn map_cells(
     Ok(cells)
 }
 
-/// A grid value as a short label.
+/// A grid value as a short label: numbers to 4 significant digits.
 fn label(v: &str) -> String {
     match v.parse::<f64>() {
         Ok(x) if x != 0.0 && (x.abs() >= 1e4 || x.abs() < 1e-3) => {
@@ -320,9 +320,14 @@ fn label(v: &str) -> String {
             s.replace(".00e", "e")
         }
         Ok(x) => {
-            let s = format!("{x:.4}");
-            let s = s.trim_end_matches('0').trim_end_matches('.');
-            s.to_string()
+            let digits = if x == 0.0 { 0 } else { x.abs().log10().floor() as i32 };
+            let decimals = (3 - digits).max(0) as usize;
+            let s = format!("{x:.decimals$}");
+            if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                s
+            }
         }
         Err(_) => v.trim_matches('"').to_string(),
     }
@@ -439,7 +444,7 @@ fn draw_map_on<DB: DrawingBackend>(
         .margin(14)
         .x_label_area_size(60)
         .y_label_area_size(90)
-        .build_cartesian_2d((0..nx).into_segmented(), (0..ny).into_segmented())
+        .build_cartesian_2d((0..nx - 1).into_segmented(), (0..ny - 1).into_segmented())
         .map_err(e)?;
     let xl = |v: &SegmentValue<i32>| match v {
         SegmentValue::CenterOf(i) if (0..nx).contains(i) => label(&m.x.values[*i as usize]),

@@ -1024,3 +1024,124 @@ fn every_command_the_readme_shows_runs_as_printed() {
     assert!(ran >= 10, "only {ran} commands found");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Width and height of a PNG file (its IHDR chunk).
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(&b[12..16], b"IHDR");
+    let be = |s: &[u8]| u32::from_be_bytes([s[0], s[1], s[2], s[3]]);
+    (be(&b[16..20]), be(&b[20..24]))
+}
+
+#[test]
+fn sweep_writes_a_row_per_run_and_a_map() {
+    let dir = workdir("sweep");
+    let o = forcectl(
+        &[
+            "sweep",
+            &experiment(),
+            "--grid",
+            "environment.stiffness=1e3:1e7:2:log",
+            "--grid",
+            "controller.impedance.stiffness[0]=100,1000",
+            "--set",
+            "run.duration=0.25",
+            "--map",
+            "environment.stiffness",
+            "controller.impedance.stiffness[0]",
+            "-o",
+            "t.csv",
+            "-o",
+            "map.png",
+            "--logs",
+            "logs",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let table = std::fs::read_to_string(dir.join("t.csv")).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 5, "{table}");
+    assert!(lines[0].starts_with(
+        "run,environment.stiffness,controller.impedance.stiffness[0],status,exit_code,reason,wall_s,force_error_norm,"
+    ));
+    assert!(lines[0].ends_with(",log"));
+    assert!(stderr(&o).contains("4 of 4 runs in "), "{}", stderr(&o));
+    assert_eq!(png_size(&dir.join("map.png")), (1000, 760));
+    for i in 0..4 {
+        assert!(dir.join(format!("logs/run-{i:05}.mcap")).is_file());
+    }
+    // each row is `forcectl run` with its overrides: status, exit code and
+    // force_error_norm to the last digit; the printed map says the same
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    for l in &lines[1..] {
+        let c: Vec<&str> = l.split(',').collect();
+        let r = forcectl(
+            &[
+                "run",
+                &experiment(),
+                "--json",
+                "-o",
+                "one.mcap",
+                "--set",
+                "run.duration=0.25",
+                "--set",
+                &format!("environment.stiffness={}", c[1]),
+                "--set",
+                &format!("controller.impedance.stiffness[0]={}", c[2]),
+            ],
+            &dir,
+        );
+        assert_eq!(r.status.code().unwrap().to_string(), c[col("exit_code")]);
+        let m: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+        let norm = m["force_error_norm"].as_f64().unwrap();
+        assert_eq!(c[col("force_error_norm")].parse::<f64>().unwrap().to_bits(), norm.to_bits());
+    }
+    assert!(text.starts_with("map of status: rows controller.impedance.stiffness[0] (y), columns environment.stiffness (x)"), "{text}");
+    // bad input: exit 2 with the flag
+    for (args, says) in [
+        (vec!["--grid", "controller.pd.kd=1:2:0"], "--grid controller.pd.kd=1:2:0: N `0`"),
+        (vec!["--grid", "controller.pd.kdd=1,2"], "unknown field `kdd`"),
+        (vec!["--sample", "controller.pd.kd=uniform:1:2"], "--samples N"),
+        (
+            vec!["--grid", "controller.pd.kd=1,2", "--map", "controller.pd.kd", "run.duration", "-o", "m.png"],
+            "`run.duration` is not a --grid key",
+        ),
+        (vec!["--grid", "controller.pd.kd=1,2", "-o", "t.parquet"], "Parquet is not supported"),
+    ] {
+        let mut a = vec!["sweep", experiment().leak() as &str];
+        a.extend(args.iter().copied());
+        let o = forcectl(&a, &dir);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{a:?}: {}", stderr(&o));
+    }
+    // the metric map as SVG
+    let o = forcectl(
+        &[
+            "sweep",
+            &experiment(),
+            "--grid",
+            "environment.stiffness=1e3,1e4",
+            "--grid",
+            "controller.pd.kd=300,500",
+            "--set",
+            "run.duration=0.1",
+            "--map",
+            "controller.pd.kd",
+            "environment.stiffness",
+            "--metric",
+            "force_error_max",
+            "-o",
+            "map.svg",
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(dir.join("map.svg")).unwrap();
+    assert!(svg.contains("width=\"1000\"") && svg.contains("height=\"760\""));
+    assert!(svg.contains("force_error_max") && svg.contains("controller.pd.kd"));
+}

@@ -879,6 +879,11 @@ pub fn map_grid(plan: &Plan, x_key: &str, y_key: &str) -> Result<MapGrid, Config
         )));
     }
     let (nx, ny) = (axes[ix].values.len(), axes[iy].values.len());
+    if nx < 2 || ny < 2 {
+        return Err(ConfigError::new(format!(
+            "--map {x_key} {y_key}: a map needs at least 2 values on each axis ({nx} × {ny})"
+        )));
+    }
     // the first axis varies slowest: index = i0 * n1 + i1
     let cells = (0..ny)
         .map(|y| {

@@ -19,6 +19,8 @@ mod mpa;
 
 mod dynamics;
 
+mod sweep;
+
 /// The outcome of a run: `.metrics` (dict), `.series` (dict of numpy arrays),
 /// `.log` (the MCAP path or None).
 #[pyclass(module = "forcectl", name = "Result", frozen)]
@@ -49,7 +51,7 @@ fn to_err(e: forcectl::Error) -> PyErr {
 }
 
 /// A Python value as TOML value text (for `overrides`).
-fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
+pub(crate) fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     if v.is_instance_of::<PyBool>() {
         return Ok(if v.extract::<bool>()? {
             "true"
@@ -115,7 +117,7 @@ fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     )))
 }
 
-fn overrides(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String)>> {
+pub(crate) fn overrides(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String)>> {
     let mut out = Vec::new();
     if let Some(d) = d {
         for (k, v) in d.iter() {
@@ -239,5 +241,6 @@ fn _forcectl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     mpa::register(m)?;
     dynamics::register(m)?;
+    sweep::register(m)?;
     Ok(())
 }

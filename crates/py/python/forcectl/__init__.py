@@ -13,9 +13,12 @@ name: x_v for ICFT, also gamma, e_m, e_mf, cost, nodes... for the MPA,
 force_error for force_p) and `.log` (the MCAP path written, or None).
 `check(path)` builds an experiment without running it. Invalid input
 raises ValueError with the message the CLI prints.
+`sweep(path, grid=..., sample=..., samples=..., seed=..., backend="local"|"ray")`
+runs a study and returns a table (see forcectl.sweeps).
 """
 
 from ._forcectl import Result, __version__, check, run, run_toml
+from .sweeps import sweep, sweep_map  # noqa: E402
 from . import dynamics, fuzzy, mpa  # noqa: E402  forcectl.dynamics.Robot, forcectl.fuzzy.System, forcectl.mpa.ForceMpa
 
-__all__ = ["Result", "check", "dynamics", "fuzzy", "mpa", "run", "run_toml", "__version__"]
+__all__ = ["Result", "check", "dynamics", "fuzzy", "mpa", "run", "run_toml", "sweep", "sweep_map", "__version__"]
