@@ -78,7 +78,11 @@ fn a_grid_sweeps_rows_equal_single_runs_to_the_bit() {
         assert_eq!(bits(ma), bits(mb), "run {i}: 1 job vs 2");
     }
     // the rows differ: the overrides reached the runs
-    let all: Vec<_> = two.rows.iter().map(|r| bits(r.metrics.as_ref().unwrap())).collect();
+    let all: Vec<_> = two
+        .rows
+        .iter()
+        .map(|r| bits(r.metrics.as_ref().unwrap()))
+        .collect();
     for i in 0..4 {
         for j in 0..i {
             assert_ne!(all[i], all[j], "runs {i} and {j}");
@@ -109,10 +113,16 @@ fn a_grid_sweeps_rows_equal_single_runs_to_the_bit() {
             "wall_s"
         ]
     );
-    let col = header.iter().position(|h| *h == "force_error_norm").unwrap();
+    let col = header
+        .iter()
+        .position(|h| *h == "force_error_norm")
+        .unwrap();
     for (i, l) in lines[1..].iter().enumerate() {
         let cells: Vec<&str> = l.split(',').collect();
-        assert_eq!(cells[col].parse::<f64>().unwrap().to_bits(), norms[i].to_bits());
+        assert_eq!(
+            cells[col].parse::<f64>().unwrap().to_bits(),
+            norms[i].to_bits()
+        );
         assert_eq!(cells[3], "done");
     }
     assert_eq!(&lines[1][..12], "0,150,-0.001");
@@ -157,8 +167,14 @@ fn failed_and_stopped_runs_are_rows_with_their_reason() {
     let t = sweep::table(&s, &out.rows);
     let st = t.column("status").unwrap();
     assert_eq!(t.rows[1][st], sweep::Cell::Text("invalid".into()));
-    assert_eq!(t.rows[1][t.column("exit_code").unwrap()], sweep::Cell::Int(2));
-    assert_eq!(t.rows[1][t.column("force_error_norm").unwrap()], sweep::Cell::Empty);
+    assert_eq!(
+        t.rows[1][t.column("exit_code").unwrap()],
+        sweep::Cell::Int(2)
+    );
+    assert_eq!(
+        t.rows[1][t.column("force_error_norm").unwrap()],
+        sweep::Cell::Empty
+    );
 }
 
 #[test]
@@ -186,14 +202,21 @@ fn a_maps_cells_are_the_single_runs_at_their_values() {
     .unwrap();
     let s = Sweep::from_file(&icft(), short(), plan).unwrap();
     let out = sweep::run(&s, &sweep::Options::default());
-    let m = sweep::map_grid(&s.plan, "environment.stiffness", "controller.impedance.stiffness[0]")
-        .unwrap();
+    let m = sweep::map_grid(
+        &s.plan,
+        "environment.stiffness",
+        "controller.impedance.stiffness[0]",
+    )
+    .unwrap();
     assert_eq!(m.x.values, ["1000.0", "1000000.0"]);
     for (iy, row) in m.cells.iter().enumerate() {
         for (ix, &k) in row.iter().enumerate() {
             let mut o = short();
             o.push(("environment.stiffness".into(), m.x.values[ix].clone()));
-            o.push(("controller.impedance.stiffness[0]".into(), m.y.values[iy].clone()));
+            o.push((
+                "controller.impedance.stiffness[0]".into(),
+                m.y.values[iy].clone(),
+            ));
             let r = run_file(
                 &icft(),
                 &o,
@@ -216,5 +239,9 @@ fn a_maps_cells_are_the_single_runs_at_their_values() {
         }
     }
     let err = sweep::map_grid(&s.plan, "environment.stiffness", "controller.pd.kd").unwrap_err();
-    assert!(err.to_string().contains("`controller.pd.kd` is not a --grid key"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("`controller.pd.kd` is not a --grid key"),
+        "{err}"
+    );
 }

@@ -101,7 +101,8 @@ pub fn run(a: Args) -> Result<ExitCode, forcectl::Error> {
             if a.samples.is_some() {
                 return Err(config("--samples goes with --sample, not --grid"));
             }
-            let axes: Result<Vec<GridAxis>, _> = a.grid.iter().map(|g| GridAxis::parse(g)).collect();
+            let axes: Result<Vec<GridAxis>, _> =
+                a.grid.iter().map(|g| GridAxis::parse(g)).collect();
             Plan::grid(&axes?)?
         }
         (true, false) => {
@@ -167,7 +168,12 @@ pub fn run(a: Args) -> Result<ExitCode, forcectl::Error> {
     let s = Sweep::from_file(&a.experiment, fixed, plan)?;
     // a key wrong at every point is bad input, not a table of failures
     s.check(0).map_err(|e| {
-        let at: Vec<String> = s.plan.overrides(0).iter().map(|(k, v)| format!("{k}={v}")).collect();
+        let at: Vec<String> = s
+            .plan
+            .overrides(0)
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
         let mut e = e;
         e.message = format!("{} (the sweep's first run: {})", e.message, at.join(" "));
         forcectl::Error::Config(e)
@@ -292,11 +298,14 @@ fn map_cells(
                             return Some(r.wall_s);
                         }
                         let cells = sweep::metric_cells(r.metrics.as_ref()?);
-                        cells.into_iter().find(|(k, _)| k == metric).map(|(_, c)| match c {
-                            sweep::Cell::Real(x) => x,
-                            sweep::Cell::Int(i) => i as f64,
-                            _ => f64::NAN,
-                        })
+                        cells
+                            .into_iter()
+                            .find(|(k, _)| k == metric)
+                            .map(|(_, c)| match c {
+                                sweep::Cell::Real(x) => x,
+                                sweep::Cell::Int(i) => i as f64,
+                                _ => f64::NAN,
+                            })
                     });
                     seen |= x.is_some();
                     MapCell::Value(x.unwrap_or(f64::NAN), v)
@@ -320,7 +329,11 @@ fn label(v: &str) -> String {
             s.replace(".00e", "e")
         }
         Ok(x) => {
-            let digits = if x == 0.0 { 0 } else { x.abs().log10().floor() as i32 };
+            let digits = if x == 0.0 {
+                0
+            } else {
+                x.abs().log10().floor() as i32
+            };
             let decimals = (3 - digits).max(0) as usize;
             let s = format!("{x:.decimals$}");
             if s.contains('.') {
@@ -344,7 +357,10 @@ fn verdict_color(v: Verdict) -> RGBColor {
 
 /// The map as text on stdout (a row per y value, top = largest).
 fn print_map(m: &MapGrid, cells: &[Vec<MapCell>], metric: &str) {
-    println!("map of {metric}: rows {} (y), columns {} (x)", m.y.key, m.x.key);
+    println!(
+        "map of {metric}: rows {} (y), columns {} (x)",
+        m.y.key, m.x.key
+    );
     let w = 12;
     print!("{:>w$}", "y \\ x");
     for x in &m.x.values {
@@ -423,7 +439,9 @@ fn draw_map_on<DB: DrawingBackend>(
         .collect();
     let (lo, hi) = vals
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        });
     let log = lo > 0.0 && hi / lo > 100.0;
     let scale = |x: f64| if log { x.log10() } else { x };
     let (slo, shi) = (scale(lo), scale(hi));
@@ -437,7 +455,10 @@ fn draw_map_on<DB: DrawingBackend>(
     let caption = if metric == "status" {
         format!("{name}: outcome")
     } else {
-        format!("{name}: {metric}{}", if log { " (log colour scale)" } else { "" })
+        format!(
+            "{name}: {metric}{}",
+            if log { " (log colour scale)" } else { "" }
+        )
     };
     let mut chart = ChartBuilder::on(&main)
         .caption(caption, ("sans-serif", 20))
@@ -505,7 +526,10 @@ fn draw_map_on<DB: DrawingBackend>(
                     };
                     Some(Text::new(
                         mark,
-                        (SegmentValue::CenterOf(ix as i32), SegmentValue::CenterOf(iy as i32)),
+                        (
+                            SegmentValue::CenterOf(ix as i32),
+                            SegmentValue::CenterOf(iy as i32),
+                        ),
                         ("sans-serif", 14).into_font().color(&WHITE),
                     ))
                 })
@@ -547,14 +571,29 @@ fn draw_map_on<DB: DrawingBackend>(
         for k in 0..=4 {
             let u = k as f64 / 4.0;
             let y = top + ((1.0 - u) * (h - 1) as f64) as i32 - 7;
-            side.draw(&Text::new(format!("{:.3e}", inv(u)), at(46, y), font.clone()))
-                .map_err(e)?;
-        }
-        side.draw(&Text::new(metric.to_string(), at(10, top - 30), font.clone()))
+            side.draw(&Text::new(
+                format!("{:.3e}", inv(u)),
+                at(46, y),
+                font.clone(),
+            ))
             .map_err(e)?;
-        for (k, t) in ["L contact lost", "S stopped", "F failed"].iter().enumerate() {
-            side.draw(&Text::new(*t, at(10, top + h + 24 + 20 * k as i32), font.clone()))
-                .map_err(e)?;
+        }
+        side.draw(&Text::new(
+            metric.to_string(),
+            at(10, top - 30),
+            font.clone(),
+        ))
+        .map_err(e)?;
+        for (k, t) in ["L contact lost", "S stopped", "F failed"]
+            .iter()
+            .enumerate()
+        {
+            side.draw(&Text::new(
+                *t,
+                at(10, top + h + 24 + 20 * k as i32),
+                font.clone(),
+            ))
+            .map_err(e)?;
         }
     }
     Ok(())

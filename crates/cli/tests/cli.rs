@@ -1028,7 +1028,12 @@ fn every_command_the_readme_shows_runs_as_printed() {
 /// Width and height of a PNG file (its IHDR chunk).
 fn png_size(path: &std::path::Path) -> (u32, u32) {
     let b = std::fs::read(path).unwrap();
-    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
     assert_eq!(&b[12..16], b"IHDR");
     let be = |s: &[u8]| u32::from_be_bytes([s[0], s[1], s[2], s[3]]);
     (be(&b[16..20]), be(&b[20..24]))
@@ -1098,19 +1103,42 @@ fn sweep_writes_a_row_per_run_and_a_map() {
         assert_eq!(r.status.code().unwrap().to_string(), c[col("exit_code")]);
         let m: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
         let norm = m["force_error_norm"].as_f64().unwrap();
-        assert_eq!(c[col("force_error_norm")].parse::<f64>().unwrap().to_bits(), norm.to_bits());
+        assert_eq!(
+            c[col("force_error_norm")].parse::<f64>().unwrap().to_bits(),
+            norm.to_bits()
+        );
     }
     assert!(text.starts_with("map of status: rows controller.impedance.stiffness[0] (y), columns environment.stiffness (x)"), "{text}");
     // bad input: exit 2 with the flag
     for (args, says) in [
-        (vec!["--grid", "controller.pd.kd=1:2:0"], "--grid controller.pd.kd=1:2:0: N `0`"),
-        (vec!["--grid", "controller.pd.kdd=1,2"], "unknown field `kdd`"),
-        (vec!["--sample", "controller.pd.kd=uniform:1:2"], "--samples N"),
         (
-            vec!["--grid", "controller.pd.kd=1,2", "--map", "controller.pd.kd", "run.duration", "-o", "m.png"],
+            vec!["--grid", "controller.pd.kd=1:2:0"],
+            "--grid controller.pd.kd=1:2:0: N `0`",
+        ),
+        (
+            vec!["--grid", "controller.pd.kdd=1,2"],
+            "unknown field `kdd`",
+        ),
+        (
+            vec!["--sample", "controller.pd.kd=uniform:1:2"],
+            "--samples N",
+        ),
+        (
+            vec![
+                "--grid",
+                "controller.pd.kd=1,2",
+                "--map",
+                "controller.pd.kd",
+                "run.duration",
+                "-o",
+                "m.png",
+            ],
             "`run.duration` is not a --grid key",
         ),
-        (vec!["--grid", "controller.pd.kd=1,2", "-o", "t.parquet"], "Parquet is not supported"),
+        (
+            vec!["--grid", "controller.pd.kd=1,2", "-o", "t.parquet"],
+            "Parquet is not supported",
+        ),
     ] {
         let mut a = vec!["sweep", experiment().leak() as &str];
         a.extend(args.iter().copied());

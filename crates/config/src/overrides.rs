@@ -112,9 +112,7 @@ fn set_element(
             *slot.decor_mut() = decor;
             Ok(())
         }
-        None => Err(err(format!(
-            "`{name}` has {n} element(s): no index {i}"
-        ))),
+        None => Err(err(format!("`{name}` has {n} element(s): no index {i}"))),
     }
 }
 

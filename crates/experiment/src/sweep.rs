@@ -71,7 +71,11 @@ fn split_list(s: &str) -> Vec<&str> {
 fn number(spec: &str, flag: &str, what: &str, s: &str) -> Result<f64, ConfigError> {
     match s.trim().parse::<f64>() {
         Ok(x) if x.is_finite() => Ok(x),
-        _ => Err(bad(spec, flag, format!("{what} `{s}` is not a finite number"))),
+        _ => Err(bad(
+            spec,
+            flag,
+            format!("{what} `{s}` is not a finite number"),
+        )),
     }
 }
 
@@ -102,12 +106,20 @@ impl GridAxis {
             ));
         };
         if key.is_empty() || v.is_empty() {
-            return Err(bad(spec, flag, "expected KEY=START:STOP:N[:log] or KEY=a,b,c"));
+            return Err(bad(
+                spec,
+                flag,
+                "expected KEY=START:STOP:N[:log] or KEY=a,b,c",
+            ));
         }
         let items = split_list(v);
         if items.len() > 1 {
             if let Some(i) = items.iter().position(|s| s.is_empty()) {
-                return Err(bad(spec, flag, format!("value {} of the list is empty", i + 1)));
+                return Err(bad(
+                    spec,
+                    flag,
+                    format!("value {} of the list is empty", i + 1),
+                ));
             }
             return Ok(Self {
                 key: key.into(),
@@ -167,7 +179,11 @@ impl GridAxis {
         let int = |s: &str| s.trim().parse::<i64>().ok();
         let values = match (int(parts[0]), int(parts[1])) {
             (Some(ia), Some(ib)) if !log && (n == 1 || (ib - ia) % (n as i64 - 1) == 0) => {
-                let step = if n == 1 { 0 } else { (ib - ia) / (n as i64 - 1) };
+                let step = if n == 1 {
+                    0
+                } else {
+                    (ib - ia) / (n as i64 - 1)
+                };
                 (0..n as i64).map(|i| (ia + i * step).to_string()).collect()
             }
             _ => (0..n).map(|i| literal(at(i))).collect(),
@@ -223,7 +239,11 @@ impl SampleAxis {
         let two = |names: [&str; 2]| -> Result<(f64, f64), ConfigError> {
             let p: Vec<&str> = args.split(':').collect();
             if p.len() != 2 {
-                return Err(bad(spec, flag, format!("{kind} takes {}:{}", names[0], names[1])));
+                return Err(bad(
+                    spec,
+                    flag,
+                    format!("{kind} takes {}:{}", names[0], names[1]),
+                ));
             }
             Ok((
                 number(spec, flag, names[0], p[0])?,
@@ -267,7 +287,13 @@ impl SampleAxis {
                 }
                 Dist::Choice(items.iter().map(|s| s.to_string()).collect())
             }
-            o => return Err(bad(spec, flag, format!("unknown distribution `{o}`; {usage}"))),
+            o => {
+                return Err(bad(
+                    spec,
+                    flag,
+                    format!("unknown distribution `{o}`; {usage}"),
+                ))
+            }
         };
         Ok(Self {
             key: key.into(),
@@ -291,7 +317,9 @@ impl Plan {
     /// The Cartesian product of the axes, the first axis slowest.
     pub fn grid(axes: &[GridAxis]) -> Result<Self, ConfigError> {
         if axes.is_empty() {
-            return Err(ConfigError::new("a sweep needs at least one --grid or --sample"));
+            return Err(ConfigError::new(
+                "a sweep needs at least one --grid or --sample",
+            ));
         }
         for (i, a) in axes.iter().enumerate() {
             if axes[..i].iter().any(|b| b.key == a.key) {
@@ -328,7 +356,9 @@ impl Plan {
     /// same seed gives the same points on any machine and any number of jobs.
     pub fn sample(axes: &[SampleAxis], n: usize, seed: u64) -> Result<Self, ConfigError> {
         if axes.is_empty() {
-            return Err(ConfigError::new("a sweep needs at least one --grid or --sample"));
+            return Err(ConfigError::new(
+                "a sweep needs at least one --grid or --sample",
+            ));
         }
         if n == 0 || n > 10_000_000 {
             return Err(ConfigError::new(format!(
@@ -492,6 +522,9 @@ pub struct Row {
     pub log: Option<PathBuf>,
 }
 
+/// Called after each run with its row and the count of runs finished.
+pub type OnRow<'a> = dyn Fn(&Row, usize) + Sync + 'a;
+
 /// Options of [`run`].
 #[derive(Default)]
 pub struct Options<'a> {
@@ -503,7 +536,7 @@ pub struct Options<'a> {
     /// at their next period and are left out.
     pub cancel: Option<&'a AtomicBool>,
     /// Called after each run with the row and the count of runs finished.
-    pub on_row: Option<&'a (dyn Fn(&Row, usize) + Sync)>,
+    pub on_row: Option<&'a OnRow<'a>>,
 }
 
 /// The rows of a sweep.
@@ -906,11 +939,17 @@ mod tests {
     #[test]
     fn grids_parse() {
         let g = GridAxis::parse("a.b=1e3:1e7:5:log").unwrap();
-        assert_eq!(g.values, ["1000.0", "10000.0", "100000.0", "1000000.0", "10000000.0"]);
+        assert_eq!(
+            g.values,
+            ["1000.0", "10000.0", "100000.0", "1000000.0", "10000000.0"]
+        );
         assert!(g.log);
         let g = GridAxis::parse("a=0:1:3").unwrap();
         assert_eq!(g.values, ["0.0", "0.5", "1.0"]);
-        assert_eq!(GridAxis::parse("n=5:20:4").unwrap().values, ["5", "10", "15", "20"]);
+        assert_eq!(
+            GridAxis::parse("n=5:20:4").unwrap().values,
+            ["5", "10", "15", "20"]
+        );
         let g = GridAxis::parse("environment.material=steel,\"rubber\",[1, 2]").unwrap();
         assert_eq!(g.values, ["steel", "\"rubber\"", "[1, 2]"]);
         assert_eq!(GridAxis::parse("k=3").unwrap().values, ["3"]);
@@ -923,7 +962,10 @@ mod tests {
             ("k=a,,b", "value 2 of the list is empty"),
         ] {
             let e = GridAxis::parse(s).unwrap_err().to_string();
-            assert!(e.starts_with(&format!("--grid {s}: ")) && e.contains(says), "{s}: {e}");
+            assert!(
+                e.starts_with(&format!("--grid {s}: ")) && e.contains(says),
+                "{s}: {e}"
+            );
         }
     }
 
@@ -941,10 +983,17 @@ mod tests {
         let m = map_grid(&p, "b", "a").unwrap();
         for (iy, row) in m.cells.iter().enumerate() {
             for (ix, &k) in row.iter().enumerate() {
-                assert_eq!(p.points[k], [m.y.values[iy].clone(), m.x.values[ix].clone()]);
+                assert_eq!(
+                    p.points[k],
+                    [m.y.values[iy].clone(), m.x.values[ix].clone()]
+                );
             }
         }
-        assert!(Plan::grid(&[GridAxis::parse("a=1,2").unwrap(), GridAxis::parse("a=3").unwrap()]).is_err());
+        assert!(Plan::grid(&[
+            GridAxis::parse("a=1,2").unwrap(),
+            GridAxis::parse("a=3").unwrap()
+        ])
+        .is_err());
     }
 
     #[test]
@@ -959,7 +1008,8 @@ mod tests {
         let a = Plan::sample(&axes, 500, 7).unwrap();
         assert_eq!(a, Plan::sample(&axes, 500, 7).unwrap());
         assert_ne!(a.points, Plan::sample(&axes, 500, 8).unwrap().points);
-        let col = |j: usize| -> Vec<f64> { a.points.iter().map(|p| p[j].parse().unwrap()).collect() };
+        let col =
+            |j: usize| -> Vec<f64> { a.points.iter().map(|p| p[j].parse().unwrap()).collect() };
         assert!(col(0).iter().all(|x| (2.0..3.0).contains(x)));
         assert!(col(1).iter().all(|x| (1e3..1e7).contains(x)));
         // log-uniform: about half the draws below the geometric middle 1e5
@@ -970,7 +1020,9 @@ mod tests {
         for k in [1.0, 2.0, 3.0] {
             assert!(col(3).contains(&k));
         }
-        assert!(a.points.iter().any(|p| p[4] == "steel") && a.points.iter().any(|p| p[4] == "rubber"));
+        assert!(
+            a.points.iter().any(|p| p[4] == "steel") && a.points.iter().any(|p| p[4] == "rubber")
+        );
         for (s, says) in [
             ("u=uniform:3:2", "A < B"),
             ("u=loguniform:0:2", "0 < A < B"),
@@ -980,7 +1032,10 @@ mod tests {
             ("u=uniform:1", "uniform takes A:B"),
         ] {
             let e = SampleAxis::parse(s).unwrap_err().to_string();
-            assert!(e.starts_with(&format!("--sample {s}: ")) && e.contains(says), "{s}: {e}");
+            assert!(
+                e.starts_with(&format!("--sample {s}: ")) && e.contains(says),
+                "{s}: {e}"
+            );
         }
     }
 

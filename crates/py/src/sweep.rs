@@ -76,10 +76,15 @@ fn _sweep_plan<'py>(
     samples: Option<usize>,
     seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let plan = match (grid.filter(|g| !g.is_empty()), sample.filter(|s| !s.is_empty())) {
+    let plan = match (
+        grid.filter(|g| !g.is_empty()),
+        sample.filter(|s| !s.is_empty()),
+    ) {
         (Some(g), None) => {
             if samples.is_some() {
-                return Err(PyValueError::new_err("samples= goes with sample=, not grid="));
+                return Err(PyValueError::new_err(
+                    "samples= goes with sample=, not grid=",
+                ));
             }
             let mut axes = Vec::new();
             for (k, v) in g.iter() {
@@ -187,7 +192,10 @@ fn _sweep_run<'py>(
     }
     if let Some(d) = &logs {
         std::fs::create_dir_all(d).map_err(|e| {
-            PyValueError::new_err(format!("cannot create the logs folder {}: {e}", d.display()))
+            PyValueError::new_err(format!(
+                "cannot create the logs folder {}: {e}",
+                d.display()
+            ))
         })?;
     }
     let out = py.detach(|| {

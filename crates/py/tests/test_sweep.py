@@ -90,7 +90,8 @@ def test_ray_gives_the_local_table():
     try:
         import ray
     except ImportError:
-        pytest.skip("ray is not installed (pip install 'ray>=2.40'): the Ray backend is not tested here")
+        pytest.skip("ray is not installed, so the Ray backend is not tested: "
+                    "FORCECTL_RAY=1 scripts/test.sh (or pip install 'ray>=2.40') installs it")
     kw = dict(grid=GRID, overrides=SHORT)
     local = forcectl.sweep(str(ICFT), **kw)
     try:

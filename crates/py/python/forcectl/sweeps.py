@@ -30,7 +30,7 @@ would exit with), `reason`, `wall_s`, every metric, and `log` with `logs=DIR`.
   files the experiment names (URDF, fuzzy files) at the same paths; the
   experiment's own text is sent with each task.
 
-`sweep_map(experiment, x, y, grid=..., metric="status", lost_after=0.05, ...)`
+`sweep_map(experiment, x, y, grid=..., metric="status", lost_after=0.5, ...)`
 runs a grid over `x` × `y` and returns the map `forcectl sweep --map` draws:
 {"x_key", "y_key", "x", "y", "values" (ny × nx: a metric's value, or for
 `metric="status"` one of "stable", "contact lost", "stopped", "failed"),
@@ -134,7 +134,7 @@ def sweep(
     return _frame(_merge(parts))
 
 
-def verdict(status, contact_lost_s, lost_after=0.05):
+def verdict(status, contact_lost_s, lost_after=0.5):
     """A run's outcome on a status map (as `forcectl sweep --map ... --metric status`)."""
     if status == "stopped":
         return "stopped"
@@ -143,7 +143,7 @@ def verdict(status, contact_lost_s, lost_after=0.05):
     return "failed"
 
 
-def sweep_map(experiment, x, y, grid, metric="status", lost_after=0.05, **kwargs):
+def sweep_map(experiment, x, y, grid, metric="status", lost_after=0.5, **kwargs):
     """The grid of `forcectl sweep --map X Y --metric M` as data (see the module's doc)."""
     if set(grid) != {x, y}:
         raise ValueError(f"sweep_map: grid= must sweep exactly {x!r} and {y!r}; fix the others with overrides=")
