@@ -146,9 +146,9 @@ fn a_sample_sweeps_rows_equal_single_runs_and_the_seed_fixes_them() {
 }
 
 #[test]
-fn failed_and_stopped_runs_are_rows_with_their_reason() {
-    // a negative stiffness is invalid at that point only; a huge force gain
-    // on a stiff wall makes the supervisor stop the run
+fn an_invalid_point_is_a_row_with_its_reason() {
+    // a negative stiffness is invalid at that point only (runs the supervisor
+    // stops are rows too: crates/cli/tests/cli.rs, sweep_writes_a_row_per_run_and_a_map)
     let plan = Plan::grid(&[GridAxis::parse("environment.stiffness=1e3,-5.0").unwrap()]).unwrap();
     let s = Sweep::from_file(&icft(), short(), plan).unwrap();
     let out = sweep::run(
