@@ -13,6 +13,7 @@ mod plants;
 mod position_interface;
 mod robust_adaptive;
 mod safety;
+mod sweep;
 mod transitions;
 
 /// A global allocator that counts allocations made on the current thread, so

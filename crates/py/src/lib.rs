@@ -20,6 +20,8 @@ mod mpa;
 mod controllers;
 mod dynamics;
 
+mod sweep;
+
 /// The outcome of a run: `.metrics` (dict), `.series` (dict of numpy arrays),
 /// `.log` (the MCAP path or None).
 #[pyclass(module = "forcectl", name = "Result", frozen)]
@@ -50,7 +52,7 @@ fn to_err(e: forcectl::Error) -> PyErr {
 }
 
 /// A Python value as TOML value text (for `overrides`).
-fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
+pub(crate) fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     if v.is_instance_of::<PyBool>() {
         return Ok(if v.extract::<bool>()? {
             "true"
@@ -116,7 +118,7 @@ fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     )))
 }
 
-fn overrides(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String)>> {
+pub(crate) fn overrides(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String)>> {
     let mut out = Vec::new();
     if let Some(d) = d {
         for (k, v) in d.iter() {
@@ -241,5 +243,6 @@ fn _forcectl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     mpa::register(m)?;
     controllers::register(m)?;
     dynamics::register(m)?;
+    sweep::register(m)?;
     Ok(())
 }

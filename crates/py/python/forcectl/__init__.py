@@ -14,9 +14,12 @@ force_error for force_p) and `.log` (the MCAP path written, or None).
 `check(path)` builds an experiment without running it.
 `forcectl.controllers.<Law>` steps any control law in your own loop. Invalid input
 raises ValueError with the message the CLI prints.
+`sweep(path, grid=..., sample=..., samples=..., seed=..., backend="local"|"ray")`
+runs a study and returns a table (see forcectl.sweeps).
 """
 
 from ._forcectl import Result, __version__, check, run, run_toml
+from .sweeps import sweep, sweep_map  # noqa: E402
 from . import controllers, dynamics, fuzzy, mpa  # noqa: E402  forcectl.controllers.<Law>, forcectl.dynamics.Robot, forcectl.fuzzy.System, forcectl.mpa.ForceMpa
 
-__all__ = ["Result", "check", "controllers", "dynamics", "fuzzy", "mpa", "run", "run_toml", "__version__"]
+__all__ = ["Result", "check", "controllers", "dynamics", "fuzzy", "mpa", "run", "run_toml", "sweep", "sweep_map", "__version__"]
