@@ -66,6 +66,8 @@ pub trait Stepper: Send {
     fn task_position(&self, q: &[f64]) -> Result<Vec<f64>, String>;
     /// Back to the state of before the first period.
     fn reset(&mut self);
+    /// The law's state, readable (`None` before the first period).
+    fn state(&self) -> Option<String>;
 }
 
 /// Builds the law of `loaded` (its `[robot]` and `[controller]`) for stepping.
@@ -248,5 +250,9 @@ impl<const N: usize> Stepper for Stepped<N> {
 
     fn reset(&mut self) {
         self.law.reset();
+    }
+
+    fn state(&self) -> Option<String> {
+        self.law.state()
     }
 }

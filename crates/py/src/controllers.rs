@@ -230,6 +230,14 @@ impl Controller {
         json_to_py(py, &serde_json::Value::Object(self.law().internals()))
     }
 
+    /// The law's state as text (`None` before the first update): virtual
+    /// positions, integrators, learned or adapted parameters, as Rust
+    /// prints them. Read-only; `reset()` clears it.
+    #[getter]
+    fn state(&self) -> Option<String> {
+        self.law().state()
+    }
+
     /// Figures accumulated over the updates (the MPA's solver statistics).
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

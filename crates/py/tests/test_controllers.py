@@ -74,7 +74,7 @@ def test_a_position_interface_law_returns_set_points(tmp_path):
 
 def test_built_from_dicts_and_reset():
     c = controllers.Icft(robot=PUMA, start=START, period=1e-3, force_axis="x", surface_estimate=0.5, impedance=IMPEDANCE)
-    assert c.internals == {}
+    assert c.internals == {} and c.state is None
     q = np.array([-0.5, 1.9])
     meas = {"q": q, "qd": [0.0, 0.0], "force": [3.0, 0.0, 0.0]}
     ref = {"force": 10.0, "position": [0.5, -0.3]}
@@ -82,7 +82,9 @@ def test_built_from_dicts_and_reset():
     sequence = [c.update({**meas, "force": [f, 0.0, 0.0]}, ref)["torque"] for f in forces]
     first = sequence[0]
     assert first.shape == (2,) and np.all(np.isfinite(first))
+    assert "x_v" in c.state
     c.reset()
+    assert c.state is None
     again = [c.update({**meas, "force": [f, 0.0, 0.0]}, ref)["torque"] for f in forces]
     assert all(np.array_equal(a, b) for a, b in zip(sequence, again))
     x = c.task_position(q)

@@ -54,6 +54,9 @@ pub trait LoopController<const N: usize>: Send {
     /// Back to before the first update: the state is made again from the
     /// next measurement, the internals and the run figures cleared.
     fn reset(&mut self);
+    /// The law's state, readable (`None` before the first update): virtual
+    /// positions, integrators, learned or adapted parameters.
+    fn state(&self) -> Option<String>;
 }
 
 /// How a kind takes its law's reference from the experiment's trajectory.
@@ -91,7 +94,7 @@ pub struct Driven<C: Controller<f64, N>, S, const N: usize> {
 impl<C, S, const N: usize> Driven<C, S, N>
 where
     C: Kind<N> + Send + 'static,
-    C::State: Send,
+    C::State: Send + std::fmt::Debug,
     C::Internals: Send,
     S: Summary<C::Internals> + 'static,
 {
@@ -109,7 +112,7 @@ where
 impl<C, S, const N: usize> LoopController<N> for Driven<C, S, N>
 where
     C: Kind<N> + Send,
-    C::State: Send,
+    C::State: Send + std::fmt::Debug,
     C::Internals: Send,
     S: Summary<C::Internals>,
 {
@@ -140,6 +143,10 @@ where
 
     fn interface(&self) -> Interface {
         C::INTERFACE
+    }
+
+    fn state(&self) -> Option<String> {
+        self.state.as_ref().map(|s| format!("{s:#?}"))
     }
 
     fn reset(&mut self) {

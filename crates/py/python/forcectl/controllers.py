@@ -17,7 +17,9 @@ an experiment):
 ``update`` returns ``{"torque": array}`` (torque-interface laws) or
 ``{"position": array}`` (joint set-points: admittance, fuzzy PI, force P);
 ``c.interface`` says which. ``c.internals`` is the last update's internals
-(the names of ``/controller/state``), ``c.summary`` the accumulated figures,
+(the names of ``/controller/state``), ``c.state`` the law's state as text
+(virtual positions, integrators, learned parameters; ``None`` before the first
+update), ``c.summary`` the accumulated figures,
 ``c.reset()`` goes back to before the first update, ``c.task_position(q)``
 is the tool's task coordinates in the law's model. A predictive law (the
 MPA) looks ahead along the reference continued at its velocity.
