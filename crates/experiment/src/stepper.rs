@@ -12,7 +12,7 @@ use forcectl_core::plant::{Command, Measurement, Wrench};
 use nalgebra::{SVector, Vector3};
 
 use crate::context::Ctx;
-use crate::controllers::{Context, Interface, LoopController};
+use crate::controllers::{Interface, LoopController};
 use crate::experiment::Loaded;
 use crate::model::Model;
 use crate::robot::{Assembler, Robot};
@@ -112,24 +112,7 @@ impl Assembler for StepAssembly<'_> {
     fn assemble<const N: usize>(self, robot: Robot<N>) -> Result<Box<dyn Stepper>, ConfigError> {
         let StepAssembly { cx, loaded, dt } = self;
         let exp = &loaded.experiment;
-        let axis = exp.controller.force_axis.index();
-        if axis >= robot.position_dims {
-            return Err(cx.err(
-                "controller.force_axis",
-                format!(
-                    "must be one of the robot's position axes ({})",
-                    ["x", "y", "z"][..robot.position_dims].join(", ")
-                ),
-            ));
-        }
-        let model = crate::build::estimate(cx, &exp.controller.model, robot.model.clone())?;
-        let ctx = Context {
-            cx,
-            force_axis: axis,
-            axis_names: robot.axis_names,
-            dt,
-            model: model.clone(),
-        };
+        let ctx = crate::build::law_context(cx, exp, &robot, dt)?;
         let law = exp.controller.law.build(&ctx)?;
         Ok(Box::new(Stepped {
             law,

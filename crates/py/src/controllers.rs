@@ -14,7 +14,7 @@ use forcectl::experiment::registry::LawSpec;
 use forcectl::experiment::stepper::{self, StepCommand, StepInput, Stepper};
 use forcectl::{load_file, load_str};
 
-use crate::{json_to_py, overrides, to_err, toml_literal};
+use crate::{json_to_py, overrides, to_err, toml_key, toml_literal};
 
 /// A control law of kind `kind`, stepped by the caller.
 ///
@@ -40,23 +40,12 @@ impl Controller {
     }
 }
 
-fn key(k: &str) -> String {
-    if !k.is_empty()
-        && k.chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    {
-        k.to_string()
-    } else {
-        serde_json::to_string(k).unwrap_or_default()
-    }
-}
-
 fn table(out: &mut String, d: &Bound<'_, PyDict>) -> PyResult<()> {
     for (k, v) in d.iter() {
         let k: String = k
             .extract()
             .map_err(|_| PyValueError::new_err("table keys must be strings"))?;
-        out.push_str(&format!("{} = {}\n", key(&k), toml_literal(&v)?));
+        out.push_str(&format!("{} = {}\n", toml_key(&k), toml_literal(&v)?));
     }
     Ok(())
 }

@@ -51,6 +51,19 @@ fn to_err(e: forcectl::Error) -> PyErr {
     }
 }
 
+/// A TOML key: bare where TOML allows one, else quoted.
+pub(crate) fn toml_key(key: &str) -> String {
+    if !key.is_empty()
+        && key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        key.to_string()
+    } else {
+        serde_json::to_string(key).unwrap_or_default()
+    }
+}
+
 /// A Python value as TOML value text (for `overrides`).
 pub(crate) fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     if v.is_instance_of::<PyBool>() {
@@ -94,17 +107,7 @@ pub(crate) fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
                     k.repr().map(|r| r.to_string()).unwrap_or_default()
                 ))
             })?;
-            // a bare key where TOML allows one, else a quoted one
-            let key = if !key.is_empty()
-                && key
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-            {
-                key
-            } else {
-                serde_json::to_string(&key).unwrap_or_default()
-            };
-            items.push(format!("{key} = {}", toml_literal(&x)?));
+            items.push(format!("{} = {}", toml_key(&key), toml_literal(&x)?));
         }
         return Ok(format!("{{ {} }}", items.join(", ")));
     }

@@ -113,8 +113,37 @@ pub fn build(loaded: &Loaded) -> Result<Box<dyn Run>, ConfigError> {
     built.map_err(|e| loaded.attribute(e))
 }
 
+/// What a law of `exp` is built from on `robot` at period `dt` (s): the
+/// force axis, checked against the robot's position axes, and the
+/// controller's estimate of the robot. A run and a stepped law
+/// ([`crate::stepper`]) build their law from it alike.
+pub(crate) fn law_context<'a, const N: usize>(
+    cx: &'a Ctx<'a>,
+    exp: &Experiment,
+    robot: &Robot<N>,
+    dt: f64,
+) -> Result<Context<'a, N>, ConfigError> {
+    let axis = exp.controller.force_axis.index();
+    if axis >= robot.position_dims {
+        return Err(cx.err(
+            "controller.force_axis",
+            format!(
+                "must be one of the robot's position axes ({})",
+                ["x", "y", "z"][..robot.position_dims].join(", ")
+            ),
+        ));
+    }
+    Ok(Context {
+        cx,
+        force_axis: axis,
+        axis_names: robot.axis_names,
+        dt,
+        model: estimate(cx, &exp.controller.model, robot.model.clone())?,
+    })
+}
+
 /// The controller's estimate of the robot (`[controller.model]`).
-pub(crate) fn estimate<const N: usize>(
+fn estimate<const N: usize>(
     cx: &Ctx,
     m: &InnerModelSpec,
     model: Model<N>,
@@ -145,16 +174,8 @@ impl Assembler for Assembly<'_> {
             common,
             loaded,
         } = self;
-        let axis = exp.controller.force_axis.index();
-        if axis >= robot.position_dims {
-            return Err(cx.err(
-                "controller.force_axis",
-                format!(
-                    "must be one of the robot's position axes ({})",
-                    ["x", "y", "z"][..robot.position_dims].join(", ")
-                ),
-            ));
-        }
+        let ctx = law_context(cx, exp, &robot, common.dt)?;
+        let axis = ctx.force_axis;
         if let Some(n) = robot.normal {
             // the laws push along +force_axis: it must point into the material
             if !(n[axis] >= 0.5) {
@@ -177,14 +198,7 @@ impl Assembler for Assembly<'_> {
                 ));
             }
         }
-        let model = estimate(cx, &exp.controller.model, robot.model.clone())?;
-        let ctx = Context {
-            cx,
-            force_axis: axis,
-            axis_names: robot.axis_names,
-            dt: common.dt,
-            model: model.clone(),
-        };
+        let model = ctx.model.clone();
         let controller = exp.controller.law.build(&ctx)?;
         let task = match &exp.task {
             Some(t) => Some(task_plan(cx, t, &ctx, controller.interface(), common)?),
