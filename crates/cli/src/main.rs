@@ -45,6 +45,10 @@ enum Command {
         /// Override one TOML value by dotted path, e.g. --set controller.pd.kd=300.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Compression of the log's chunks: zstd (smallest), lz4 (fastest) or none.
+        #[arg(long, default_value = "zstd", value_name = "ALGORITHM",
+              value_parser = ["zstd", "lz4", "none"])]
+        compression: String,
     },
     /// Validate an experiment without running it: build it (every value,
     /// every file it names), then stop.
@@ -269,8 +273,11 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
             json,
             quiet,
             set,
+            compression,
         } => {
             let loaded = load_file(&experiment, &parse_sets(&set)?)?;
+            // one of the parser's choices
+            let compression = compression.parse().unwrap_or_default();
             let out = output.unwrap_or_else(|| {
                 let stem = experiment
                     .file_stem()
@@ -306,6 +313,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
                 &loaded,
                 RunOptions {
                     log: Some(out.clone()),
+                    compression,
                     series: false,
                     progress: Some(&mut progress),
                     cancel: Some(cancel),

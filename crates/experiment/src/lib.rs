@@ -61,7 +61,8 @@ pub mod trajectory;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use forcectl_log::LogWriter;
+pub use forcectl_log::Compression;
+use forcectl_log::{LogOptions, LogWriter};
 
 pub use error::{ConfigError, Error};
 pub use experiment::{load_file, load_str, Loaded};
@@ -84,6 +85,8 @@ pub fn check_pose(loaded: &Loaded) -> Result<runner::StartPose, ConfigError> {
 pub struct RunOptions<'a> {
     /// Where to write the MCAP log (`None`: no log).
     pub log: Option<PathBuf>,
+    /// How the log's chunks are compressed (default zstd).
+    pub compression: Compression,
     /// Keep the series (for Python and plots; default true).
     pub series: bool,
     /// Called every few steps with `(steps done, steps in all)`.
@@ -96,6 +99,7 @@ impl Default for RunOptions<'_> {
     fn default() -> Self {
         Self {
             log: None,
+            compression: Compression::default(),
             series: true,
             progress: None,
             cancel: None,
@@ -122,7 +126,11 @@ pub fn run(loaded: &Loaded, opts: RunOptions) -> Result<RunResult, Error> {
 /// Runs a built run to its end.
 pub fn drive(mut r: Box<dyn Run>, mut opts: RunOptions) -> Result<RunResult, Error> {
     if let Some(p) = &opts.log {
-        r.attach_log(Box::new(LogWriter::create(p)?))?;
+        let options = LogOptions {
+            compression: opts.compression,
+            ..LogOptions::default()
+        };
+        r.attach_log(Box::new(LogWriter::create_with(p, options)?))?;
     }
     if opts.series {
         r.collect_series();

@@ -569,6 +569,7 @@ pub fn run_one(s: &Sweep, i: usize, log: Option<PathBuf>, cancel: Option<&Atomic
                     series: false,
                     progress: None,
                     cancel,
+                    ..Default::default()
                 },
             )
         });

@@ -1,10 +1,11 @@
 //! # forcectl-log
 //!
-//! MCAP logs: JSON messages described by JSON Schemas, in uncompressed chunks.
+//! MCAP logs: JSON messages described by JSON Schemas, in zstd-compressed chunks (or lz4, or
+//! none: [`LogOptions`]).
 //!
 //! - [`LogWriter`] writes one channel per topic (`"json"` message encoding, `"jsonschema"`
-//!   schema encoding). Messages go into chunks of about `chunk_size` bytes; each chunk is built
-//!   in memory and handed to the OS in one write as soon as it is full, so a writer killed with
+//!   schema encoding). Messages go into chunks of about `chunk_size` (uncompressed) bytes; each chunk is built
+//!   and compressed in memory and handed to the OS in one write as soon as it is full, so a writer killed with
 //!   SIGKILL leaves a file whose complete chunks are all readable. [`LogWriter::finish`] writes
 //!   the summary section (statistics, chunk, message and metadata indexes), so indexed readers
 //!   (`mcap info`, Foxglove, the Python `make_reader`) take their fast path.
@@ -27,7 +28,10 @@ mod writer;
 pub use error::LogError;
 pub use reader::{read_from, read_log, ReadLog};
 pub use sink::{NullSink, Sink};
-pub use writer::{LogWriter, TopicId, DEFAULT_CHUNK_SIZE, MESSAGE_ENCODING, SCHEMA_ENCODING};
+pub use writer::{
+    Compression, LogOptions, LogWriter, TopicId, DEFAULT_CHUNK_SIZE, MESSAGE_ENCODING,
+    SCHEMA_ENCODING,
+};
 
 #[cfg(test)]
 mod tests;

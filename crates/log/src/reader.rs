@@ -131,22 +131,30 @@ impl Accumulator<'_> {
     fn record(&mut self, record: Record<'_>) -> Result<(), LogError> {
         match record {
             Record::Chunk { header, data } => {
-                if !header.compression.is_empty() {
+                if !matches!(header.compression.as_str(), "" | "zstd" | "lz4") {
                     return Err(self.unsupported(format!(
-                        "chunk compressed with {:?}: this reader has no decompressor",
+                        "chunk compressed with {:?}: this reader decompresses zstd and lz4",
                         header.compression
                     )));
                 }
-                // The chunk CRC is checked after its last record: read them all first, so that
+                // Decompressed here (zstd, lz4). The chunk CRC is checked after its last record: read them all first, so that
                 // a damaged chunk is reported as such rather than as a bad message.
                 let span = (header.message_start_time, header.message_end_time);
+                let compression = header.compression.clone();
                 let records = match mcap::read::ChunkReader::new(header, &data)
                     .and_then(|chunk| chunk.collect::<Result<Vec<_>, _>>())
                 {
                     Ok(r) => r,
                     Err(e) => {
+                        let what = match e {
+                            McapError::BadChunkCrc { .. } => e.to_string(),
+                            _ if !compression.is_empty() => {
+                                format!("its {compression} data do not decompress ({e})")
+                            }
+                            _ => e.to_string(),
+                        };
                         self.log.damaged.push(format!(
-                            "a chunk with the messages from log time {:.3} s to {:.3} s: {e}",
+                            "a chunk with the messages from log time {:.3} s to {:.3} s: {what}",
                             span.0 as f64 * 1e-9,
                             span.1 as f64 * 1e-9
                         ));

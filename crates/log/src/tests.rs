@@ -164,7 +164,17 @@ fn round_trip_file() {
 
 #[test]
 fn round_trip_with_mcap_readers() {
-    let w = LogWriter::new(Cursor::new(Vec::new()), 4096).unwrap();
+    for compression in [Compression::Zstd, Compression::Lz4, Compression::None] {
+        round_trip_with_mcap_readers_in(compression);
+    }
+}
+
+fn round_trip_with_mcap_readers_in(compression: Compression) {
+    let options = LogOptions {
+        chunk_size: 4096,
+        compression,
+    };
+    let w = LogWriter::with_options(Cursor::new(Vec::new()), options).unwrap();
     let (bytes, expected) = write_sample(w, 500);
     assert_eq!(
         read_from(&bytes[..], bytes.len() as u64, Path::new("mem")).unwrap(),
@@ -203,7 +213,7 @@ fn round_trip_with_mcap_readers() {
         assert!(seqs.iter().enumerate().all(|(i, &s)| s as usize == i));
     }
 
-    // The summary section: statistics and indexes, uncompressed chunks.
+    // The summary section: statistics and indexes, chunks compressed as asked.
     let summary = mcap::Summary::read(&bytes).unwrap().expect("summary");
     let stats = summary.stats.as_ref().unwrap();
     assert_eq!(stats.message_count, 550);
@@ -214,8 +224,24 @@ fn round_trip_with_mcap_readers() {
     assert_eq!(summary.chunk_indexes.len(), stats.chunk_count as usize);
     let mut from_chunks = 0;
     for (i, ci) in summary.chunk_indexes.iter().enumerate() {
-        assert_eq!(ci.compression, "");
-        assert_eq!(ci.compressed_size, ci.uncompressed_size);
+        match compression {
+            Compression::None => {
+                assert_eq!(ci.compression, "");
+                assert_eq!(ci.compressed_size, ci.uncompressed_size);
+            }
+            c => {
+                assert_eq!(ci.compression, c.name());
+                // (the first chunk, schemas and channels only, is too small to shrink much)
+                if i > 0 {
+                    assert!(
+                        ci.compressed_size * 2 < ci.uncompressed_size,
+                        "{c}: {} of {} bytes",
+                        ci.compressed_size,
+                        ci.uncompressed_size
+                    );
+                }
+            }
+        }
         // (The first chunk holds only the schema and channel records.)
         assert_eq!(ci.message_index_offsets.is_empty(), i == 0);
         for m in summary.stream_chunk(&bytes, ci).unwrap() {
@@ -335,7 +361,17 @@ fn placeholder_chunk_length_counts_as_truncation() {
 
 #[test]
 fn a_damaged_chunk_is_left_out_and_named_the_rest_recovered() {
-    let w = LogWriter::new(Cursor::new(Vec::new()), 1024).unwrap();
+    for compression in [Compression::Zstd, Compression::Lz4, Compression::None] {
+        a_damaged_chunk_is_left_out_in(compression);
+    }
+}
+
+fn a_damaged_chunk_is_left_out_in(compression: Compression) {
+    let options = LogOptions {
+        chunk_size: 1024,
+        compression,
+    };
+    let w = LogWriter::with_options(Cursor::new(Vec::new()), options).unwrap();
     let (mut bytes, full) = write_sample(w, 100);
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     assert!(summary.chunk_indexes.len() > 3);
@@ -367,9 +403,12 @@ fn a_damaged_chunk_is_left_out_and_named_the_rest_recovered() {
     let got = read_from(&bytes[..], bytes.len() as u64, Path::new("damaged.mcap")).unwrap();
     assert!(!got.truncated);
     assert_eq!(got.damaged.len(), 1, "{:?}", got.damaged);
+    // uncompressed, the chunk's CRC finds the flipped bit; compressed, the decompressor
+    // may find it first
     assert!(
-        got.damaged[0].contains("Chunk CRC failed"),
-        "{:?}",
+        got.damaged[0].contains("Chunk CRC failed")
+            || (compression != Compression::None && got.damaged[0].contains("do not decompress")),
+        "{compression}: {:?}",
         got.damaged
     );
     assert_eq!(got.metadata, full.metadata);
