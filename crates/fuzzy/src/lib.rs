@@ -71,6 +71,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use forcectl_core::fuzzy::{Fis, FisFiring};
+use rayon::prelude::*;
 
 use forcectl_config::Locator;
 use forcectl_config::{toml_error, ConfigError, Place};
@@ -84,6 +85,9 @@ pub use spec::{
 
 /// What errors in a text without a file name it (`<string>:LINE:COL: …`).
 pub const STRING: &str = "<string>";
+
+/// [`System::eval_many`] spreads this many rows or more over every core.
+const PARALLEL_ROWS: usize = 4096;
 
 /// A fuzzy system ready to evaluate: the core engine, its last firing record
 /// and the names of its variables and sets. What the Python binding wraps.
@@ -306,6 +310,8 @@ impl System {
 
     /// Evaluates `rows` (row-major, `k` = number of inputs values per row) and
     /// returns the first output of each. [`fired`](Self::fired) then describes the last row.
+    /// From 4096 rows on, the rows are spread over every core (rayon; `RAYON_NUM_THREADS`
+    /// sets how many); the values are the same on any number of threads.
     pub fn eval_many(&mut self, rows: &[f64], k: usize) -> Result<Vec<f64>, ConfigError> {
         self.check_arity(k)?;
         if k == 0 || rows.len() % k != 0 {
@@ -314,10 +320,32 @@ impl System {
                 rows.len()
             )));
         }
-        Ok(rows
-            .chunks_exact(k)
-            .map(|row| self.fis.evaluate(row, &mut self.firing).first())
-            .collect())
+        let n = rows.len() / k;
+        if n < PARALLEL_ROWS {
+            return Ok(rows
+                .chunks_exact(k)
+                .map(|row| self.fis.evaluate(row, &mut self.firing).first())
+                .collect());
+        }
+        // Every core (rayon's pool), in blocks of rows, each with its own firing record: a
+        // row's value does not depend on the others, so the result is the same, to the bit, on
+        // any number of threads. `fired` then reports the last row, as in the serial loop.
+        let fis = &self.fis;
+        let mut out = vec![0.0; n];
+        out.par_chunks_mut(PARALLEL_ROWS / 4)
+            .zip(rows.par_chunks(k * (PARALLEL_ROWS / 4)))
+            .for_each_init(
+                || Box::new(FisFiring::<f64>::new()),
+                |firing, (out, rows)| {
+                    for (y, row) in out.iter_mut().zip(rows.chunks_exact(k)) {
+                        *y = fis.evaluate(row, firing).first();
+                    }
+                },
+            );
+        if let Some(last) = rows.chunks_exact(k).last() {
+            self.fis.evaluate(last, &mut self.firing);
+        }
+        Ok(out)
     }
 
     /// `(rule index, strength)` of every rule that fired in the last evaluation.

@@ -88,6 +88,18 @@ def test_eval_many_conversions_and_fired():
     assert fis.eval_many(np.zeros((0, 2))).shape == (0,)
 
 
+def test_eval_many_on_every_core_equals_the_rows_one_by_one():
+    # 4096 rows and more are spread over rayon's threads, in blocks of 1024
+    fis = System.from_file(str(PI))
+    x = np.random.default_rng(4).uniform(-3, 3, (10_001, 2))
+    y = fis.eval_many(x)
+    assert np.array_equal(y, [fis.eval(list(r)) for r in x])
+    fis.eval_many(x)
+    fired = fis.fired()  # the last row, as in the serial loop
+    fis.eval(list(x[-1]))
+    assert fis.fired() == fired
+
+
 def test_eval_many_releases_the_gil():
     fis = System.from_file(str(PI))
     x = np.random.default_rng(3).uniform(-3, 3, (100_000, 2))
