@@ -9,8 +9,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
-step() { printf '\n== %s\n' "$*"; }
 t0=$(date +%s)
+# each step's heading says when it starts, in seconds from the start: where CI's time goes
+step() { printf '\n== [%4d s] %s\n' "$(( $(date +%s) - t0 ))" "$*"; }
 
 step "toolchain"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
