@@ -45,9 +45,10 @@ enum Command {
         /// Override one TOML value by dotted path, e.g. --set controller.pd.kd=300.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Compression of the log's chunks: zstd (smallest), lz4 (fastest) or none.
-        #[arg(long, default_value = "zstd", value_name = "ALGORITHM",
-              value_parser = ["zstd", "lz4", "none"])]
+        /// Compression of the log's chunks: zstd (smallest), lz4 (fastest) or none;
+        /// auto: zstd, or lz4 when the loop is paced (run.realtime, hardware).
+        #[arg(long, default_value = "auto", value_name = "ALGORITHM",
+              value_parser = ["auto", "zstd", "lz4", "none"])]
         compression: String,
     },
     /// Validate an experiment without running it: build it (every value,
@@ -276,8 +277,8 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
             compression,
         } => {
             let loaded = load_file(&experiment, &parse_sets(&set)?)?;
-            // one of the parser's choices
-            let compression = compression.parse().unwrap_or_default();
+            // one of the parser's choices; "auto" is None
+            let compression = compression.parse().ok();
             let out = output.unwrap_or_else(|| {
                 let stem = experiment
                     .file_stem()

@@ -418,7 +418,14 @@ fn ctrl_c_finishes_the_log_cleanly() {
 
 #[test]
 fn sigkill_leaves_every_complete_chunk_readable() {
-    let dir = workdir("sigkill");
+    // a paced run compresses its chunks with lz4 (auto); zstd is the other compressor
+    for compression in ["auto", "zstd"] {
+        sigkill_leaves_every_complete_chunk_readable_with(compression);
+    }
+}
+
+fn sigkill_leaves_every_complete_chunk_readable_with(compression: &str) {
+    let dir = workdir(&format!("sigkill-{compression}"));
     let mut child = spawn(
         &[
             "run",
@@ -429,12 +436,14 @@ fn sigkill_leaves_every_complete_chunk_readable() {
             "run.realtime=true",
             "--set",
             "run.duration=20",
+            "--compression",
+            compression,
         ],
         &dir,
     );
     let path = dir.join("k.mcap");
-    // a few chunks (256 KiB each) written, then killed mid-run
-    wait_for_log(&path, 900_000);
+    // a few chunks (256 KiB each before compression) written, then killed mid-run
+    wait_for_log(&path, 400_000);
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let log = forcectl::log::read_log(&path).unwrap();
@@ -495,6 +504,46 @@ print(n)
         }
         Err(_) => eprintln!("SKIPPED: no {python}"),
     }
+}
+
+#[test]
+fn every_log_compression_gives_the_same_report() {
+    let dir = workdir("compression");
+    let mut sizes = Vec::new();
+    let mut reports = Vec::new();
+    for c in ["zstd", "lz4", "none"] {
+        let log = format!("{c}.mcap");
+        let args = ["run", &experiment(), "-q", "-o", &log, "--compression", c];
+        let o = forcectl(&[&args[..], &["--set", "run.duration=0.5"]].concat(), &dir);
+        assert_eq!(o.status.code(), Some(0), "{c}: {}", stderr(&o));
+        sizes.push(std::fs::metadata(dir.join(&log)).unwrap().len());
+        let o = forcectl(&["report", &log, "--json", "-o", &format!("{c}.png")], &dir);
+        assert_eq!(o.status.code(), Some(0), "{c}: {}", stderr(&o));
+        reports.push(String::from_utf8(o.stdout).unwrap());
+    }
+    assert!(reports.iter().all(|r| *r == reports[0]), "{reports:?}");
+    // zstd < lz4 < none (and the default is zstd: the same file as --compression zstd)
+    assert!(sizes[0] < sizes[1] && sizes[1] < sizes[2], "{sizes:?}");
+    let o = forcectl(
+        &[
+            "run",
+            &experiment(),
+            "-q",
+            "-o",
+            "default.mcap",
+            "--set",
+            "run.duration=0.5",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::metadata(dir.join("default.mcap")).unwrap().len(),
+        sizes[0]
+    );
+    let o = forcectl(&["run", &experiment(), "--compression", "gzip"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("zstd"), "{}", stderr(&o));
 }
 
 #[test]

@@ -85,8 +85,11 @@ pub fn check_pose(loaded: &Loaded) -> Result<runner::StartPose, ConfigError> {
 pub struct RunOptions<'a> {
     /// Where to write the MCAP log (`None`: no log).
     pub log: Option<PathBuf>,
-    /// How the log's chunks are compressed (default zstd).
-    pub compression: Compression,
+    /// How the log's chunks are compressed. `None` (the default): zstd, or lz4 for a
+    /// paced run (`run.realtime`, hardware), whose loop thread compresses each 256 KiB chunk
+    /// as it fills: lz4 takes about a millisecond for one, zstd about four (measured under
+    /// load on the project's 2-core machine).
+    pub compression: Option<Compression>,
     /// Keep the series (for Python and plots; default true).
     pub series: bool,
     /// Called every few steps with `(steps done, steps in all)`.
@@ -99,7 +102,7 @@ impl Default for RunOptions<'_> {
     fn default() -> Self {
         Self {
             log: None,
-            compression: Compression::default(),
+            compression: None,
             series: true,
             progress: None,
             cancel: None,
@@ -126,8 +129,13 @@ pub fn run(loaded: &Loaded, opts: RunOptions) -> Result<RunResult, Error> {
 /// Runs a built run to its end.
 pub fn drive(mut r: Box<dyn Run>, mut opts: RunOptions) -> Result<RunResult, Error> {
     if let Some(p) = &opts.log {
+        let compression = opts.compression.unwrap_or(if r.paced() {
+            Compression::Lz4
+        } else {
+            Compression::Zstd
+        });
         let options = LogOptions {
-            compression: opts.compression,
+            compression,
             ..LogOptions::default()
         };
         r.attach_log(Box::new(LogWriter::create_with(p, options)?))?;

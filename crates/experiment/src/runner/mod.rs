@@ -105,6 +105,10 @@ pub trait Run: Send {
     fn finish(self: Box<Self>, cancelled: bool) -> Result<RunResult, Error>;
     /// Where the tool is before the first step (what `forcectl check` shows).
     fn start_pose(&mut self) -> StartPose;
+    /// The loop is paced to the wall clock (`run.realtime`, or hardware).
+    fn paced(&self) -> bool {
+        false
+    }
 }
 
 /// The tool before the run: where it is and how far from the surface.
@@ -448,6 +452,10 @@ impl<const N: usize> Run for Session<N> {
 
     fn steps(&self) -> usize {
         self.p.steps
+    }
+
+    fn paced(&self) -> bool {
+        self.p.realtime
     }
 
     fn attach_log(&mut self, sink: Box<dyn Sink>) -> Result<(), Error> {
