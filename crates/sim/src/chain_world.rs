@@ -19,7 +19,7 @@ use forcectl_core::chain::{Chain, Pose};
 use forcectl_core::plant::{Command, GroundTruth, Measurement, Plant, Truth, Wrench};
 use nalgebra::{Rotation3, SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
 
-use crate::contact::{Friction, NormalLaw};
+use crate::contact::{Friction, FrictionStep, NormalLaw};
 use crate::geometry::{Proximity, Shape};
 use crate::material::Material;
 use crate::profile::Profile;
@@ -69,7 +69,16 @@ impl Workpiece {
     /// The contact at tool point `p` moving with `v` (base frame), at rest
     /// at `t = 0` with the constant `stiffness`.
     pub fn contact(&self, p: &Vector3<f64>, v: &Vector3<f64>) -> Contact {
-        self.contact_with(p, v, self.stiffness, f64::INFINITY)
+        self.contact_with(p, v, self.stiffness, &FrictionStep::default())
+    }
+
+    /// The tool point `p` (base frame) in the workpiece's rest position at
+    /// time `t` (its motion taken out), m.
+    pub fn local_point(&self, t: f64, p: &Vector3<f64>) -> Vector3<f64> {
+        match &self.motion {
+            Some((dir, offset)) => p - dir * offset.eval(t),
+            None => *p,
+        }
     }
 
     /// The contact at time `t` (stiffness profile and motion applied, the
@@ -80,36 +89,42 @@ impl Workpiece {
         p: &Vector3<f64>,
         v: &Vector3<f64>,
         stiffness_factor: f64,
-        friction_damping_max: f64,
+        step: &FrictionStep<3>,
     ) -> Contact {
-        let local = match &self.motion {
-            Some((dir, offset)) => p - dir * offset.eval(t),
-            None => *p,
-        };
+        let local = self.local_point(t, p);
         self.contact_with(
             &local,
             v,
             (self.stiffness_at(t) * stiffness_factor).max(0.0),
-            friction_damping_max,
+            step,
         )
     }
 
     /// The contact at `p` (in the workpiece's rest position) with stiffness
-    /// `k`, the friction's slope at rest held to `friction_damping_max`
-    /// (N·s/m, see [`Friction::force_within`]).
+    /// `k`, the friction's sub-step gains, stiction state and anchor from
+    /// `step` (see [`Friction::tangential`]; the vectors are taken into the
+    /// tangent plane at `p`).
     pub fn contact_with(
         &self,
         p: &Vector3<f64>,
         v: &Vector3<f64>,
         k: f64,
-        friction_damping_max: f64,
+        step: &FrictionStep<3>,
     ) -> Contact {
         let prox = self.shape.query(p);
-        let depth_rate = v.dot(&prox.normal);
+        let n = prox.normal;
+        let depth_rate = v.dot(&n);
         let f_n = self.law.force(k, prox.depth, depth_rate);
         let slide = prox.sliding_direction(v);
-        let speed = (v - prox.normal * depth_rate).norm();
-        let f_t = self.friction.force_within(f_n, speed, friction_damping_max);
+        let tangent = |x: Vector3<f64>| x - n * n.dot(&x);
+        let v_t = tangent(*v);
+        let speed = v_t.norm();
+        let mut at = *step;
+        at.stiction = tangent(step.stiction);
+        let f = self
+            .friction
+            .tangential(f_n, &at, &tangent(step.slip(p)), &v_t);
+        let f_t = f.force.norm();
         Contact {
             proximity: prox,
             depth_rate,
@@ -117,7 +132,9 @@ impl Workpiece {
             friction_force: f_t,
             sliding: slide,
             sliding_speed: speed,
-            force: prox.normal * f_n + slide * f_t,
+            friction: f.force,
+            stiction: f.elastic,
+            force: n * f_n + f.force,
             stiffness: k,
             elastic_energy: elastic_energy(&self.law, k, prox.depth),
         }
@@ -147,8 +164,15 @@ pub struct Contact {
     pub depth_rate: f64,
     /// Normal force `f_n >= 0`, N.
     pub normal_force: f64,
-    /// Friction force along [`sliding`](Self::sliding), N.
+    /// The friction force's magnitude, N (along [`sliding`](Self::sliding)
+    /// when the tool slides).
     pub friction_force: f64,
+    /// The friction force the tool exerts on the workpiece, base frame, N
+    /// (in the tangent plane).
+    pub friction: Vector3<f64>,
+    /// The friction bristle's elastic force, N: the stiction state (zero
+    /// for the regularised law).
+    pub stiction: Vector3<f64>,
     /// Unit sliding direction (zero when not sliding).
     pub sliding: Vector3<f64>,
     /// Sliding speed, m/s.
@@ -192,9 +216,9 @@ pub struct ChainWorld<const N: usize> {
     measured: SVector<f64, 6>,
     stiffness_factor: f64,
     surface_present: bool,
-    /// The friction's slope at rest, at most (N·s/m): set each sub-step
-    /// from the tool's lightest effective mass (see [`Friction::force_within`]).
-    friction_damping_max: f64,
+    /// The contact friction's sub-step bound and stiction state (see
+    /// [`Friction::tangential`]).
+    stick: FrictionStep<3>,
 }
 
 pub use crate::Never;
@@ -223,7 +247,7 @@ impl<const N: usize> ChainWorld<N> {
             measured: SVector::zeros(),
             stiffness_factor: 1.0,
             surface_present: true,
-            friction_damping_max: f64::INFINITY,
+            stick: FrictionStep::default(),
         };
         w.resample();
         w
@@ -314,26 +338,40 @@ impl<const N: usize> ChainWorld<N> {
         Some((c, j))
     }
 
-    /// The largest friction slope at rest one RK4 step of `h` holds at `q`:
-    /// `m/h`, `m` the tool's lightest translational effective mass, bounded
-    /// below by `1/tr(J_v·M⁻¹·J_vᵀ)` (`c·h/m <= 1`, well inside RK4's
-    /// limit of about 2.8). Infinite in free motion or with a singular `M`.
-    fn stable_friction_damping(&self, q: &SVector<f64, N>, h: f64) -> f64 {
+    /// The tool point's translational mobility bound at `q`,
+    /// `tr(J_v·M⁻¹·J_vᵀ)`, 1/kg (the trace bounds its largest eigenvalue:
+    /// one over the tool's lightest effective mass). The friction's gains per sub-step
+    /// come from it ([`Friction::bristle_gains`], [`Friction::force_within`]).
+    /// 0 in free motion or with a singular `M`.
+    fn mobility(&self, q: &SVector<f64, N>) -> f64 {
         if !self.in_world() {
-            return f64::INFINITY;
+            return 0.0;
         }
         let Some(chol) = self.chain.mass_matrix(q).cholesky() else {
-            return f64::INFINITY;
+            return 0.0;
         };
         let (_, j) = self.chain.tip_jacobian(q);
         let jv = j.fixed_rows::<3>(0).into_owned();
         let minv_jt = chol.solve(&jv.transpose());
         let trace = (jv * minv_jt).trace();
         if trace > 0.0 && trace.is_finite() {
-            1.0 / (trace * h)
+            trace
         } else {
-            f64::INFINITY
+            0.0
         }
+    }
+
+    /// Commits the friction's stiction state at time `t`, `(q, q̇)`: the
+    /// next sub-step starts from the bristle's deflection there. The anchor
+    /// follows the tool out of contact too.
+    fn commit_friction(&mut self, t: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>) {
+        let Some(w) = &self.workpiece else { return };
+        let (tip, j) = self.chain.tip_jacobian(q);
+        let local = w.local_point(t, &tip.pos);
+        let stiction = self
+            .contact_of(t, &tip.pos, &(j * qd))
+            .map_or_else(Vector3::zeros, |c| c.stiction);
+        self.stick.commit(local, stiction);
     }
 
     /// A workpiece exists now (not removed by a fault).
@@ -349,7 +387,7 @@ impl<const N: usize> ChainWorld<N> {
             p,
             &Vector3::new(twist[0], twist[1], twist[2]),
             self.stiffness_factor,
-            self.friction_damping_max,
+            &self.stick,
         ))
     }
 
@@ -419,7 +457,9 @@ impl<const N: usize> ChainWorld<N> {
         let mut tau_sum = SVector::<f64, N>::zeros();
         for i in 0..self.substeps {
             let t0 = self.time + i as f64 * h;
-            self.friction_damping_max = self.stable_friction_damping(&q, h);
+            self.commit_friction(t0, &q, &qd);
+            let mobility = self.mobility(&q);
+            self.stick.begin(mobility, h);
             let tau = self.command_torque(&q, &qd, h);
             tau_sum += tau;
             let (k1q, k1v) = self.derivative_at(t0, &q, &qd, &tau);
@@ -444,6 +484,7 @@ impl<const N: usize> ChainWorld<N> {
         self.torque = tau_sum / self.substeps as f64;
         self.drive.settle(&q);
         self.time += dt;
+        self.commit_friction(self.time, &q, &qd);
         self.resample();
     }
 

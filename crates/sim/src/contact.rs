@@ -1,6 +1,8 @@
 //! Contact laws: the normal force as a function of penetration and its rate,
 //! and dry friction along the sliding direction.
 
+use nalgebra::SVector;
+
 /// The law of the normal contact force `f_n(δ, δ̇)` (N) for penetration
 /// `δ > 0` (m) and penetration rate `δ̇` (m/s). Every law returns zero
 /// without penetration and never pulls (`f_n >= 0`).
@@ -47,6 +49,29 @@ impl NormalLaw {
     }
 }
 
+/// How dry friction is modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FrictionModel {
+    /// An elasto-plastic bristle with a stiction state: the
+    /// friction force is a spring-damper on the tool's tangential
+    /// displacement until it reaches `μ·f_n`, then the bristle slips
+    /// (Dupont, Hayward, Armstrong & Altpeter, "Single state elastoplastic
+    /// friction models", IEEE TAC 47(5), 2002, with the break-away
+    /// deflection equal to the steady-state one: elastic-perfectly-plastic).
+    /// Standing under a tangential load below `μ·f_n` the tool does not
+    /// creep: it moves only by the bristle's deflection, at most
+    /// `μ·f_n/σ₀`. Sliding, the force is eq. (4) exactly. See
+    /// [`Friction::tangential`].
+    Bristle,
+    /// The regularised Coulomb law `μ·f_n·tanh(v/v_ε)` of eq. (4), its
+    /// slope at rest bounded per sub-step ([`Friction::force_within`]):
+    /// no state, but a tool standing under a tangential load creeps at up
+    /// to `F/(m/h)`. The default: the published numbers were made with it
+    /// (the bristle moves some of them; the README says which).
+    #[default]
+    Regularised,
+}
+
 /// Dry (Coulomb) plus viscous friction along the sliding direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction {
@@ -54,9 +79,111 @@ pub struct Friction {
     pub mu: f64,
     /// Viscous friction, N·s/m.
     pub viscous: f64,
-    /// Sliding speed (m/s) below which the sign of eq. (4) is smoothed:
-    /// `sgn(v) ≈ tanh(v/v_eps)`.
+    /// [`FrictionModel::Regularised`] only: the sliding speed (m/s) below
+    /// which the sign of eq. (4) is smoothed, `sgn(v) ≈ tanh(v/v_eps)`.
     pub smoothing_speed: f64,
+    /// The model (the regularised law by default).
+    pub model: FrictionModel,
+    /// [`FrictionModel::Bristle`] only: the bristle's stiffness `σ₀`, N/m,
+    /// at most. Infinite (the default): as stiff as the integration
+    /// sub-step holds, `m/h²` (see [`Friction::bristle_gains`]).
+    pub stiffness: f64,
+}
+
+/// What a world holds fixed over one integration sub-step for the friction
+/// of its contact, and the bristle's stiction state: `D` is the dimension
+/// of the tangent coordinates (1 on a line in the plane, 3 in space, where
+/// the vectors lie in the tangent plane).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionStep<const D: usize> {
+    /// The tool point's mobility bound `tr(J_v·M⁻¹·J_vᵀ)`, 1/kg: one over
+    /// the tool's lightest effective mass along the surface, at most
+    /// (0: no bound).
+    pub mobility: f64,
+    /// The sub-step, s (0: none).
+    pub h: f64,
+    /// The bristle's elastic force at the sub-step's start, N: the stiction
+    /// state, the force the tool exerts on the surface.
+    pub stiction: SVector<f64, D>,
+    /// The tool point at the sub-step's start (the surface's coordinates),
+    /// m; `None` before the first sub-step.
+    pub anchor: Option<SVector<f64, D>>,
+}
+
+impl<const D: usize> Default for FrictionStep<D> {
+    fn default() -> Self {
+        Self {
+            mobility: 0.0,
+            h: 0.0,
+            stiction: SVector::zeros(),
+            anchor: None,
+        }
+    }
+}
+
+impl<const D: usize> FrictionStep<D> {
+    /// A new sub-step of `h` seconds at a tool point of mobility bound
+    /// `mobility` (1/kg, 0: none), keeping the stiction state and anchor.
+    pub fn begin(&mut self, mobility: f64, h: f64) {
+        self.mobility = mobility;
+        self.h = h;
+    }
+
+    /// The tool's lightest effective mass, at most, kg (infinite without a bound).
+    pub fn mass(&self) -> f64 {
+        if self.mobility > 0.0 && self.mobility.is_finite() {
+            1.0 / self.mobility
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Commits the bristle's state where the tool is now (`point`, in the
+    /// surface's coordinates, with the `elastic` force of
+    /// [`Tangential::elastic`] there): the next sub-step starts from it.
+    pub fn commit(&mut self, point: SVector<f64, D>, elastic: SVector<f64, D>) {
+        self.anchor = Some(point);
+        self.stiction = elastic;
+    }
+
+    /// The tool's displacement since the sub-step's start (zero before the
+    /// first sub-step), m.
+    pub fn slip(&self, point: &SVector<f64, D>) -> SVector<f64, D> {
+        self.anchor.map_or_else(SVector::zeros, |a| point - a)
+    }
+
+    /// The lightest-mass damping bound of [`Friction::force_within`], `m/h`
+    /// (N·s/m; infinite without a bound).
+    pub fn damping_max(&self) -> f64 {
+        if self.h > 0.0 && self.mobility > 0.0 && self.mobility.is_finite() {
+            1.0 / (self.mobility * self.h)
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// The friction of a contact at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tangential<const D: usize> {
+    /// The friction force the tool exerts on the surface, N (tangent plane).
+    pub force: SVector<f64, D>,
+    /// The bristle's elastic part (the stiction state to commit), N; zero
+    /// for the regularised law.
+    pub elastic: SVector<f64, D>,
+}
+
+/// `v` scaled down to length `r` at most (`r <= 0`: zero).
+fn clamp_norm<const D: usize>(v: SVector<f64, D>, r: f64) -> SVector<f64, D> {
+    if !(r > 0.0) {
+        return SVector::zeros();
+    }
+    let n = v.norm();
+    if n > r {
+        v * (r / n)
+    } else {
+        v
+    }
 }
 
 impl Friction {
@@ -65,15 +192,98 @@ impl Friction {
         1e-3
     }
 
+    /// The bristle's stiffness `σ₀` (N/m) and damping `σ₁` (N·s/m) over a
+    /// sub-step of `h` at a tool of lightest effective mass `m`:
+    /// `σ₀ = min(stiffness, m/h²)`, `σ₁ = 2·√(σ₀·m)` (critical damping of
+    /// that mass on the bristle). On the lightest mass the pair puts both
+    /// eigenvalues of one step at `λ·h = −1` (at most), well inside RK4's
+    /// stability region (the real axis to −2.78); any heavier direction
+    /// sits closer to 0. Without a bound (`m` or `h` not finite and
+    /// positive): `stiffness` if finite, else 0, and no damping.
+    pub fn bristle_gains(&self, m: f64, h: f64) -> (f64, f64) {
+        if m.is_finite() && m > 0.0 && h > 0.0 {
+            let s0 = self.stiffness.min(m / (h * h)).max(0.0);
+            (s0, 2.0 * (s0 * m).sqrt())
+        } else if self.stiffness.is_finite() {
+            (self.stiffness.max(0.0), 0.0)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
+    /// The friction force at tool velocity `v_t` along the surface (m/s,
+    /// tangent coordinates), `slip` (m) from the sub-step's start, under
+    /// normal force `f_n`.
+    ///
+    /// [`FrictionModel::Bristle`]: the elastic force is the stiction state
+    /// plus `σ₀·slip`, projected onto the friction disc `|f| <= μ·f_n` (the
+    /// return map of an elastic-perfectly-plastic bristle: backward Euler,
+    /// exact for a slip that does not turn back within the sub-step; the
+    /// bristle slips only at the disc's edge, so a tool held inside it
+    /// does not creep); the force is that plus the bristle damping `σ₁·v_t`,
+    /// projected onto the disc again, plus `viscous·v_t`. It is Lipschitz
+    /// in the state with constants `σ₀` and `σ₁` (see
+    /// [`bristle_gains`](Self::bristle_gains)), so RK4 integrates it at
+    /// the sub-step the gains were chosen for.
+    ///
+    /// [`FrictionModel::Regularised`]: [`force_within`](Self::force_within)
+    /// along the velocity, the slope bound from `step`.
+    pub fn tangential<const D: usize>(
+        &self,
+        f_n: f64,
+        step: &FrictionStep<D>,
+        slip: &SVector<f64, D>,
+        v_t: &SVector<f64, D>,
+    ) -> Tangential<D> {
+        if !(f_n > 0.0) {
+            return Tangential {
+                force: SVector::zeros(),
+                elastic: SVector::zeros(),
+            };
+        }
+        match self.model {
+            FrictionModel::Bristle => {
+                let limit = self.mu * f_n;
+                let (s0, s1) = self.bristle_gains(step.mass(), step.h);
+                let mut trial = step.stiction;
+                if s0 > 0.0 {
+                    trial += slip * s0;
+                }
+                let elastic = clamp_norm(trial, limit);
+                let force = clamp_norm(elastic + v_t * s1, limit) + v_t * self.viscous;
+                Tangential { force, elastic }
+            }
+            FrictionModel::Regularised => {
+                // computed as before the bristle, to the bit: along the
+                // unit sliding direction in space, signed on a line
+                let force = if D == 1 {
+                    v_t.map(|v| self.force_within(f_n, v, step.damping_max()))
+                } else {
+                    let speed = v_t.norm();
+                    if speed > 1e-15 {
+                        (v_t / speed) * self.force_within(f_n, speed, step.damping_max())
+                    } else {
+                        SVector::zeros()
+                    }
+                };
+                Tangential {
+                    force,
+                    elastic: SVector::zeros(),
+                }
+            }
+        }
+    }
+
     /// The tangential force the tool exerts on the surface when it slides at
     /// `v` (m/s) under normal force `f_n`: [BaptistaPredictive] eq. (4),
-    /// `f_t = μ·|f_n|·sgn(v)`, plus `viscous·v` while in contact.
+    /// `f_t = μ·|f_n|·sgn(v)`, plus `viscous·v` while in contact (the
+    /// regularised law, whatever [`model`](Self::model) says).
     #[inline]
     pub fn force(&self, f_n: f64, v: f64) -> f64 {
         self.force_within(f_n, v, f64::INFINITY)
     }
 
-    /// [`force`](Self::force) with its slope at `v = 0` held to at most
+    /// The regularised law, [`force`](Self::force), with its slope at `v = 0` held to at most
     /// `damping_max` (N·s/m): the smoothing speed of the sign is raised to
     /// `μ·f_n / (damping_max − viscous)` where the given one would be
     /// steeper. Near zero sliding speed the regularised Coulomb law is a
@@ -107,6 +317,8 @@ impl Default for Friction {
             mu: 0.0,
             viscous: 0.0,
             smoothing_speed: Self::default_smoothing(),
+            model: FrictionModel::default(),
+            stiffness: f64::INFINITY,
         }
     }
 }

@@ -50,7 +50,7 @@ impl Material {
         Friction {
             mu: self.mu,
             viscous: self.viscous,
-            smoothing_speed: Friction::default_smoothing(),
+            ..Friction::default()
         }
     }
 }

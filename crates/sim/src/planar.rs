@@ -16,6 +16,7 @@ use forcectl_core::model::{Manipulator, Planar2Link};
 use forcectl_core::plant::{Command, GroundTruth, Measurement, Plant, Truth as PlantTruth, Wrench};
 use nalgebra::{Vector2, Vector3, Vector4};
 
+use crate::contact::FrictionStep;
 use crate::integrate::rk4;
 use crate::sensor::ForceSensor;
 use crate::servo::{Drive, PositionServo};
@@ -93,8 +94,8 @@ pub struct PlanarArmWorld {
     measured: Vector2<f64>,
     stiffness_factor: f64,
     surface_present: bool,
-    /// The friction's slope at rest, at most (N·s/m), set each sub-step.
-    friction_damping_max: f64,
+    /// The contact friction's sub-step bound and stiction state.
+    stick: FrictionStep<1>,
 }
 
 impl PlanarArmWorld {
@@ -120,7 +121,7 @@ impl PlanarArmWorld {
             measured: Vector2::zeros(),
             stiffness_factor: 1.0,
             surface_present: true,
-            friction_damping_max: f64::INFINITY,
+            stick: FrictionStep::default(),
         };
         w.resample();
         w
@@ -166,29 +167,45 @@ impl PlanarArmWorld {
                 let qd = Vector2::new(s[2], s[3]);
                 let p = self.arm.position(&q);
                 let v = self.arm.jacobian(&q) * qd;
-                env.contact_within(t, &p, &v, self.stiffness_factor, self.friction_damping_max)
+                env.contact_within(t, &p, &v, self.stiffness_factor, &self.stick)
             }
             _ => ContactState::default(),
         }
     }
 
-    /// The largest friction slope at rest one RK4 step of `h` holds at `q`:
-    /// `1/(h·tr(J·M⁻¹·Jᵀ))`, a lower bound of the tool's lightest effective
-    /// mass over `h` (see [`crate::contact::Friction::force_within`]).
-    fn stable_friction_damping(&self, q: &Vector2<f64>, h: f64) -> f64 {
+    /// The tool point's mobility bound at `q`, `tr(J·M⁻¹·Jᵀ)` (1/kg: one
+    /// over the tool's lightest effective mass along the surface, at most;
+    /// 0 without a surface or with a singular `M`). The friction's gains per sub-step come from it (see
+    /// [`crate::contact::Friction::bristle_gains`] and
+    /// [`crate::contact::Friction::force_within`]).
+    fn mobility(&self, q: &Vector2<f64>) -> f64 {
         if self.env.is_none() || !self.surface_present {
-            return f64::INFINITY;
+            return 0.0;
         }
         let Some(chol) = self.arm.mass_matrix(q).cholesky() else {
-            return f64::INFINITY;
+            return 0.0;
         };
         let j = self.arm.jacobian(q);
         let trace = (j * chol.solve(&j.transpose())).trace();
         if trace > 0.0 && trace.is_finite() {
-            1.0 / (trace * h)
+            trace
         } else {
-            f64::INFINITY
+            0.0
         }
+    }
+
+    /// Commits the friction's stiction state at time `t`, state `s`: the
+    /// next sub-step starts from the bristle's deflection there.
+    fn commit_friction(&mut self, t: f64, s: &Vector4<f64>) {
+        let Some(env) = &self.env else { return };
+        let p = self.arm.position(&Vector2::new(s[0], s[1]));
+        // the anchor follows the tool out of contact too (a fault may remove the surface)
+        let along = (p - env.line.origin).dot(&env.line.tangent);
+        let stiction = self.contact_at(t, s).stiction;
+        self.stick.commit(
+            nalgebra::Vector1::new(along),
+            nalgebra::Vector1::new(stiction),
+        );
     }
 
     /// `[q̇; q̈]` of eq. (1) at state `s`, time `t`, under torque `tau`.
@@ -219,7 +236,9 @@ impl PlanarArmWorld {
         for i in 0..self.substeps {
             let t = t0 + i as f64 * h;
             let (q, qd) = (Vector2::new(s[0], s[1]), Vector2::new(s[2], s[3]));
-            self.friction_damping_max = self.stable_friction_damping(&q, h);
+            self.commit_friction(t, &s);
+            let mobility = self.mobility(&q);
+            self.stick.begin(mobility, h);
             let arm = &self.arm;
             let tau = self.drive.torque(&q, &qd, |q| arm.gravity(q), h);
             tau_sum += tau;
@@ -231,6 +250,7 @@ impl PlanarArmWorld {
         self.drive.settle(&Vector2::new(s[0], s[1]));
         self.state = s;
         self.time = t0 + dt;
+        self.commit_friction(self.time, &s);
         self.resample();
     }
 

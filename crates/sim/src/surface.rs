@@ -3,7 +3,7 @@
 
 use nalgebra::Vector2;
 
-use crate::contact::{Friction, NormalLaw};
+use crate::contact::{Friction, FrictionStep, NormalLaw};
 use crate::profile::Profile;
 
 /// A straight surface through two points; material on the side the normal
@@ -87,6 +87,11 @@ pub struct ContactState {
     pub force: Vector2<f64>,
     /// Its normal part, `f_n` along the surface normal, N.
     pub normal_part: Vector2<f64>,
+    /// The friction bristle's elastic force, N, along the tangent (the
+    /// stiction state; zero for the regularised law).
+    pub stiction: f64,
+    /// The tool's coordinate along the tangent, m.
+    pub tangent_position: f64,
 }
 
 impl Environment {
@@ -104,19 +109,19 @@ impl Environment {
         v: &Vector2<f64>,
         factor: f64,
     ) -> ContactState {
-        self.contact_within(t, p, v, factor, f64::INFINITY)
+        self.contact_within(t, p, v, factor, &FrictionStep::default())
     }
 
-    /// [`contact_scaled`](Self::contact_scaled) with the friction's slope at
-    /// rest held to `friction_damping_max` (N·s/m, see
-    /// [`crate::contact::Friction::force_within`]).
+    /// [`contact_scaled`](Self::contact_scaled) within a world's
+    /// integration sub-step: the friction's stiction state, anchor and
+    /// gains from `step` (see [`crate::contact::Friction::tangential`]).
     pub fn contact_within(
         &self,
         t: f64,
         p: &Vector2<f64>,
         v: &Vector2<f64>,
         factor: f64,
-        friction_damping_max: f64,
+        step: &FrictionStep<1>,
     ) -> ContactState {
         let n = self.line.normal;
         let offset = self.offset.eval(t);
@@ -127,10 +132,15 @@ impl Environment {
         let k_e = (self.contact.stiffness.eval(t) * factor).max(0.0);
         let f_n = self.contact.law.force(k_e, penetration, penetration_rate);
         let sliding = v.dot(&self.line.tangent);
-        let f_t = self
-            .contact
-            .friction
-            .force_within(f_n, sliding, friction_damping_max);
+        let along = (p - self.line.origin).dot(&self.line.tangent);
+        let point = nalgebra::Vector1::new(along);
+        let f = self.contact.friction.tangential(
+            f_n,
+            step,
+            &step.slip(&point),
+            &nalgebra::Vector1::new(sliding),
+        );
+        let f_t = f.force[0];
         ContactState {
             penetration,
             normal_force: f_n,
@@ -139,6 +149,8 @@ impl Environment {
             stiffness: k_e,
             force: n * f_n + self.line.tangent * f_t,
             normal_part: n * f_n,
+            stiction: f.elastic[0],
+            tangent_position: along,
         }
     }
 }

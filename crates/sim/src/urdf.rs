@@ -117,6 +117,19 @@ pub enum UrdfError {
         /// Its type.
         kind: String,
     },
+    /// An error at a place in the URDF text: the file (when read from one),
+    /// the line and the column (1-based) of the element or attribute.
+    #[error("{}: {error}", place(.file, *.line, *.column))]
+    At {
+        /// The file, if the URDF was read from one.
+        file: Option<String>,
+        /// Line, 1-based.
+        line: u32,
+        /// Column, 1-based.
+        column: u32,
+        /// What is wrong there.
+        error: Box<UrdfError>,
+    },
     /// More movable joints than the chain's capacity.
     #[error("URDF chain from `{base}` to `{tip}` has {dof} movable joints, more than the capacity {capacity}")]
     TooManyJoints {
@@ -129,6 +142,39 @@ pub enum UrdfError {
         /// The capacity `N`.
         capacity: usize,
     },
+}
+
+fn place(file: &Option<String>, line: u32, column: u32) -> String {
+    match file {
+        Some(f) => format!("{f}:{line}:{column}"),
+        None => format!("line {line}, column {column}"),
+    }
+}
+
+impl UrdfError {
+    /// What is wrong, without its place ([`UrdfError::At`] unwrapped).
+    pub fn kind(&self) -> &UrdfError {
+        match self {
+            UrdfError::At { error, .. } => error.kind(),
+            e => e,
+        }
+    }
+
+    /// The line and column of the error in the URDF text, if known.
+    pub fn line(&self) -> Option<(u32, u32)> {
+        match self {
+            UrdfError::At { line, column, .. } => Some((*line, *column)),
+            _ => None,
+        }
+    }
+
+    /// Whether the message names the file (a read error, or a place in it).
+    pub fn names_file(&self) -> bool {
+        matches!(
+            self,
+            UrdfError::Io { .. } | UrdfError::At { file: Some(_), .. }
+        )
+    }
 }
 
 /// A chain loaded from URDF, with the names of its joints.
@@ -159,47 +205,215 @@ pub fn load_file<const N: usize>(
         path: path.display().to_string(),
         message: e.to_string(),
     })?;
-    load_str(&text, base, tip)
+    load_str(&text, base, tip).map_err(|e| match e {
+        UrdfError::At {
+            line,
+            column,
+            error,
+            ..
+        } => UrdfError::At {
+            file: Some(path.display().to_string()),
+            line,
+            column,
+            error,
+        },
+        e => e,
+    })
 }
 
-/// Loads the chain from `base` to `tip` of URDF text.
+/// Loads the chain from `base` to `tip` of URDF text. The text is first
+/// parsed with `roxmltree`, which keeps positions: a malformed document, a
+/// root other than `<robot>`, a number that does not parse and every error
+/// about a named link or joint come as [`UrdfError::At`] with the line and
+/// column; `urdf-rs` then reads the model.
 pub fn load_str<const N: usize>(
     text: &str,
     base: &str,
     tip: &str,
 ) -> Result<UrdfChain<N>, UrdfError> {
-    if let Some(root) = root_element(text) {
-        if root != "robot" {
-            return Err(UrdfError::Parse(format!(
-                "the root element is <{root}>, a URDF's is <robot>"
-            )));
+    let doc = roxmltree::Document::parse(text).map_err(|e| {
+        let (pos, msg) = match e {
+            // no position from the parser: the end of the text, and the last tag begun
+            roxmltree::Error::UnexpectedEndOfStream | roxmltree::Error::UnclosedRootNode => {
+                end_of(text, &e.to_string())
+            }
+            e => (e.pos(), e.to_string()),
+        };
+        UrdfError::At {
+            file: None,
+            line: pos.row,
+            column: pos.col,
+            error: Box::new(UrdfError::Parse(msg)),
         }
+    })?;
+    let at = |pos: usize, error: UrdfError| {
+        let p = doc.text_pos_at(pos);
+        UrdfError::At {
+            file: None,
+            line: p.row,
+            column: p.col,
+            error: Box::new(error),
+        }
+    };
+    let root = doc.root_element();
+    if root.tag_name().name() != "robot" {
+        return Err(at(
+            root.range().start,
+            UrdfError::Parse(format!(
+                "the root element is <{}>, a URDF's is <robot>",
+                root.tag_name().name()
+            )),
+        ));
     }
-    let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse(e.to_string()))?;
-    build(&robot, base, tip)
+    let robot = match urdf_rs::read_from_string(text) {
+        Ok(r) => r,
+        Err(e) => {
+            return Err(match bad_number(&doc) {
+                Some((pos, msg)) => at(pos, UrdfError::Parse(msg)),
+                None => UrdfError::Parse(e.to_string()),
+            })
+        }
+    };
+    build(&robot, base, tip).map_err(|e| match locate(&doc, &e) {
+        Some(pos) => at(pos, e),
+        None => e,
+    })
 }
 
-/// The name of the first element of an XML text (past the declaration,
-/// comments and doctype), if there is one.
-fn root_element(text: &str) -> Option<&str> {
-    let mut rest = text;
-    loop {
-        rest = rest.trim_start();
-        if let Some(r) = rest.strip_prefix("<?") {
-            rest = &r[r.find("?>")? + 2..];
-        } else if let Some(r) = rest.strip_prefix("<!--") {
-            rest = &r[r.find("-->")? + 3..];
-        } else if let Some(r) = rest.strip_prefix("<!") {
-            rest = &r[r.find('>')? + 1..];
-        } else if let Some(r) = rest.strip_prefix('<') {
-            let end = r
-                .find(|c: char| c.is_whitespace() || c == '>' || c == '/')
-                .unwrap_or(r.len());
-            return Some(&r[..end]);
-        } else {
-            return None;
+/// The place just past the end of `text` and a message for a document cut
+/// short there, naming the last tag begun.
+fn end_of(text: &str, what: &str) -> (roxmltree::TextPos, String) {
+    let pos_at = |at: usize| {
+        let before = &text[..at];
+        let row = before.matches('\n').count() + 1;
+        let col = before[before.rfind('\n').map_or(0, |n| n + 1)..]
+            .chars()
+            .count()
+            + 1;
+        roxmltree::TextPos::new(row as u32, col as u32)
+    };
+    let tag = text.rfind('<').map(|at| {
+        let name: String = text[at + 1..]
+            .chars()
+            .take_while(|c| !c.is_whitespace() && !matches!(c, '>' | '/'))
+            .collect();
+        let p = pos_at(at);
+        format!(
+            " (the last tag, <{name}, begins at line {}, column {})",
+            p.row, p.col
+        )
+    });
+    (
+        pos_at(text.len()),
+        format!(
+            "{what}: the text ends before the document does{}",
+            tag.unwrap_or_default()
+        ),
+    )
+}
+
+/// The attributes URDF reads as numbers, by element: `(element, attribute,
+/// how many numbers)`.
+const NUMERIC: &[(&str, &str, usize)] = &[
+    ("mass", "value", 1),
+    ("inertia", "ixx", 1),
+    ("inertia", "ixy", 1),
+    ("inertia", "ixz", 1),
+    ("inertia", "iyy", 1),
+    ("inertia", "iyz", 1),
+    ("inertia", "izz", 1),
+    ("origin", "xyz", 3),
+    ("origin", "rpy", 3),
+    ("axis", "xyz", 3),
+    ("limit", "lower", 1),
+    ("limit", "upper", 1),
+    ("limit", "effort", 1),
+    ("limit", "velocity", 1),
+    ("dynamics", "damping", 1),
+    ("dynamics", "friction", 1),
+    ("box", "size", 3),
+    ("cylinder", "radius", 1),
+    ("cylinder", "length", 1),
+    ("sphere", "radius", 1),
+    ("mesh", "scale", 3),
+    ("color", "rgba", 4),
+];
+
+/// The first numeric attribute whose value is not a number (or not as many
+/// as it needs): its position and a message naming the element.
+fn bad_number(doc: &roxmltree::Document) -> Option<(usize, String)> {
+    for node in doc.descendants().filter(|n| n.is_element()) {
+        let el = node.tag_name().name();
+        for attr in node.attributes() {
+            let Some(&(_, _, count)) = NUMERIC
+                .iter()
+                .find(|(e, a, _)| *e == el && *a == attr.name())
+            else {
+                continue;
+            };
+            let words: Vec<&str> = attr.value().split_whitespace().collect();
+            let parsed = words.iter().all(|w| w.parse::<f64>().is_ok());
+            if !parsed || words.len() != count {
+                let want = if count == 1 {
+                    "a number".to_string()
+                } else {
+                    format!("{count} numbers")
+                };
+                return Some((
+                    attr.range_value().start,
+                    format!(
+                        "<{el} {}=\"{}\">: expected {want}",
+                        attr.name(),
+                        attr.value()
+                    ),
+                ));
+            }
         }
     }
+    None
+}
+
+/// Where in the document an error about a named link or joint is: the
+/// element (for a duplicate, its second definition; for a missing link,
+/// the joint's `<parent>` or `<child>`; for a mass or inertia, that element).
+fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    n.children().find(|c| c.has_tag_name(tag))
+}
+
+fn locate(doc: &roxmltree::Document, e: &UrdfError) -> Option<usize> {
+    let top = |kind: &str, name: &str| {
+        doc.root_element()
+            .children()
+            .filter(move |n| n.has_tag_name(kind) && n.attribute("name") == Some(name))
+            .collect::<Vec<_>>()
+    };
+    let node = match e {
+        UrdfError::Duplicate { kind, name } => top(kind, name).get(1).copied(),
+        UrdfError::MissingLink { joint, role, .. } => top("joint", joint)
+            .first()
+            .map(|j| child(*j, role).unwrap_or(*j)),
+        UrdfError::Loop { link, .. } => doc
+            .root_element()
+            .children()
+            .filter(|n| n.has_tag_name("joint"))
+            .filter(|j| child(*j, "child").and_then(|c| c.attribute("link")) == Some(link.as_str()))
+            .last(),
+        UrdfError::BadMass { link, .. } => top("link", link).first().map(|l| {
+            child(*l, "inertial")
+                .and_then(|i| child(i, "mass"))
+                .unwrap_or(*l)
+        }),
+        UrdfError::BadInertia { link, .. } => top("link", link).first().map(|l| {
+            child(*l, "inertial")
+                .and_then(|i| child(i, "inertia"))
+                .unwrap_or(*l)
+        }),
+        UrdfError::BadJoint { joint, .. } | UrdfError::Unsupported { joint, .. } => {
+            top("joint", joint).first().copied()
+        }
+        _ => None,
+    }?;
+    Some(node.range().start)
 }
 
 fn pose_of(p: &urdf_rs::Pose) -> Pose<f64> {

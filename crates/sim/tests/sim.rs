@@ -4,6 +4,7 @@
 use forcectl_core::chain::Chain;
 use forcectl_core::plant::{Command, Plant};
 use forcectl_sim::chain_world::{ChainWorld, Workpiece};
+use forcectl_sim::contact::FrictionModel;
 use forcectl_sim::dh;
 use forcectl_sim::geometry::Shape;
 use forcectl_sim::material::material;
@@ -144,7 +145,10 @@ fn small_urdf_loads_and_meshes_are_ignored() {
 }
 
 fn err(text: &str, base: &str, tip: &str) -> UrdfError {
-    urdf::load_str::<7>(text, base, tip).unwrap_err()
+    urdf::load_str::<7>(text, base, tip)
+        .unwrap_err()
+        .kind()
+        .clone()
 }
 
 #[test]
@@ -207,7 +211,10 @@ fn bad_urdf_errors_name_the_element() {
     assert!(matches!(e, UrdfError::Parse(_)), "{e}");
     let e = urdf::load_file::<7>("/nonexistent/robot.urdf", "a", "b").unwrap_err();
     assert!(e.to_string().contains("/nonexistent/robot.urdf"));
-    let e = urdf::load_str::<1>(&small_urdf("2", GOOD_I, ""), "base", "tool").unwrap_err();
+    let e = urdf::load_str::<1>(&small_urdf("2", GOOD_I, ""), "base", "tool")
+        .unwrap_err()
+        .kind()
+        .clone();
     assert!(
         matches!(
             e,
@@ -325,16 +332,32 @@ fn a_position_command_is_tracked_through_the_rate_limited_servo() {
     assert!(snap.torque.iter().all(|t| t.is_finite()));
 }
 
-/// The PA10 pressing `f_n` into a floor of `name` (μ replaced by `mu`) with
-/// a tangential push `push` (N, along x), the tool damped along the surface
-/// and in rotation: the largest period-to-period oscillation of the
-/// tangential force after the first 20 ms (its second difference
-/// `|f(k) − 2f(k−1) + f(k−2)|`: a force that flips sign every period has
-/// four times its amplitude, a smooth one next to none), and the tool's mean
-/// speed along x.
+/// What one open-loop push measured (after the first 20 ms).
+struct Push {
+    /// The largest period-to-period oscillation of the tangential force
+    /// along the push (its second difference `|f(k) − 2f(k−1) + f(k−2)|`:
+    /// a force that flips sign every period has four times its amplitude,
+    /// a smooth one next to none), N; over the first and the last third.
+    oscillation: [f64; 2],
+    /// The tool's mean speed along x, m/s.
+    speed: f64,
+    /// How far the tool moved along x, m.
+    travel: f64,
+    /// Sliding steadily (in contact, the normal force within 10 % of one
+    /// period before, the tool moving the same way as then and fast enough to slip more than the bristle's deflection
+    /// in one sub-step, 5 cm/s here): the largest gap between the friction
+    /// force and Coulomb's `μ·f_n + viscous·v`, N.
+    coulomb_gap: f64,
+    /// The bristle's deflection at the friction limit, `μ·f_n/σ₀`, at q0, m.
+    deflection: f64,
+}
+
+/// The PA10 pressing `F_N` into a floor of `name` (μ replaced by `mu`, the
+/// friction `model`) with a tangential push `push` (N, along x), the tool
+/// damped along the surface and in rotation.
 const F_N: f64 = 50.0;
 
-fn press_and_push(name: &str, mu: f64, push: f64) -> (f64, f64) {
+fn press_and_push(name: &str, mu: f64, push: f64, model: FrictionModel) -> Push {
     // pa10_polish.toml's arm: the PA10 with a 10 cm tool, pointing down
     let flange = dh::pa10::<6>().unwrap();
     let tip = flange
@@ -347,13 +370,27 @@ fn press_and_push(name: &str, mu: f64, push: f64) -> (f64, f64) {
     m.mu = mu;
     let f_n = F_N;
     // the floor where the tool rests in equilibrium with f_n (no impact)
-    let work = Workpiece::of_material(Shape::floor(tool.z + f_n / m.stiffness), &m);
+    let mut work = Workpiece::of_material(Shape::floor(tool.z + f_n / m.stiffness), &m);
+    work.friction.model = model;
+    let (substeps, h) = (4, 1e-3 / 4.0);
     let mut w = ChainWorld::new(chain, q0)
         .with_joint_losses(false)
-        .with_workpiece(work)
-        .with_substeps(4);
+        .with_workpiece(work.clone())
+        .with_substeps(substeps);
+    // σ₀ at q0: m/h², m = 1/tr(J_v M⁻¹ J_vᵀ) (Friction::bristle_gains)
+    let jv = chain.tip_jacobian(&q0).1.fixed_rows::<3>(0).into_owned();
+    let mobility = (jv
+        * chain
+            .mass_matrix(&q0)
+            .cholesky()
+            .unwrap()
+            .solve(&jv.transpose()))
+    .trace();
+    let sigma0 = work.friction.bristle_gains(1.0 / mobility, h).0;
     let mut f_t: Vec<f64> = Vec::new();
     let mut x0 = None;
+    let mut coulomb_gap = 0.0f64;
+    let (mut v_before, mut fn_before) = (nalgebra::Vector3::zeros(), 0.0);
     let steps = 300;
     for k in 0..steps {
         let (q, qd) = (w.q(), w.qd());
@@ -374,53 +411,161 @@ fn press_and_push(name: &str, mu: f64, push: f64) -> (f64, f64) {
         assert!(c.normal_force.is_finite() && c.friction_force.is_finite());
         if k >= 20 {
             x0.get_or_insert(pose.pos.x);
-            f_t.push(c.friction_force);
+            f_t.push(c.friction.x);
+            let v = c.sliding * c.sliding_speed;
+            let steady = (c.normal_force - fn_before).abs() < 0.1 * c.normal_force;
+            if c.sliding_speed > 0.05 && v.dot(&v_before) > 0.0 && steady {
+                let coulomb = mu * c.normal_force + m.viscous * c.sliding_speed;
+                coulomb_gap = coulomb_gap.max((c.friction_force - coulomb).abs());
+            }
+            (v_before, fn_before) = (v, c.normal_force);
         }
     }
-    let oscillation = f_t
-        .windows(3)
-        .map(|f| (f[2] - 2.0 * f[1] + f[0]).abs())
-        .fold(0.0, f64::max);
+    let osc = |f: &[f64]| {
+        f.windows(3)
+            .map(|f| (f[2] - 2.0 * f[1] + f[0]).abs())
+            .fold(0.0, f64::max)
+    };
+    let third = f_t.len() / 3;
     let x1 = chain.forward_kinematics(&w.q()).pos.x;
-    let speed = (x1 - x0.unwrap()) / ((steps - 21) as f64 * 1e-3);
+    let travel = x1 - x0.unwrap();
+    let speed = travel / ((steps - 21) as f64 * 1e-3);
     assert!(speed.is_finite(), "{name} μ = {mu}: the state blew up");
-    (oscillation, speed)
+    Push {
+        oscillation: [osc(&f_t[..third]), osc(&f_t[f_t.len() - third..])],
+        speed,
+        travel,
+        coulomb_gap,
+        deflection: mu * f_n / sigma0,
+    }
 }
 
 #[test]
 fn friction_holds_standing_and_sliding_on_every_material() {
     // Issue 16: the regularised Coulomb law near zero speed is a damper of
     // μ·f_n/v_eps, too stiff for the integrator on a light tool, and the
-    // tangential force flipped sign every period with growing amplitude.
-    // pa10_polish.toml's arm pressing 50 N, pushed along the surface with
-    // half the friction limit (standing) and twice it (sliding): standing,
-    // on every material and μ, the friction force has no period-to-period
-    // oscillation above 1 % of the limit and the tool creeps at most a
-    // tenth of its sliding speed. (The regularisation bounded for the
-    // integrator creeps: measured up to 17 mm/s at μ = 1.5; a stiction
-    // state would not.) Sliding is steady on the soft materials up to
-    // μ = 1.0 (at 1.5 they oscillate by 11-12 N: not asserted); on wood,
-    // glass, steel and aluminium with μ >= 0.5 this open-loop push
-    // oscillates (measured 34-400 N, with the friction bound or without it,
-    // and at 40 sub-steps as at 4: not the integrator) and is not asserted.
+    // tangential force flipped sign every period with growing amplitude;
+    // bounded per sub-step it holds but creeps. The bristle model has a
+    // stiction state. pa10_polish.toml's arm pressing 50 N, pushed along
+    // the surface with half the friction limit (standing) and twice it
+    // (sliding), on every material and μ:
+    // - standing, bristle: no creep. The bristle slips only at the limit,
+    //   so once stuck the tool moves by less than one full deflection of
+    //   the bristle, μ·f_n/σ₀ (0.3-2.4 µm here); no period-to-period
+    //   oscillation above 1 % of the limit, none growing.
+    // - standing, regularised: steady (1 % of the limit) but creeping
+    //   (measured up to 17 mm/s at μ = 1.5): checked to be above a tenth
+    //   of the sliding speed nowhere, and more than the bristle's bound.
+    // - sliding, bristle: the friction force is Coulomb's, μ·f_n + viscous·v,
+    //   to 1 % of the limit wherever f_n is steady (measured 1e-13 N; in
+    //   the period after a landing from a hop, f_n jumping by more than
+    //   10 %, it lagged by up to 715 N on the hard materials at μ = 1.5:
+    //   not asserted); steady on the soft materials up to μ = 1.0.
+    //   On wood, glass, steel and aluminium from μ = 0.5, and on the soft
+    //   ones at μ = 1.5, this open-loop push hops: the friction's moment
+    //   tilts the tool, it leaves the surface (f_n = 0) and lands stuck
+    //   (sprag-slip), with either model and at 40 sub-steps as at 4: the
+    //   mechanics of the push, not the integrator. Not asserted beyond
+    //   Coulomb's force and finite states.
     let mut failures = Vec::new();
-    eprintln!("material μ: standing oscillation N, speed m/s | sliding oscillation N, speed m/s");
+    eprintln!("material μ: standing osc N, travel m (bound m) | regularised travel m | sliding osc N, speed m/s, Coulomb gap N");
     for m in forcectl_sim::material::MATERIALS {
         for mu in [0.2, 0.5, 1.0, 1.5] {
             let limit = mu * F_N;
-            let (so, sv) = press_and_push(m.name, mu, 0.5 * limit);
-            let (lo, lv) = press_and_push(m.name, mu, 2.0 * limit);
-            eprintln!("{} {mu}: {so:.3e} {sv:.2e} | {lo:.3e} {lv:.3}", m.name);
+            let stand = press_and_push(m.name, mu, 0.5 * limit, FrictionModel::Bristle);
+            let slide = press_and_push(m.name, mu, 2.0 * limit, FrictionModel::Bristle);
+            let creep = press_and_push(m.name, mu, 0.5 * limit, FrictionModel::Regularised);
+            let [so0, so1] = stand.oscillation;
+            let lo = slide.oscillation[0].max(slide.oscillation[1]);
+            eprintln!(
+                "{} {mu}: {:.2e} {:.2e} ({:.2e}) | {:.2e} | {lo:.3e} {:.3} {:.2e}",
+                m.name,
+                so0.max(so1),
+                stand.travel,
+                stand.deflection,
+                creep.travel,
+                slide.speed,
+                slide.coulomb_gap
+            );
             let soft = m.stiffness <= 1e5;
-            let standing = so < 0.01 * limit && sv.abs() < 0.1 * lv && lv > 0.01;
-            let sliding = !(soft && mu <= 1.0) || lo < 0.01 * limit;
-            if !(standing && sliding) {
+            let standing = stand.travel.abs() < stand.deflection
+                && so0.max(so1) < 0.01 * limit
+                && so1 <= so0 + 1e-6 * limit
+                && slide.speed > 0.01;
+            let regularised = creep.oscillation[0].max(creep.oscillation[1]) < 0.01 * limit
+                && creep.speed.abs() < 0.1 * slide.speed
+                && creep.travel.abs() > stand.deflection;
+            let sliding =
+                slide.coulomb_gap < 0.01 * limit && (!(soft && mu <= 1.0) || lo < 0.01 * limit);
+            if !(standing && regularised && sliding) {
                 failures.push(format!(
-                    "{} μ = {mu}: standing {so} N {sv} m/s, sliding {lo} N {lv} m/s",
-                    m.name
+                    "{} μ = {mu}: standing {:?} N {} m (bound {} m), regularised {} m, sliding {lo} N {} m/s gap {} N",
+                    m.name, stand.oscillation, stand.travel, stand.deflection, creep.travel, slide.speed, slide.coulomb_gap
                 ));
             }
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The 1-based line and column of `needle` in `text`.
+fn place_of(text: &str, needle: &str) -> (u32, u32) {
+    let at = text.find(needle).unwrap();
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let column = at - before.rfind('\n').map_or(0, |n| n + 1) + 1;
+    (line as u32, column as u32)
+}
+
+#[test]
+fn urdf_errors_name_the_file_line_and_column() {
+    // Issue 16: urdf-rs gives no position ("No elements found" for a
+    // truncated file); roxmltree's parse puts every error at its place.
+    let good = small_urdf("2", GOOD_I, "");
+    let missing = small_urdf(
+        "2",
+        GOOD_I,
+        r#"<joint name="c" type="fixed"><parent link="l2"/><child link="ghost"/></joint>"#,
+    );
+    let cut = good[..good.find("<joint name=\"b\"").unwrap() + 20].to_string();
+    let root = "<?xml version=\"1.0\"?>\n<!-- a comment -->\n<sdf version=\"1.6\"/>\n".to_string();
+    let number = good.replace("<mass value=\"2\"/>", "<mass value=\"2,5\"/>");
+    let origin = good.replace("xyz=\"0.2 0 0\"", "xyz=\"0.2 0\"");
+    let dir = std::env::temp_dir().join(format!("forcectl_sim_urdf_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        // (file, text, where, what the message says); a truncated file
+        // ends where it ends: its last line, any column
+        ("truncated", &cut, (8, 0), "the text ends before the document does (the last tag, <joint, begins at line 8, column 3)"),
+        ("root", &root, place_of(&root, "<sdf"), "<sdf>"),
+        ("missing", &missing, place_of(&missing, "<child link=\"ghost\""), "`ghost`"),
+        ("number", &number, place_of(&number, "2,5"), "<mass value=\"2,5\">: expected a number"),
+        ("origin", &origin, place_of(&origin, "0.2 0\""), "expected 3 numbers"),
+    ];
+    for (name, text, (line, column), says) in cases {
+        let path = dir.join(format!("{name}.urdf"));
+        std::fs::write(&path, text).unwrap();
+        let e = urdf::load_file::<7>(&path, "base", "tool").unwrap_err();
+        let msg = e.to_string();
+        let (l, c) = e
+            .line()
+            .unwrap_or_else(|| panic!("{name}: no line in {msg}"));
+        assert!(
+            l == line && (column == 0 || c == column),
+            "{name}: {l}:{c}: {msg}"
+        );
+        let place = format!("{}:{l}:{c}: ", path.display());
+        assert!(
+            msg.starts_with(&place) && msg.contains(says),
+            "{name}: {msg}"
+        );
+        assert!(e.names_file());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+    // from text: the same place, no file
+    let e = urdf::load_str::<7>("<robot name='x'>\n<link name='a'/>\n<link", "a", "a").unwrap_err();
+    assert!(e.to_string().starts_with("line 3, column"), "{e}");
+    // base and tip come from the experiment, not the file: no line
+    let e = urdf::load_str::<7>(&good, "base", "gripper").unwrap_err();
+    assert!(e.line().is_none() && !e.names_file(), "{e}");
 }

@@ -3,11 +3,13 @@
 //! time profiles.
 
 use forcectl_config::ConfigError;
-use forcectl_sim::contact::{Friction, NormalLaw};
+use forcectl_sim::contact::{Friction, FrictionModel, NormalLaw};
 use forcectl_sim::profile::{Piece, Profile, Segment};
 
 use crate::context::Ctx;
-use crate::schema::{EnvironmentSpec, LawKind, PieceKind, ProfileSpec};
+use crate::schema::{
+    EnvironmentSpec, FrictionModelKind, FrictionSpec, LawKind, PieceKind, ProfileSpec,
+};
 
 /// The contact behaviour of `[environment]`.
 pub struct ContactParts {
@@ -199,25 +201,49 @@ pub fn contact_parts(
         None => Profile::Constant(0.0),
     };
     let friction = match (&e.friction, material) {
-        (Some(f), _) => Friction {
-            mu: cx.non_negative("environment.friction.mu", f.mu)?,
-            viscous: cx.non_negative("environment.friction.viscous", f.viscous)?,
-            smoothing_speed: match f.smoothing_speed {
-                Some(s) => cx.positive("environment.friction.smoothing_speed", s)?,
-                None => Friction::default_smoothing(),
-            },
-        },
+        (Some(f), _) => friction(cx, f)?,
         (None, Some(m)) => m.friction(),
-        (None, None) => Friction {
-            mu: 0.0,
-            viscous: 0.0,
-            smoothing_speed: Friction::default_smoothing(),
-        },
+        (None, None) => Friction::default(),
     };
     Ok(ContactParts {
         law,
         stiffness,
         friction,
         offset,
+    })
+}
+
+/// `environment.friction`: μ, viscous friction, the model and its parameters.
+fn friction(cx: &Ctx, f: &FrictionSpec) -> Result<Friction, ConfigError> {
+    let (model, name, foreign) = match f.model {
+        Some(FrictionModelKind::Bristle) => (
+            FrictionModel::Bristle,
+            "bristle",
+            f.smoothing_speed.is_some().then_some("smoothing_speed"),
+        ),
+        None | Some(FrictionModelKind::Regularised) => (
+            FrictionModel::Regularised,
+            "regularised",
+            f.stiffness.is_some().then_some("stiffness"),
+        ),
+    };
+    if let Some(key) = foreign {
+        return Err(cx.err(
+            &format!("environment.friction.{key}"),
+            format!("does not belong to the friction model in effect (`model = \"{name}\"`)"),
+        ));
+    }
+    Ok(Friction {
+        mu: cx.non_negative("environment.friction.mu", f.mu)?,
+        viscous: cx.non_negative("environment.friction.viscous", f.viscous)?,
+        smoothing_speed: match f.smoothing_speed {
+            Some(s) => cx.positive("environment.friction.smoothing_speed", s)?,
+            None => Friction::default_smoothing(),
+        },
+        model,
+        stiffness: match f.stiffness {
+            Some(s) => cx.positive("environment.friction.stiffness", s)?,
+            None => f64::INFINITY,
+        },
     })
 }

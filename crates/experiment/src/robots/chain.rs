@@ -118,10 +118,11 @@ pub fn build_urdf<A: Assembler>(
     let path = cx.base_dir().join(&r.urdf);
     // load with room to spare, so a chain of the wrong size gets a clear message
     let u = forcectl_sim::urdf::load_file::<8>(&path, &r.base, &r.tip).map_err(|e| {
-        let msg = match e {
-            // names the file already
-            forcectl_sim::urdf::UrdfError::Io { .. } => e.to_string(),
-            _ => format!("{}: {e}", path.display()),
+        // a read error or a place in the file names the file already
+        let msg = if e.names_file() {
+            e.to_string()
+        } else {
+            format!("{}: {e}", path.display())
         };
         cx.err("robot.urdf", msg)
     })?;

@@ -144,7 +144,27 @@ pub struct FrictionSpec {
     /// Viscous friction, N·s/m.
     #[serde(default)]
     pub viscous: f64,
-    /// Sliding speed below which the sign is smoothed, m/s (default 1e-3).
+    /// `model = "regularised"` only: the sliding speed below which the sign
+    /// is smoothed, m/s (default 1e-3).
     #[serde(default)]
     pub smoothing_speed: Option<f64>,
+    /// The model: `"regularised"` (default: eq. (4) with a smoothed sign,
+    /// the published numbers' model) or `"bristle"` (a stiction state: no
+    /// creep).
+    #[serde(default)]
+    pub model: Option<FrictionModelKind>,
+    /// `model = "bristle"` only: the bristle's stiffness σ₀ at most, N/m
+    /// (default: as stiff as the integration sub-step holds).
+    #[serde(default)]
+    pub stiffness: Option<f64>,
+}
+
+/// `environment.friction.model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionModelKind {
+    /// An elasto-plastic bristle with a stiction state.
+    Bristle,
+    /// The regularised Coulomb law `μ·f_n·tanh(v/v_ε)`.
+    Regularised,
 }
