@@ -11,7 +11,8 @@ friction coefficient μ in {0.2, 0.5, 1.0, 1.5}, and prints, for standing
 tangential force from one control period to the next (N): a smooth contact
 changes by millinewtons, a friction law the integrator cannot hold flips sign
 every period with growing amplitude. A run the supervisor stopped before a
-window shows "stopped t = ...".
+window shows "stopped t = ...". Each cell is the default (regularised)
+friction model, then `environment.friction.model = "bristle"`.
 """
 
 import json
@@ -30,11 +31,15 @@ MUS = [0.2, 0.5, 1.0, 1.5]
 WINDOWS = {"standing": (0.9, 1.2), "sliding": (1.5, 3.0)}
 
 
-def run(material, mu, tmp):
-    log = os.path.join(tmp, f"{material}_{mu}.mcap")
+MODELS = ["regularised", "bristle"]
+
+
+def run(material, mu, model, tmp):
+    log = os.path.join(tmp, f"{material}_{mu}_{model}.mcap")
     cmd = [FORCECTL, "run", EXPERIMENT, "-q", "--json", "-o", log,
            "--set", f'environment.material="{material}"',
-           "--set", f"environment.friction.mu={mu}"]
+           "--set", f"environment.friction.mu={mu}",
+           "--set", f'environment.friction.model="{model}"']
     out = subprocess.run(cmd, capture_output=True, text=True)
     if out.returncode not in (0, 3):
         sys.exit(f"{' '.join(cmd)}: exit {out.returncode}: {out.stderr.strip()}")
@@ -56,18 +61,23 @@ def oscillation(ft, window, stopped_at):
 
 
 def main():
-    print("| material | μ | standing: max Δf_t per period [N] | sliding [N] | stopped |")
+    print("| material | μ | standing: max Δf_t per period [N], regularised / bristle | sliding [N] | stopped |")
     print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for material in MATERIALS:
             for mu in MUS:
-                metrics, ft = run(material, mu, tmp)
-                stopped = metrics.get("stopped")
-                at = None
-                if stopped and " at t = " in stopped:
-                    at = float(stopped.split(" at t = ")[1].split()[0])
-                cells = [oscillation(ft, w, at) for w in WINDOWS.values()]
-                print(f"| {material} | {mu} | {cells[0]} | {cells[1]} | {stopped or '-'} |")
+                cells, stops = [[], []], []
+                for model in MODELS:
+                    metrics, ft = run(material, mu, model, tmp)
+                    stopped = metrics.get("stopped")
+                    at = None
+                    if stopped and " at t = " in stopped:
+                        at = float(stopped.split(" at t = ")[1].split()[0])
+                    for i, w in enumerate(WINDOWS.values()):
+                        cells[i].append(oscillation(ft, w, at))
+                    stops.append(stopped or "-")
+                stop = stops[0] if stops[0] == stops[1] else " / ".join(stops)
+                print(f"| {material} | {mu} | {' / '.join(cells[0])} | {' / '.join(cells[1])} | {stop} |")
 
 
 if __name__ == "__main__":

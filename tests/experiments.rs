@@ -385,3 +385,79 @@ fn rms_figures_do_not_grow_with_the_sample_count() {
     let expect = a.force_error_norm / (a.window_samples as f64).sqrt();
     assert!((a.force_error_rms - expect).abs() < 1e-12);
 }
+
+/// Every key of a TOML table that holds a value (inline tables walked into,
+/// arrays of tables taken whole), by its dotted path.
+fn leaves(prefix: &str, table: &toml::Table, out: &mut Vec<(String, toml::Value)>) {
+    for (k, v) in table {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(t) => leaves(&path, t, out),
+            v => out.push((path, v.clone())),
+        }
+    }
+}
+
+#[test]
+fn a_set_error_inside_a_changed_value_names_the_flag_in_every_section() {
+    // Issue 16: an error inside a value a `--set` changed (an existing key,
+    // not a new one) is placed on the flag. Walks every key of three
+    // shipped experiments (planar and chain; a task, metrics, safety, a
+    // supervisor) and a fault: each set to a value of the wrong type
+    // (`true`, or 5 for a boolean) must be refused naming the flag, or
+    // accepted. Not walked: `[replay]` and `[hardware]` (they need a log
+    // or a device).
+    let faults = "\n[[faults]]\nkind = \"spike\"\nstart = 1.0\nvalue = 5.0\n";
+    let files = [
+        ("experiments/baptista-predictive/icft.toml", faults),
+        ("experiments/llama-pa10/pa10_approach.toml", ""),
+        ("experiments/llama-pa10/hybrid_fuzzy.toml", ""),
+    ];
+    let (mut refused, mut accepted, mut wrong) = (
+        std::collections::BTreeMap::<String, usize>::new(),
+        Vec::new(),
+        Vec::new(),
+    );
+    let mut sections = std::collections::BTreeSet::new();
+    for (file, extra) in files {
+        let path = root().join(file);
+        let text = std::fs::read_to_string(&path).unwrap() + extra;
+        let table: toml::Table = text.parse().unwrap();
+        load_str(&text, Some(path.clone()), &[])
+            .and_then(|l| check(&l))
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        sections.extend(table.keys().cloned());
+        let mut keys = Vec::new();
+        leaves("", &table, &mut keys);
+        for (key, value) in keys {
+            let bad = if value.is_bool() { "5" } else { "true" };
+            let set = [(key.clone(), bad.to_string())];
+            match load_str(&text, Some(path.clone()), &set).and_then(|l| check(&l)) {
+                Ok(()) => accepted.push(format!("{file}: {key}={bad}")),
+                Err(e) => {
+                    let msg = e.to_string();
+                    if msg.starts_with(&format!("--set {key}={bad}: ")) {
+                        let section = key.split('.').next().unwrap().to_string();
+                        *refused.entry(section).or_default() += 1;
+                    } else {
+                        wrong.push(format!("{file}: --set {key}={bad}: {msg}"));
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("refused, naming the flag, per section: {refused:?}; accepted: {accepted:?}");
+    assert!(wrong.is_empty(), "not placed on the flag: {wrong:#?}");
+    let unrefused: Vec<_> = sections
+        .iter()
+        .filter(|s| !refused.contains_key(*s))
+        .collect();
+    assert!(
+        unrefused.is_empty(),
+        "sections with no key refused: {unrefused:?}"
+    );
+}
