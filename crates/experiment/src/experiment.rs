@@ -183,6 +183,21 @@ fn attribute(
     }) {
         return ConfigError::new(format!("{f}: {}", e.message));
     }
+    // an error placed on a table that holds a value a flag changed (a
+    // tagged table whose tag the flag broke, `--set robot.preset=true`),
+    // when the file alone reads: the flag
+    let line_at = |at: usize| resolved[..at.min(resolved.len())].matches('\n').count() + 1;
+    if let Some(f) = overrides.iter().find_map(|(k, v)| {
+        let parts: Vec<&str> = k.split('.').collect();
+        (1..parts.len())
+            .filter_map(|n| locator.span(&parts[..n].join(".")))
+            .any(|s| line_at(s.start) == place.line)
+            .then(|| flag(k, v))
+    }) {
+        if parse_str(original, file.cloned()).is_ok() {
+            return ConfigError::new(format!("{f}: {}", e.message));
+        }
+    }
     let map = forcectl_config::overrides::line_map(original, resolved);
     match map.get(place.line.saturating_sub(1)).copied().flatten() {
         // a line of the file: its line there (the flags may have moved it)

@@ -366,10 +366,55 @@ mod tests {
             mu: 0.2,
             viscous: 0.0,
             smoothing_speed: 1e-3,
+            ..Friction::default()
         };
         assert!((fr.force(10.0, 0.1) - 2.0).abs() < 1e-12);
         assert!((fr.force(10.0, -0.1) + 2.0).abs() < 1e-12);
         assert_eq!(fr.force(10.0, 0.0), 0.0);
         assert_eq!(fr.force(0.0, 0.1), 0.0);
+    }
+
+    #[test]
+    fn the_bristle_sticks_below_the_limit_and_slides_at_it() {
+        use nalgebra::Vector1;
+        let fr = Friction {
+            mu: 0.5,
+            model: FrictionModel::Bristle,
+            stiffness: 1e5,
+            ..Friction::default()
+        };
+        // 1 kg, h = 1 ms: σ₀ = min(1e5, m/h² = 1e6) = 1e5, σ₁ = 2·√(1e5) ≈ 632
+        let (s0, s1) = fr.bristle_gains(1.0, 1e-3);
+        assert_eq!(s0, 1e5);
+        assert!((s1 - 2.0 * 1e5f64.sqrt()).abs() < 1e-9);
+        let mut step = FrictionStep::<1>::default();
+        step.begin(1.0, 1e-3);
+        let zero = Vector1::zeros();
+        // 20 N normal: limit 10 N. 50 µm of slip at rest: 5 N, elastic, stored
+        let t = fr.tangential(20.0, &step, &Vector1::new(5e-5), &zero);
+        assert!((t.force[0] - 5.0).abs() < 1e-12 && (t.elastic[0] - 5.0).abs() < 1e-12);
+        step.commit(Vector1::new(5e-5), t.elastic);
+        // no further slip, no speed: the 5 N stay (no creep, no decay)
+        let t = fr.tangential(20.0, &step, &zero, &zero);
+        assert!((t.force[0] - 5.0).abs() < 1e-12, "{t:?}");
+        // 1 mm more: past the limit, the bristle slips; sliding: exactly μ·f_n
+        let t = fr.tangential(20.0, &step, &Vector1::new(1e-3), &Vector1::new(0.1));
+        assert_eq!((t.force[0], t.elastic[0]), (10.0, 10.0));
+        step.commit(Vector1::new(1.05e-3), t.elastic);
+        // turning back unloads it through the elastic range, 20 µm: 10 − 2 N
+        let t = fr.tangential(20.0, &step, &Vector1::new(-2e-5), &zero);
+        assert!((t.elastic[0] - 8.0).abs() < 1e-9, "{t:?}");
+        // less normal force shrinks the disc; none, no friction
+        let t = fr.tangential(4.0, &step, &zero, &zero);
+        assert!((t.force[0] - 2.0).abs() < 1e-12, "{t:?}");
+        let t = fr.tangential(0.0, &step, &zero, &Vector1::new(1.0));
+        assert_eq!((t.force[0], t.elastic[0]), (0.0, 0.0));
+        // the regularised law through the same call is eq. (4) as before
+        let reg = Friction {
+            mu: 0.5,
+            ..Friction::default()
+        };
+        let t = reg.tangential(20.0, &step, &zero, &Vector1::new(0.1));
+        assert_eq!(t.force[0], reg.force_within(20.0, 0.1, step.damping_max()));
     }
 }

@@ -476,4 +476,72 @@ mod tests {
         let d = c.force - expect;
         assert!((d - line.tangent * c.tangential_force).norm() < 1e-12);
     }
+
+    #[test]
+    fn the_bristle_holds_a_pushed_tool_without_creep_on_the_plane() {
+        // The planar arm pressing 20 N into a wall (μ = 0.8) and pushed
+        // along it with half the friction limit for 0.3 s: with the bristle
+        // the tool moves by less than the bristle's full deflection
+        // μ·f_n/σ₀; the regularised law creeps.
+        use crate::contact::FrictionModel;
+        let arm = Planar2Link::puma_560_links_2_3();
+        let line = Line::through(
+            Vector2::new(0.5, 0.0),
+            Vector2::new(0.5, -1.0),
+            Vector2::new(1.0, 0.0),
+        )
+        .unwrap();
+        let (f_n, mu, k) = (20.0, 0.8, 1e4);
+        let q0 = arm
+            .inverse_kinematics(&Vector2::new(0.5 + f_n / k, -0.4), true)
+            .unwrap();
+        let travel = |model| {
+            let env = Environment {
+                line: line.clone(),
+                offset: Profile::Constant(0.0),
+                contact: ContactSpec {
+                    law: NormalLaw::Linear { damping: 50.0 },
+                    stiffness: Profile::Constant(k),
+                    friction: Friction {
+                        mu,
+                        model,
+                        ..Friction::default()
+                    },
+                },
+            };
+            let mut w = PlanarArmWorld::new(
+                arm,
+                JointFriction::none(),
+                Some(env),
+                ForceSensor::ideal(),
+                4,
+                q0,
+            );
+            let mut y = Vec::new();
+            for _ in 0..300 {
+                let (q, qd) = (w.q(), w.qd());
+                let j = arm.jacobian(&q);
+                let v = j * qd;
+                let f = line.normal * f_n + line.tangent * (0.5 * mu * f_n) - v * 200.0;
+                w.apply(&Command::Torque(arm.gravity(&q) + j.transpose() * f))
+                    .unwrap();
+                w.step(1e-3);
+                y.push(w.snapshot().position.y);
+            }
+            (y[299] - y[50]).abs()
+        };
+        let stuck = travel(FrictionModel::Bristle);
+        let crept = travel(FrictionModel::Regularised);
+        // the full deflection μ·f_n/σ₀, σ₀ = m/h², m = 1/tr(J·M⁻¹·Jᵀ) at q0
+        let j = arm.jacobian(&q0);
+        let trace = (j * arm
+            .mass_matrix(&q0)
+            .cholesky()
+            .unwrap()
+            .solve(&j.transpose()))
+        .trace();
+        let bound = mu * f_n * trace * 2.5e-4 * 2.5e-4;
+        assert!(stuck < bound, "bristle: {stuck} m (bound {bound} m)");
+        assert!(crept > 10.0 * bound, "regularised: {crept} m");
+    }
 }
