@@ -392,12 +392,10 @@ fn locate(doc: &roxmltree::Document, e: &UrdfError) -> Option<usize> {
         UrdfError::MissingLink { joint, role, .. } => top("joint", joint)
             .first()
             .map(|j| child(*j, role).unwrap_or(*j)),
-        UrdfError::Loop { link, .. } => doc
-            .root_element()
-            .children()
-            .filter(|n| n.has_tag_name("joint"))
-            .filter(|j| child(*j, "child").and_then(|c| c.attribute("link")) == Some(link.as_str()))
-            .last(),
+        UrdfError::Loop { link, .. } => doc.root_element().children().rfind(|j| {
+            j.has_tag_name("joint")
+                && child(*j, "child").and_then(|c| c.attribute("link")) == Some(link.as_str())
+        }),
         UrdfError::BadMass { link, .. } => top("link", link).first().map(|l| {
             child(*l, "inertial")
                 .and_then(|i| child(i, "mass"))
