@@ -69,15 +69,18 @@ enum Command {
     /// Run an experiment over a grid or a seeded sample of overrides, in
     /// parallel: a CSV table of one row per run, optionally a stability map.
     Sweep(sweep::Args),
-    /// Recompute the metrics from a log written by `run`, and plot force and
-    /// position against their references.
+    /// Recompute the metrics from logs written by `run` (side by side for
+    /// several), and draw one figure that overlays the runs: force, position,
+    /// their errors and the controller's internals.
     Report {
-        /// The log (MCAP).
-        log: PathBuf,
-        /// Draw the plot here (PNG, or SVG when the name ends in .svg).
+        /// The logs (MCAP), one or more.
+        #[arg(required = true, value_name = "LOG")]
+        logs: Vec<PathBuf>,
+        /// Draw the figure here (PNG, or SVG when the name ends in .svg).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        /// Print the metrics as one JSON object on stdout.
+        /// Print the metrics as JSON on stdout: one object for one log, an
+        /// array of {log, label, metrics} for several.
         #[arg(long)]
         json: bool,
     },
@@ -156,41 +159,81 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
             sim_device::run(&o)?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Report { log, output, json } => {
+        Command::Report { logs, output, json } => {
             if let Some(out) = &output {
                 output_folder(out)?;
             }
-            // a file that is not a readable log is bad input (exit 2)
-            let r = forcectl::experiment::report::report(&log).map_err(|e| match e {
-                forcectl::Error::Log(e) => {
-                    forcectl::Error::Config(forcectl::config::ConfigError::new(e.to_string()))
+            let mut runs = Vec::with_capacity(logs.len());
+            for log in &logs {
+                // a file that is not a readable log is bad input (exit 2)
+                let r = forcectl::experiment::report::report(log).map_err(|e| match e {
+                    forcectl::Error::Log(e) => {
+                        forcectl::Error::Config(forcectl::config::ConfigError::new(e.to_string()))
+                    }
+                    other => other,
+                })?;
+                if r.truncated {
+                    eprintln!(
+                        "warning: {} was cut short (a killed run); these are its complete chunks",
+                        log.display()
+                    );
                 }
-                other => other,
-            })?;
-            if r.truncated {
-                eprintln!(
-                    "warning: {} was cut short (a killed run); these are its complete chunks",
-                    log.display()
-                );
+                for d in &r.damaged {
+                    eprintln!(
+                        "warning: {}: left out {d}; the metrics are those of the rest",
+                        log.display()
+                    );
+                }
+                runs.push(r);
             }
-            for d in &r.damaged {
-                eprintln!(
-                    "warning: {}: left out {d}; the metrics are those of the rest",
-                    log.display()
-                );
-            }
+            let paths: Vec<&std::path::Path> = logs.iter().map(PathBuf::as_path).collect();
+            let labels = forcectl::experiment::report::labels(&paths, &runs);
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&r.metrics).unwrap_or_else(|_| "{}".into())
-                );
+                let text = if runs.len() == 1 {
+                    serde_json::to_string(&runs[0].metrics)
+                } else {
+                    let all: Vec<serde_json::Value> = runs
+                        .iter()
+                        .zip(&labels)
+                        .zip(&logs)
+                        .map(|((r, l), p)| {
+                            serde_json::json!({
+                                "log": p.display().to_string(),
+                                "label": l,
+                                "metrics": r.metrics,
+                            })
+                        })
+                        .collect();
+                    serde_json::to_string(&all)
+                };
+                println!("{}", text.unwrap_or_else(|_| "{}".into()));
+            } else if runs.len() == 1 {
+                print_table(&runs[0].metrics);
             } else {
-                print_table(&r.metrics);
+                for (i, (l, p)) in labels.iter().zip(&logs).enumerate() {
+                    println!("run {}: {l} ({})", i + 1, p.display());
+                }
+                // the labels head the columns when they are short
+                let short = labels.iter().all(|l| l.chars().count() <= 28);
+                let columns: Vec<(String, Vec<Row>)> = runs
+                    .iter()
+                    .zip(&labels)
+                    .enumerate()
+                    .map(|(i, (r, l))| {
+                        let head = if short {
+                            l.clone()
+                        } else {
+                            format!("run {}", i + 1)
+                        };
+                        (head, metric_rows(&r.metrics))
+                    })
+                    .collect();
+                print_columns(&columns);
             }
             if let Some(out) = output {
-                report::plot(&r, &log, &out)?;
+                let (w, h) = report::plot(&runs, &labels, &out)?;
                 if !json {
-                    println!("plot: {}", out.display());
+                    println!("plot: {} ({w}×{h} px)", out.display());
                 }
             }
             Ok(ExitCode::SUCCESS)
@@ -339,9 +382,58 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
     }
 }
 
+/// A metric as text: its name, value and unit.
+type Row = (String, String, &'static str);
+
 fn print_table(m: &Metrics) {
+    let rows = metric_rows(m);
+    let w = rows.iter().map(|r| r.0.len()).max().unwrap_or(0).max(6);
+    println!("{:<w$} {:>16} unit", "metric", "value");
+    for (k, v, u) in rows {
+        println!("{k:<w$} {v:>16} {u}");
+    }
+}
+
+/// Several runs' metrics side by side: a row per metric (every metric any
+/// run has, `-` where a run has none), a column per run.
+fn print_columns(columns: &[(String, Vec<Row>)]) {
+    let mut names: Vec<(&str, &str)> = Vec::new();
+    for (_, rows) in columns {
+        for (k, _, u) in rows {
+            if !names.iter().any(|(n, _)| n == k) {
+                names.push((k, u));
+            }
+        }
+    }
+    let w = names.iter().map(|r| r.0.len()).max().unwrap_or(0).max(6);
+    let cw: Vec<usize> = columns
+        .iter()
+        .map(|(h, rows)| {
+            rows.iter()
+                .map(|r| r.1.chars().count())
+                .chain([h.chars().count(), 12])
+                .max()
+                .unwrap_or(12)
+        })
+        .collect();
+    let mut head = format!("{:<w$}", "metric");
+    for ((h, _), c) in columns.iter().zip(&cw) {
+        head += &format!(" {h:>c$}");
+    }
+    println!("{head} unit");
+    for (k, u) in names {
+        let mut line = format!("{k:<w$}");
+        for ((_, rows), c) in columns.iter().zip(&cw) {
+            let v = rows.iter().find(|r| r.0 == k).map_or("-", |r| r.1.as_str());
+            line += &format!(" {v:>c$}");
+        }
+        println!("{line} {u}");
+    }
+}
+
+fn metric_rows(m: &Metrics) -> Vec<Row> {
     let real = |x: f64| format!("{x:.6}");
-    let mut rows: Vec<(String, String, &str)> = vec![
+    let mut rows: Vec<Row> = vec![
         ("force_error_norm".into(), real(m.force_error_norm), "N"),
         ("force_error_max".into(), real(m.force_error_max), "N"),
         ("force_error_rms".into(), real(m.force_error_rms), "N"),
@@ -389,11 +481,7 @@ fn print_table(m: &Metrics) {
         let (text, unit) = extra_cell(k, *v);
         rows.push((k.clone(), text, unit));
     }
-    let w = rows.iter().map(|r| r.0.len()).max().unwrap_or(0).max(6);
-    println!("{:<w$} {:>16} unit", "metric", "value");
-    for (k, v, u) in rows {
-        println!("{k:<w$} {v:>16} {u}");
-    }
+    rows
 }
 
 /// A controller figure as text, with its unit from its name's suffix

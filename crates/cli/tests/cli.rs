@@ -536,6 +536,81 @@ fn report_recomputes_the_metrics_and_plots() {
     );
 }
 
+#[test]
+fn report_overlays_runs_in_a_figure_of_the_stated_size_naming_every_series() {
+    let dir = workdir("report_overlay");
+    let mpa = experiment().replace("icft.toml", "mpa.toml");
+    for (file, out, set) in [
+        (experiment(), "icft.mcap", "run.duration=0.6"),
+        (mpa, "mpa.mcap", "run.duration=0.6"),
+        (
+            experiment(),
+            "stiff.mcap",
+            "controller.impedance.stiffness=[250, 5000]",
+        ),
+    ] {
+        let args = ["run", &file, "-q", "-o", out, "--set", set];
+        let o = forcectl(&args, &dir);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    let o = forcectl(&["report", "icft.mcap", "mpa.mcap", "-o", "f.png"], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    // the metrics side by side, a column per run headed by its label
+    let head = text.lines().find(|l| l.starts_with("metric")).unwrap();
+    assert!(
+        head.contains("baptista-predictive/icft") && head.contains("baptista-predictive/mpa"),
+        "{text}"
+    );
+    let row = text.lines().find(|l| l.starts_with("gamma_mean")).unwrap();
+    assert_eq!(row.split_whitespace().nth(1), Some("-"), "{row}");
+    // the PNG is as large as the command says (two columns, three rows)
+    let size = text
+        .lines()
+        .find_map(|l| l.strip_prefix("plot: f.png ("))
+        .unwrap();
+    assert_eq!(size, "1400×1140 px)", "{text}");
+    let png = std::fs::read(dir.join("f.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"));
+    let dim = |i: usize| u32::from_be_bytes(png[i..i + 4].try_into().unwrap());
+    assert_eq!((&png[12..16], dim(16), dim(20)), (&b"IHDR"[..], 1400, 1140));
+    // the SVG names every series: a shared reference once, the rest per run
+    let o = forcectl(&["report", "icft.mcap", "mpa.mcap", "-o", "f.svg"], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(dir.join("f.svg")).unwrap();
+    assert!(svg.contains(r#"width="1400" height="1140""#));
+    let mut names = vec!["desired f_d".to_string(), "desired".to_string()];
+    for run in ["icft", "mpa"] {
+        for s in ["normal f_n", "friction", "actual", "e_f", "e_p", "x_v"] {
+            names.push(format!("{s}, baptista-predictive/{run}"));
+        }
+    }
+    names.push("gamma, baptista-predictive/mpa".into());
+    for n in &names {
+        assert!(
+            svg.contains(&format!(">\n{n}\n<")),
+            "the SVG does not name {n}"
+        );
+    }
+    assert!(!svg.contains("gamma, baptista-predictive/icft"));
+    assert_eq!(svg.matches(">\ndesired f_d\n<").count(), 1);
+    // two runs of one experiment are told apart by the values that differ
+    let o = forcectl(&["report", "icft.mcap", "stiff.mcap", "--json"], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let runs: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let label = |i: usize| runs[i]["label"].as_str().unwrap().to_string();
+    assert_eq!(
+        label(0),
+        "baptista-predictive/icft (controller.impedance.stiffness=[250.0, 2500.0], run.duration=0.6)"
+    );
+    assert_eq!(
+        label(1),
+        "baptista-predictive/icft (controller.impedance.stiffness=[250, 5000], run.duration=3.0)"
+    );
+    assert_eq!(runs[1]["log"], "stiff.mcap");
+    assert!(runs[1]["metrics"]["force_error_norm"].as_f64().unwrap() > 0.0);
+}
+
 // Issue 16's findings, one regression test each.
 
 #[test]

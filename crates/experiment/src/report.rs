@@ -32,12 +32,50 @@ pub struct Report {
     pub position_ref: Vec<f64>,
     /// The position error the metrics count, m.
     pub position_error: Vec<f64>,
+    /// The friction (tangential) force: true in simulation, else measured
+    /// along the first position axis, N.
+    pub friction: Vec<f64>,
+    /// The controller's internals the papers plot (`x_v`, `γ`, adapted
+    /// gains and consequents), those of [`INTERNALS`] the log has, at `t`.
+    pub internals: Vec<Internal>,
+    /// The experiment's TOML as the run resolved it (after `--set`).
+    pub toml: Option<String>,
     /// The log was cut short (a killed run): these are its complete chunks.
     pub truncated: bool,
     /// Chunks of the log left out as damaged (see [`ReadLog::damaged`]):
     /// the metrics are those of the samples left.
     pub damaged: Vec<String>,
 }
+
+/// A controller internal over the run: one series per component.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Internal {
+    /// The field of `/controller/state` (`x_v`).
+    pub field: &'static str,
+    /// What it is, for an axis (`virtual position x_v`).
+    pub what: &'static str,
+    /// Its unit (`m`; `1` for a pure number).
+    pub unit: &'static str,
+    /// One series per component (one for a scalar), each as long as `t`.
+    pub values: Vec<Vec<f64>>,
+}
+
+/// The internals of `/controller/state` the report draws, in this order:
+/// the field, what it is, its unit. The virtual trajectory and scaling
+/// factor of [BaptistaPredictive], the adapted gains of
+/// [RobustAdaptiveImpedance], the fuzzy-tuned gain of [LlamaPA10], the learned
+/// consequents and inverse-model output of [MarquesFuzzyAdaptive], the
+/// admittance increment of [PositionInterface].
+pub const INTERNALS: &[(&str, &str, &str)] = &[
+    ("x_v", "virtual position x_v", "m"),
+    ("gamma", "scaling factor γ", "1"),
+    ("theta_f", "force gains θ_f = [k_p, k_v]", "m/N, m/(N·s)"),
+    ("theta_t", "tracking gains θ_t = [k_p, k_v]", "1/s, 1"),
+    ("k_pf", "force gain K_pf (diagonal)", "1"),
+    ("centres", "consequent centres C_l", "normalised"),
+    ("delta", "inverse-model output δ", "normalised"),
+    ("dz", "admittance increment Δz", "m"),
+];
 
 fn num(v: &serde_json::Value, key: &str) -> Option<f64> {
     v.get(key).and_then(|x| x.as_f64())
@@ -121,6 +159,25 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         msgs.iter().enumerate().map(|(i, (t, _))| (*t, i)).collect()
     };
     let (pose_at, force_at, wrench_at) = (by_time(pose), by_time(forces), by_time(wrench));
+    let state = get("/controller/state");
+    let (state_at, contact_at) = (by_time(state), by_time(contact));
+    // the internals the log has, with their components (from the first message)
+    let mut internals: Vec<Internal> = Vec::new();
+    if let Some((_, first)) = state.first() {
+        for (field, what, unit) in INTERNALS {
+            let parts = match first.get(*field) {
+                Some(serde_json::Value::Array(a)) => a.len(),
+                Some(serde_json::Value::Number(_)) => 1,
+                _ => continue,
+            };
+            internals.push(Internal {
+                field,
+                what,
+                unit,
+                values: vec![Vec::new(); parts],
+            });
+        }
+    }
     let samples: Vec<(usize, usize, usize, Option<usize>)> = refs
         .iter()
         .enumerate()
@@ -152,6 +209,9 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         position: Vec::with_capacity(n),
         position_ref: Vec::with_capacity(n),
         position_error: Vec::with_capacity(n),
+        friction: Vec::with_capacity(n),
+        internals,
+        toml: meta.get("toml").cloned(),
         truncated: log.truncated,
         damaged: log.damaged.clone(),
     };
@@ -186,6 +246,29 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         r.position.push(task(&x));
         r.position_ref.push(task(&x_d));
         r.position_error.push(s.e_p);
+        let time = refs[i].0;
+        r.friction.push(
+            match run.force_source {
+                ForceSource::True => contact_at
+                    .get(&time)
+                    .and_then(|&k| num(&contact[k].1, "tangential_force")),
+                ForceSource::Measured => iw.and_then(|k| num(&wrench[k].1, "tangential")),
+            }
+            .unwrap_or(f64::NAN),
+        );
+        let st = state_at.get(&time).map(|&k| &state[k].1);
+        for int in &mut r.internals {
+            let v = st.and_then(|m| m.get(int.field));
+            let parts = int.values.len();
+            for (j, series) in int.values.iter_mut().enumerate() {
+                let x = match v {
+                    Some(serde_json::Value::Array(a)) if a.len() == parts => a[j].as_f64(),
+                    Some(x) if parts == 1 => x.as_f64(),
+                    _ => None,
+                };
+                series.push(x.unwrap_or(f64::NAN));
+            }
+        }
     }
     let stopped = logged.as_ref().and_then(|m| m.stopped.clone()).or_else(|| {
         get("/safety")
@@ -197,4 +280,94 @@ pub fn from_log(path: &Path, log: &ReadLog) -> Result<Report, Error> {
         r.metrics.extra = l.extra.clone();
     }
     Ok(r)
+}
+
+/// Short names that tell runs apart, for a legend: each run's experiment
+/// (its `name`, else the log's file stem) and, among runs of the same
+/// experiment, the TOML values that differ between them (the overrides:
+/// `icft (controller.impedance.stiffness=[250, 5000])`), at most three
+/// keys, then "…". Runs that are still alike get their file stem.
+pub fn labels(logs: &[&Path], reports: &[Report]) -> Vec<String> {
+    let stem = |p: &Path| {
+        p.file_stem().map_or_else(
+            || p.display().to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        )
+    };
+    let flat: Vec<std::collections::BTreeMap<String, String>> = reports
+        .iter()
+        .map(|r| {
+            let mut out = std::collections::BTreeMap::new();
+            if let Some(t) = r
+                .toml
+                .as_deref()
+                .and_then(|t| t.parse::<toml::Table>().ok())
+            {
+                flatten("", &toml::Value::Table(t), &mut out);
+            }
+            out
+        })
+        .collect();
+    let names: Vec<String> = logs
+        .iter()
+        .zip(&flat)
+        .map(|(p, f)| {
+            f.get("name")
+                .map(|n| n.trim_matches('"').to_string())
+                .unwrap_or_else(|| stem(p))
+        })
+        .collect();
+    let mut out: Vec<String> = (0..reports.len())
+        .map(|i| {
+            let same: Vec<usize> = (0..reports.len())
+                .filter(|&j| names[j] == names[i])
+                .collect();
+            if same.len() < 2 {
+                return names[i].clone();
+            }
+            let keys: std::collections::BTreeSet<&String> =
+                same.iter().flat_map(|&j| flat[j].keys()).collect();
+            let differ: Vec<String> = keys
+                .into_iter()
+                .filter(|k| *k != "description" && !k.ends_with(".seed_note"))
+                .filter(|k| same.iter().any(|&j| flat[j].get(*k) != flat[i].get(*k)))
+                .map(|k| format!("{k}={}", flat[i].get(k).map_or("-", String::as_str)))
+                .collect();
+            match differ.len() {
+                0 => names[i].clone(),
+                1..=3 => format!("{} ({})", names[i], differ.join(", ")),
+                _ => format!("{} ({}, …)", names[i], differ[..3].join(", ")),
+            }
+        })
+        .collect();
+    for i in 0..out.len() {
+        if out.iter().filter(|l| **l == out[i]).count() > 1 {
+            let dup = out[i].clone();
+            for (j, l) in out.iter_mut().enumerate() {
+                if *l == dup {
+                    *l = format!("{dup} [{}]", stem(logs[j]));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// `a.b.c = value` for every leaf of a TOML value (arrays are leaves).
+fn flatten(prefix: &str, v: &toml::Value, out: &mut std::collections::BTreeMap<String, String>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, x) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, x, out);
+            }
+        }
+        leaf => {
+            out.insert(prefix.to_string(), leaf.to_string());
+        }
+    }
 }
