@@ -53,11 +53,10 @@ fi
 step "python package (maturin) and pytest"
 "$PY" -m maturin build --release --quiet -m crates/py/Cargo.toml -o target/wheels 2>&1 | tail -n 2
 "$PY" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/forcectl-*.whl
-# the Ray backend of forcectl.sweep: ~400 MB, so only on request
-if [ "${FORCECTL_RAY:-0}" = 1 ]; then
-  "$PY" -m pip install --quiet --disable-pip-version-check pandas "ray>=2.40" \
-    || echo "!!! WARNING: ray could not be installed: the Ray sweep test is SKIPPED !!!" >&2
-fi
+# the Ray backend of forcectl.sweep, tested against a local Ray instance
+# (a ~70 MB wheel and its deps; pip's cache keeps it after the first run)
+"$PY" -m pip install --quiet --disable-pip-version-check pandas "ray>=2.40" \
+  || echo "!!! WARNING: ray could not be installed: the Ray sweep test is SKIPPED !!!" >&2
 "$PY" -m pytest -q crates/py/tests $(ls -d tests/python 2>/dev/null || true)
 
 step "MCAP log checked with the official Go mcap library"

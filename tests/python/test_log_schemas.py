@@ -16,6 +16,12 @@ mcap_reader = pytest.importorskip("mcap.reader")
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXP = ROOT / "experiments"
+FOXGLOVE = ROOT / "crates" / "log" / "foxglove"
+
+
+def published_schema(name):
+    """Foxglove's JSON schema of `foxglove.X`, as npm @foxglove/schemas 2.1.0 ships it."""
+    return json.loads((FOXGLOVE / (name.removeprefix("foxglove.") + ".json")).read_text())
 
 RUNS = {
     "icft": (EXP / "baptista-predictive" / "icft.toml", {"run.duration": 0.5}),
@@ -41,7 +47,11 @@ def validate_log(path):
             if channel.topic not in validators:
                 s = json.loads(schema.data)
                 jsonschema.Draft202012Validator.check_schema(s)
-                assert s["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+                if schema.name.startswith("foxglove."):
+                    # the 3D topics carry Foxglove's published schemas (test_foxglove.py)
+                    assert s == published_schema(schema.name)
+                else:
+                    assert s["$schema"] == "https://json-schema.org/draft/2020-12/schema"
                 validators[channel.topic] = jsonschema.Draft202012Validator(s)
             msg = json.loads(message.data)
             errors = list(validators[channel.topic].iter_errors(msg))

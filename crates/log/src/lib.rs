@@ -18,6 +18,7 @@
 //! - [`Sink`]: where a run's messages go: an MCAP file, or nowhere (benchmarks, tests).
 
 mod error;
+pub mod foxglove;
 pub mod json;
 mod reader;
 mod sink;

@@ -5,6 +5,7 @@ use std::io::{Seek, Write};
 
 use forcectl_core::record::Record;
 
+use crate::foxglove;
 use crate::json::{schema, Json};
 use crate::topics::Topic;
 use crate::{LogError, LogWriter, TopicId};
@@ -21,6 +22,20 @@ pub trait Sink: Send {
         id: TopicId,
         log_time_ns: u64,
         msg: &dyn Record<f64>,
+    ) -> Result<(), LogError>;
+    /// Adds a topic of Foxglove's message type `kind`, with Foxglove's
+    /// published schema under its well-known name.
+    fn add_foxglove(
+        &mut self,
+        topic: &'static str,
+        kind: foxglove::Kind,
+    ) -> Result<TopicId, LogError>;
+    /// Writes one Foxglove message at `log_time_ns`.
+    fn write_foxglove(
+        &mut self,
+        id: TopicId,
+        log_time_ns: u64,
+        msg: &foxglove::Message<'_>,
     ) -> Result<(), LogError>;
     /// Writes a metadata record.
     fn metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<(), LogError>;
@@ -45,6 +60,23 @@ impl<W: Write + Seek + Send> Sink for LogWriter<W> {
         msg: &dyn Record<f64>,
     ) -> Result<(), LogError> {
         LogWriter::write(self, id, log_time_ns, &Json(msg))
+    }
+
+    fn add_foxglove(
+        &mut self,
+        topic: &'static str,
+        kind: foxglove::Kind,
+    ) -> Result<TopicId, LogError> {
+        LogWriter::add_topic(self, topic, kind.schema_name(), &kind.schema())
+    }
+
+    fn write_foxglove(
+        &mut self,
+        id: TopicId,
+        log_time_ns: u64,
+        msg: &foxglove::Message<'_>,
+    ) -> Result<(), LogError> {
+        LogWriter::write(self, id, log_time_ns, msg)
     }
 
     fn metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<(), LogError> {
@@ -88,9 +120,47 @@ impl Sink for NullSink {
         Ok(TopicId((self.topics.len() - 1) as u16))
     }
 
+    fn add_foxglove(
+        &mut self,
+        topic: &'static str,
+        _: foxglove::Kind,
+    ) -> Result<TopicId, LogError> {
+        self.add_topic(
+            &Topic {
+                name: topic,
+                schema: "",
+                title: "",
+            },
+            &(),
+        )
+    }
+
+    fn write_foxglove(
+        &mut self,
+        id: TopicId,
+        _: u64,
+        msg: &foxglove::Message<'_>,
+    ) -> Result<(), LogError> {
+        self.encode(id, msg)
+    }
+
     fn write(&mut self, id: TopicId, _: u64, msg: &dyn Record<f64>) -> Result<(), LogError> {
+        self.encode(id, &Json(msg))
+    }
+
+    fn metadata(&mut self, _: &str, _: &BTreeMap<String, String>) -> Result<(), LogError> {
+        Ok(())
+    }
+
+    fn finish(self: Box<Self>) -> Result<(), LogError> {
+        Ok(())
+    }
+}
+
+impl NullSink {
+    fn encode(&mut self, id: TopicId, msg: &impl serde::Serialize) -> Result<(), LogError> {
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, &Json(msg)).map_err(|source| LogError::Encode {
+        serde_json::to_writer(&mut self.buf, msg).map_err(|source| LogError::Encode {
             path: "<null sink>".into(),
             topic: self
                 .topics
@@ -102,14 +172,6 @@ impl Sink for NullSink {
         })?;
         self.messages += 1;
         self.bytes += self.buf.len() as u64;
-        Ok(())
-    }
-
-    fn metadata(&mut self, _: &str, _: &BTreeMap<String, String>) -> Result<(), LogError> {
-        Ok(())
-    }
-
-    fn finish(self: Box<Self>) -> Result<(), LogError> {
         Ok(())
     }
 }

@@ -71,6 +71,13 @@ pub const METRICS: Topic = Topic {
     title: "The run's metrics (INTERFACE.md, Metrics)",
 };
 
+/// `/tf`: `foxglove.FrameTransforms` (see [`crate::foxglove`]), the
+/// robot's link frames and the tool's, for Foxglove's 3D panel.
+pub const TF: &str = "/tf";
+/// `/scene`: `foxglove.SceneUpdate`, the arm, the surface and the contact
+/// force, for Foxglove's 3D panel.
+pub const SCENE: &str = "/scene";
+
 /// `/robot/joint_state`.
 #[derive(Debug, Clone, Copy)]
 pub struct JointState<'a> {

@@ -91,7 +91,7 @@ def test_ray_gives_the_local_table():
         import ray
     except ImportError:
         pytest.skip("ray is not installed, so the Ray backend is not tested: "
-                    "FORCECTL_RAY=1 scripts/test.sh (or pip install 'ray>=2.40') installs it")
+                    "scripts/test.sh installs it (pip install 'ray>=2.40' pandas)")
     kw = dict(grid=GRID, overrides=SHORT)
     local = forcectl.sweep(str(ICFT), **kw)
     try:

@@ -256,6 +256,10 @@ impl Assembler for Assembly<'_> {
             faults,
             environment_faults,
             dt: common.dt,
+            scene_every: match cx.non_negative("run.scene_rate", exp.run.scene_rate)? {
+                0.0 => 0,
+                hz => ((1.0 / (hz * common.dt)).round() as usize).max(1),
+            },
             steps: common.steps,
             // devices run in real time
             realtime: exp.run.realtime || exp.hardware.is_some(),

@@ -15,7 +15,7 @@ use super::{JointFrictionSpec, PositionInterfaceSpec};
 use crate::context::Ctx;
 use crate::model::Model;
 use crate::parts;
-use crate::plant::{Kinematics, Simulated};
+use crate::plant::{Kinematics, Simulated, SurfaceBox};
 use crate::robot::{Assembler, Inputs, Robot};
 use crate::schema::{Axes, EnvironmentSpec, SurfaceSpec};
 
@@ -266,7 +266,7 @@ fn task_frame(cx: &Ctx, inputs: &Inputs) -> Result<Matrix3<f64>, ConfigError> {
     })
 }
 
-struct ChainKinematics<const N: usize>(Chain<f64, N>);
+struct ChainKinematics<const N: usize>(Chain<f64, N>, Option<SurfaceBox>);
 
 impl<const N: usize> Kinematics<N> for ChainKinematics<N> {
     fn tool(
@@ -282,6 +282,52 @@ impl<const N: usize> Kinematics<N> for ChainKinematics<N> {
             Vector3::new(v[0], v[1], v[2]),
             Some(UnitQuaternion::from_rotation_matrix(&rot)),
         )
+    }
+
+    fn links(&self, q: &SVector<f64, N>) -> Option<[([f64; 3], [f64; 4]); N]> {
+        let poses = self.0.body_poses(q);
+        Some(core::array::from_fn(|i| {
+            let p = &poses[i];
+            let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(p.rot));
+            ([p.pos.x, p.pos.y, p.pos.z], [r.i, r.j, r.k, r.w])
+        }))
+    }
+
+    fn surface(&self) -> Option<SurfaceBox> {
+        self.1
+    }
+}
+
+/// The workpiece as a box for the 3D view: a plane as a 60 cm square, 1 cm
+/// thick, around the point nearest the tool; a box as itself; a contour
+/// prism is not drawn.
+fn surface_box(shape: &Shape, tool: &Vector3<f64>) -> Option<SurfaceBox> {
+    match shape {
+        Shape::Plane { point, normal } => {
+            let foot = tool - normal * (tool - point).dot(normal);
+            let along = if normal.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
+            SurfaceBox::behind(foot, *normal, along, 0.6, 0.6, 0.01)
+        }
+        Shape::Box { pose, half_extents } => {
+            let r =
+                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(pose.rot));
+            let n = shape.query(tool).normal;
+            Some(SurfaceBox {
+                centre: [pose.pos.x, pose.pos.y, pose.pos.z],
+                orientation: [r.i, r.j, r.k, r.w],
+                size: [
+                    2.0 * half_extents.x,
+                    2.0 * half_extents.y,
+                    2.0 * half_extents.z,
+                ],
+                normal: [n.x, n.y, n.z],
+            })
+        }
+        Shape::Contour { .. } => None,
     }
 }
 
@@ -375,10 +421,12 @@ fn build_n<const N: usize, A: Assembler>(
         )?)
         .with_servo(servo);
     let mut normal = None;
+    let mut surface = None;
     if let Some(e) = inputs.environment {
         let w = workpiece(cx, e, inputs.duration)?;
         // away from the surface at the start: minus its normal, in task coordinates
         let n = frame.transpose() * w.shape.query(&tool0.pos).normal;
+        surface = surface_box(&w.shape, &tool0.pos);
         normal = Some(n);
         retract = SVector::<f64, N>::zeros();
         for i in 0..3 {
@@ -391,7 +439,7 @@ fn build_n<const N: usize, A: Assembler>(
     let robot = Robot {
         plant: Box::new(Simulated(world)),
         model: Model::new(task),
-        kinematics: Box::new(ChainKinematics(chain)),
+        kinematics: Box::new(ChainKinematics(chain, surface)),
         joint_names: names,
         axis_names: if N == 6 {
             "x, y, z, rx, ry, rz"

@@ -14,7 +14,7 @@ use super::{JointFrictionSpec, PositionInterfaceSpec};
 use crate::context::Ctx;
 use crate::model::Model;
 use crate::parts;
-use crate::plant::{Kinematics, Simulated};
+use crate::plant::{Kinematics, Simulated, SurfaceBox};
 use crate::robot::{Assembler, Inputs, Robot};
 use crate::schema::{Axes, SurfaceSpec};
 
@@ -74,7 +74,7 @@ pub struct Spec {
     pub position_interface: PositionInterfaceSpec,
 }
 
-struct PlanarKinematics(Planar2Link<f64>);
+struct PlanarKinematics(Planar2Link<f64>, Option<SurfaceBox>);
 
 impl Kinematics<2> for PlanarKinematics {
     fn tool(
@@ -89,6 +89,26 @@ impl Kinematics<2> for PlanarKinematics {
             Vector3::new(v.x, v.y, 0.0),
             None,
         )
+    }
+
+    fn links(&self, q: &SVector<f64, 2>) -> Option<[([f64; 3], [f64; 4]); 2]> {
+        // joint 1 at the base, joint 2 at the end of link 1, both about z
+        let about_z = |a: f64| {
+            let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a);
+            [q.i, q.j, q.k, q.w]
+        };
+        let l1 = self.0.length[0];
+        Some([
+            ([0.0; 3], about_z(q[0])),
+            (
+                [l1 * q[0].cos(), l1 * q[0].sin(), 0.0],
+                about_z(q[0] + q[1]),
+            ),
+        ])
+    }
+
+    fn surface(&self) -> Option<SurfaceBox> {
+        self.1
     }
 }
 
@@ -189,6 +209,7 @@ pub fn build<A: Assembler>(
         retract[axis] = -1.0;
     }
     let mut normal = None;
+    let mut surface = None;
     let env = match inputs.environment {
         Some(e) => {
             let SurfaceSpec::Line { from, to, inward } = e.surface else {
@@ -217,6 +238,17 @@ pub fn build<A: Assembler>(
             let c = parts::contact_parts(cx, e, inputs.duration)?;
             retract = -line.normal;
             normal = Some(Vector3::new(line.normal.x, line.normal.y, 0.0));
+            // the 3D view: the segment from..to, 1 cm thick, 20 cm deep in z
+            let (a, b) = (Vector2::from(from), Vector2::from(to));
+            let mid = (a + b) / 2.0;
+            surface = SurfaceBox::behind(
+                Vector3::new(mid.x, mid.y, 0.0),
+                Vector3::new(line.normal.x, line.normal.y, 0.0),
+                Vector3::new(line.tangent.x, line.tangent.y, 0.0),
+                (b - a).norm() * 1.2,
+                0.2,
+                0.01,
+            );
             Some(Environment {
                 line,
                 offset: c.offset,
@@ -242,7 +274,7 @@ pub fn build<A: Assembler>(
     let robot = Robot {
         plant: Box::new(Simulated(world)),
         model: Model::new(arm),
-        kinematics: Box::new(PlanarKinematics(arm)),
+        kinematics: Box::new(PlanarKinematics(arm, surface)),
         joint_names: vec!["joint1".into(), "joint2".into()],
         axis_names: "x, y",
         position_dims: 2,

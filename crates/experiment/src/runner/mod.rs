@@ -33,7 +33,7 @@ use crate::model::Estimate;
 use crate::plant::{Kinematics, LoopPlant};
 use crate::trajectory::Trajectory;
 
-pub use log::{RunLog, Slot};
+pub use log::{RunLog, Slot, View};
 pub use series::Series;
 pub use task::{Approach, LiftOff, Stage, TaskPlan};
 
@@ -64,6 +64,8 @@ pub struct SessionParts<const N: usize> {
     pub environment_faults: bool,
     /// Control period, s.
     pub dt: f64,
+    /// Write the 3D view every this many periods (0: never).
+    pub scene_every: usize,
     /// Control steps.
     pub steps: usize,
     /// Pace to the wall clock.
@@ -744,6 +746,24 @@ impl<const N: usize> Run for Session<N> {
                         stiffness: tr.stiffness,
                     },
                 )?;
+            }
+        }
+        if let Some(log) = &mut self.log {
+            if self.p.scene_every > 0 && self.k % self.p.scene_every == 0 {
+                let mut names = [""; MAX_JOINTS];
+                for (n, s) in names.iter_mut().zip(&self.p.joint_names) {
+                    *n = s;
+                }
+                let links = self.p.kinematics.links(&meas.q);
+                log.write_view(&View {
+                    t,
+                    joints: &names[..self.p.joint_names.len().min(MAX_JOINTS)],
+                    links: links.as_ref().map_or(&[], |l| &l[..]),
+                    tool: [position.x, position.y, position.z],
+                    tool_orientation: orientation.map(|o| [o.i, o.j, o.k, o.w]),
+                    surface: self.p.kinematics.surface(),
+                    normal_force: f_n,
+                })?;
             }
         }
         self.update_phase(t, f_measured > CONTACT_FORCE)?;

@@ -33,6 +33,15 @@ pub struct RunSpec {
     /// RK4 steps per control period in simulation.
     #[serde(default = "default_substeps")]
     pub substeps: u32,
+    /// How often the log carries the 3D view (`/tf` link frames, `/scene`
+    /// arm, surface and contact force for Foxglove), Hz; 0: never. At most
+    /// once per control period.
+    #[serde(default = "default_scene_rate")]
+    pub scene_rate: f64,
+}
+
+fn default_scene_rate() -> f64 {
+    50.0
 }
 
 fn default_substeps() -> u32 {
