@@ -1,6 +1,8 @@
 //! The `forcectl` command-line tool (see INTERFACE.md).
 
 mod fuzzy;
+#[cfg(feature = "parquet")]
+mod parquet_table;
 mod report;
 mod sim_device;
 mod sweep;

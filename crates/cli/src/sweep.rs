@@ -40,8 +40,8 @@ pub struct Args {
     /// Runs at once (default: one per core).
     #[arg(short, long, default_value_t = 0, value_name = "J")]
     jobs: usize,
-    /// Outputs, by extension: the table (.csv; default: on stdout) and, with
-    /// --map, the map (.png or .svg). May be given twice.
+    /// Outputs, by extension: the table (.csv, and/or .parquet; default: CSV
+    /// on stdout) and, with --map, the map (.png or .svg). May be repeated.
     #[arg(short, long, value_name = "FILE")]
     output: Vec<PathBuf>,
     /// Write each run's MCAP log in this folder (run-00000.mcap ...; the
@@ -116,21 +116,24 @@ pub fn run(a: Args) -> Result<ExitCode, forcectl::Error> {
         (false, false) => return Err(config("give --grid or --sample, not both")),
         (true, true) => return Err(config("a sweep needs --grid KEY=... or --sample KEY=DIST")),
     };
-    let (mut table_out, mut map_out) = (None, None);
+    let (mut table_out, mut map_out, mut parquet_out) = (None, None, None);
     for o in &a.output {
         crate::output_folder(o)?;
         let slot = match ext(o).as_str() {
             "csv" => &mut table_out,
             "png" | "svg" => &mut map_out,
+            #[cfg(feature = "parquet")]
+            "parquet" => &mut parquet_out,
+            #[cfg(not(feature = "parquet"))]
             "parquet" => {
                 return Err(config(format!(
-                    "-o {}: Parquet is not supported; write .csv (pandas.read_csv reads it)",
+                    "-o {}: this forcectl was built without its `parquet` feature; write .csv",
                     o.display()
                 )))
             }
             _ => {
                 return Err(config(format!(
-                    "-o {}: expected a .csv table or a .png/.svg map",
+                    "-o {}: expected a .csv or .parquet table or a .png/.svg map",
                     o.display()
                 )))
             }
@@ -223,6 +226,12 @@ pub fn run(a: Args) -> Result<ExitCode, forcectl::Error> {
         b.finish_and_clear();
     }
     let table = sweep::table(&s, &out.rows);
+    #[cfg(feature = "parquet")]
+    if let Some(p) = &parquet_out {
+        crate::parquet_table::write(&table, p)?;
+    }
+    #[cfg(not(feature = "parquet"))]
+    let _: &Option<PathBuf> = &parquet_out;
     match &table_out {
         Some(p) => {
             let f = std::fs::File::create(p).map_err(|e| forcectl::Error::Io {
@@ -231,7 +240,8 @@ pub fn run(a: Args) -> Result<ExitCode, forcectl::Error> {
             })?;
             table.write_csv(std::io::BufWriter::new(f))?;
         }
-        None => table.write_csv(std::io::stdout().lock())?,
+        None if parquet_out.is_none() => table.write_csv(std::io::stdout().lock())?,
+        None => {}
     }
     let count = |st: sweep::Status| out.rows.iter().filter(|r| r.status == st).count();
     eprintln!(

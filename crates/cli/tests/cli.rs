@@ -1143,6 +1143,65 @@ fn png_size(path: &std::path::Path) -> (u32, u32) {
     (be(&b[16..20]), be(&b[20..24]))
 }
 
+#[cfg(feature = "parquet")]
+#[test]
+fn a_sweeps_parquet_table_equals_its_csv_table() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let dir = workdir("sweep_parquet");
+    let o = forcectl(
+        &[
+            "sweep",
+            &experiment(),
+            "--grid",
+            "controller.pd.kd=300,500",
+            "--grid",
+            "environment.stiffness=1e3:1e5:2:log",
+            "--set",
+            "run.duration=0.3",
+            "-o",
+            "t.csv",
+            "-o",
+            "t.parquet",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("t.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4);
+    let file = std::fs::File::open(dir.join("t.parquet")).unwrap();
+    let reader = SerializedFileReader::new(file).unwrap();
+    let names: Vec<String> = reader
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    assert_eq!(names, header);
+    let mut n = 0;
+    for (row, csv_row) in reader.get_row_iter(None).unwrap().zip(&rows) {
+        let row = row.unwrap();
+        for ((name, field), text) in row.get_column_iter().zip(csv_row) {
+            // the same value: numbers to the bit, text as written, null as empty
+            let same = match field {
+                Field::Null => text.is_empty(),
+                Field::Long(i) => text.parse::<i64>() == Ok(*i),
+                Field::Double(x) => text.parse::<f64>().map(f64::to_bits) == Ok(x.to_bits()),
+                Field::Str(s) => s == text,
+                other => panic!("{name}: unexpected {other:?}"),
+            };
+            assert!(same, "{name}: parquet {field:?}, csv {text:?}");
+        }
+        n += 1;
+    }
+    assert_eq!(n, 4);
+}
+
 #[test]
 fn sweep_writes_a_row_per_run_and_a_map() {
     let dir = workdir("sweep");
@@ -1240,8 +1299,8 @@ fn sweep_writes_a_row_per_run_and_a_map() {
             "`run.duration` is not a --grid key",
         ),
         (
-            vec!["--grid", "controller.pd.kd=1,2", "-o", "t.parquet"],
-            "Parquet is not supported",
+            vec!["--grid", "controller.pd.kd=1,2", "-o", "t.xlsx"],
+            "expected a .csv or .parquet table",
         ),
     ] {
         let mut a = vec!["sweep", experiment().leak() as &str];
