@@ -43,6 +43,40 @@ fn run_with(
     )
 }
 
+fn admittance() -> String {
+    std::fs::read_to_string(root().join("experiments/position-interface/admittance.toml")).unwrap()
+}
+
+/// The position-interface admittance experiment for `duration` s (metrics
+/// over its last 80 %) with `hardware` appended.
+fn run_admittance(
+    hardware: &str,
+    duration: f64,
+    log: Option<PathBuf>,
+) -> Result<RunResult, forcectl::Error> {
+    let text = format!("{}\n{hardware}\n", admittance());
+    let ov = [
+        ("run.duration".to_string(), duration.to_string()),
+        (
+            "metrics.window".to_string(),
+            format!("[{}, {duration}]", 0.2 * duration),
+        ),
+    ];
+    let loaded = load_str(
+        &text,
+        Some(root().join("experiments/position-interface/hil.toml")),
+        &ov,
+    )?;
+    run(
+        &loaded,
+        RunOptions {
+            log,
+            series: false,
+            ..Default::default()
+        },
+    )
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-12)
 }
@@ -229,4 +263,189 @@ fn bad_hardware_settings_are_configuration_errors_naming_the_key() {
     let e =
         config_error("[hardware.sensor]\ndevice = \"netft\"\naddress = \"rehearse\"\ncolour = 1\n");
     assert!(e.contains("colour"), "{e}");
+}
+
+const SENSOR: &str = "[hardware.sensor]\ndevice = \"netft\"\naddress = \"rehearse\"\n";
+
+#[test]
+fn robot_and_sensor_in_the_loop_give_the_simulation_metrics() {
+    // Both rehearsals run in lock step with the simulation (each period's
+    // state and set-point cross the protocol once, whatever the machine's
+    // load), so what differs from the pure simulation is only what the
+    // protocols cannot carry exactly: the force in Net F/T counts
+    // (1e-6 N) and, for CiA 402, the joint positions in increments and the
+    // velocities as differences of them.
+    let sim = run_admittance("", 1.0, None).unwrap();
+    for (robot, force_tol, position_tol) in [
+        // RTDE carries doubles: only the force's 5e-7 N rounding, against
+        // force errors of 1 to 5 N (measured: 3e-8)
+        ("device = \"ur\"", 1e-6, 1e-6),
+        // 1e7 increments/rad (a 26-bit encoder): half an increment, 5e-8
+        // rad, on each of 6 joints of a ~1 m arm moves the tool by up to
+        // ~1e-7 m, ~0.03 N on the 270 N/mm contact, against a largest force
+        // error of 5 N (measured: 1.7e-3 on force_error_max, 1e-4 on the
+        // position errors). A 20-bit encoder's increment is ~1 N here: the
+        // paper's stiff contact needs a fine encoder.
+        (
+            "device = \"cia402\"\nincrements_per_unit = 1e7\nnodes = [1, 2, 3, 4, 5, 6]",
+            1e-2,
+            1e-3,
+        ),
+    ] {
+        let hil = run_admittance(
+            &format!("{SENSOR}[hardware.robot]\n{robot}\naddress = \"rehearse\"\n"),
+            1.0,
+            None,
+        )
+        .unwrap();
+        assert!(
+            hil.metrics.stopped.is_none(),
+            "{robot}: {:?}",
+            hil.metrics.stopped
+        );
+        assert_eq!(hil.metrics.steps, sim.metrics.steps);
+        for (name, a, b, tol) in [
+            (
+                "force_error_norm",
+                hil.metrics.force_error_norm,
+                sim.metrics.force_error_norm,
+                force_tol,
+            ),
+            (
+                "force_error_max",
+                hil.metrics.force_error_max,
+                sim.metrics.force_error_max,
+                force_tol,
+            ),
+            (
+                "position_error_norm",
+                hil.metrics.position_error_norm,
+                sim.metrics.position_error_norm,
+                position_tol,
+            ),
+            (
+                "position_error_max",
+                hil.metrics.position_error_max,
+                sim.metrics.position_error_max,
+                position_tol,
+            ),
+        ] {
+            assert!(
+                rel(a, b) <= tol,
+                "{robot}: {name} {a} (hardware) vs {b} (simulation), tolerance {tol}"
+            );
+        }
+        assert_eq!(hil.metrics.contact_lost_s, sim.metrics.contact_lost_s);
+        assert!(hil.metrics.extra.contains_key("loop_period_median"));
+    }
+}
+
+#[test]
+fn robot_faults_stop_the_run_within_a_period_and_the_timeout() {
+    let dir = std::env::temp_dir().join(format!("forcectl-hw-robot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (robot, kind, what) in [
+        // the controller closes its RTDE socket
+        ("ur", "close", "hardware.robot (ur"),
+        // a drive reports a fault (EMCY, fault state)
+        ("cia402", "device_fault", "hardware.robot (cia402"),
+    ] {
+        let log = dir.join(format!("{robot}.mcap"));
+        let hw = format!(
+            "{SENSOR}[hardware.robot]\ndevice = \"{robot}\"\naddress = \"rehearse\"\ntimeout = 0.05\nrehearse_fault = {{ kind = \"{kind}\", at = 0.3 }}\n"
+        );
+        let r = run_admittance(&hw, 1.0, Some(log.clone())).unwrap();
+        assert!(r.stopped_by_safety, "{robot}: exit code 3");
+        let reason = r.metrics.stopped.clone().unwrap();
+        assert!(reason.contains(what), "{robot}: {reason}");
+        let t = stop_time(&r);
+        // noticed in the period the fault starts in (0.3 s, 20 ms periods)
+        assert!(
+            (0.3..=0.3 + 0.02 + 1e-9).contains(&t),
+            "{robot}: stopped at {t}: {reason}"
+        );
+        let l = read_log(&log).unwrap();
+        let n = l.messages["/sensor/wrench"].len();
+        assert!(
+            (n as f64 - t / 0.02).abs() <= 1.0,
+            "{robot}: {n} samples logged, stopped at {t}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_robot_settings_are_configuration_errors_naming_the_key() {
+    let bad = |hw: &str| match run_admittance(hw, 0.2, None) {
+        Err(e) => {
+            assert_eq!(e.exit_code(), 2, "{e}");
+            e.to_string()
+        }
+        Ok(r) => panic!("ran: {:?}", r.metrics.stopped),
+    };
+    let e = bad("[hardware.robot]\ndevice = \"kuka\"\naddress = \"rehearse\"\n");
+    assert!(
+        e.contains("hil.toml:") && e.contains("unknown device `kuka`: one of ur, cia402"),
+        "{e}"
+    );
+    let e = bad("[hardware.robot]\ndevice = \"ur\"\naddress = \"192.0.2.1\"\n");
+    assert!(
+        e.contains("`hardware.robot.address`") && e.contains("needs a real force sensor"),
+        "{e}"
+    );
+    let e = bad("[hardware.robot]\ndevice = \"cia402\"\naddress = \"rehearse\"\nnodes = [1, 2]\n");
+    assert!(
+        e.contains("`hardware.robot.nodes`") && e.contains("2 node ids for a robot of 6 joints"),
+        "{e}"
+    );
+    let e = bad("[hardware.robot]\ndevice = \"cia402\"\naddress = \"rehearse\"\nbitrate = 12345\n");
+    assert!(e.contains("`hardware.robot.bitrate`"), "{e}");
+    let e = bad("[hardware.robot]\ndevice = \"ur\"\naddress = \"rehearse\"\nnodes = [1]\n");
+    assert!(e.contains("`hardware.robot.nodes`: cia402 only"), "{e}");
+    let e = bad("[hardware.robot]\ndevice = \"ur\"\naddress = \"rehearse\"\nrehearse_fault = { kind = \"meteor\", at = 0.1 }\n");
+    assert!(
+        e.contains("one of silent, corrupt, device_fault, close"),
+        "{e}"
+    );
+    // a real sensor that does not answer and drives on ports that do not exist:
+    // the robot is opened first
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let ports = ["\"/dev/forcectl-no-such-port\""; 6].join(", ");
+    let e = bad(&format!("[hardware.sensor]\ndevice = \"netft\"\naddress = \"127.0.0.1:{port}\"\ncounts_per_force = 1e6\ncounts_per_torque = 1e6\n[hardware.robot]\ndevice = \"cia402\"\naddress = [{ports}]\n"));
+    assert!(
+        e.contains("cia402 node 1 on /dev/forcectl-no-such-port:"),
+        "{e}"
+    );
+    // a UR controller that does not answer (nothing listens on the port)
+    let tcp = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let tcp_port = tcp.local_addr().unwrap().port();
+    drop(tcp);
+    let e = bad(&format!("[hardware.sensor]\ndevice = \"netft\"\naddress = \"127.0.0.1:{port}\"\ncounts_per_force = 1e6\ncounts_per_torque = 1e6\n[hardware.robot]\ndevice = \"ur\"\naddress = \"127.0.0.1:{tcp_port}\"\nscript = false\n"));
+    assert!(
+        e.contains(&format!("ur 127.0.0.1:{tcp_port}: does not answer")),
+        "{e}"
+    );
+    // a torque-interface controller cannot drive a position-interface robot
+    let text = format!(
+        "{}\n[hardware.robot]\ndevice = \"ur\"\naddress = \"rehearse\"\n",
+        icft()
+    );
+    let loaded = load_str(
+        &text,
+        Some(root().join("experiments/baptista-predictive/hil.toml")),
+        &[],
+    );
+    let e = match loaded.map(|l| run(&l, RunOptions::default())) {
+        Err(e) => e.to_string(),
+        Ok(Err(e)) => e.to_string(),
+        Ok(Ok(_)) => panic!("a torque controller ran a UR"),
+    };
+    assert!(
+        e.contains("`hardware.robot`") && e.contains("commands torques"),
+        "{e}"
+    );
 }

@@ -129,6 +129,7 @@ pub fn run(o: &Options) -> Result<(), forcectl::Error> {
                     source: std::io::Error::other(e.to_string()),
                 })?,
                 http: o.http_port.map(|p| SocketAddr::new(o.bind, p)),
+                lockstep: false,
             };
             let (h, http) = sim::netft::spawn(cfg, cell)
                 .map_err(io_err(format!("netft: udp {}:{port}", o.bind)))?;

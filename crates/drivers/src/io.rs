@@ -96,7 +96,11 @@ mod net {
         }
 
         fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {
-            self.set_read_timeout(Some(at_least(timeout)))?;
+            // as for UDP: no wait at all is a non-blocking read
+            self.set_nonblocking(timeout.is_zero())?;
+            if !timeout.is_zero() {
+                self.set_read_timeout(Some(at_least(timeout)))?;
+            }
             match self.read(buf) {
                 Ok(0) => Err(io::Error::new(
                     io::ErrorKind::UnexpectedEof,

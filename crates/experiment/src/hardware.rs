@@ -42,7 +42,11 @@ use forcectl_drivers::ErrorKind;
 use serde::Deserialize;
 
 use crate::context::Ctx;
+use crate::controllers::Interface;
 use crate::plant::{LoopPlant, PlantError};
+
+mod robot;
+pub use robot::{Addresses, HardwareRobotPlant, RobotDeviceSpec};
 
 /// The `[hardware]` table.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -51,6 +55,9 @@ pub struct HardwareSpec {
     /// A force/torque sensor in place of the simulated one.
     #[serde(default)]
     pub sensor: Option<SensorDeviceSpec>,
+    /// A robot in place of the simulated one.
+    #[serde(default)]
+    pub robot: Option<RobotDeviceSpec>,
 }
 
 /// `[hardware.sensor]`.
@@ -117,6 +124,9 @@ struct Rehearsal {
     handle: sim::Handle,
     cell: WrenchCell,
     fault: Option<(Fault, f64)>,
+    /// The simulator sends one sample per wrench set, numbered with its
+    /// version (netft): each period reads the sample of its own wrench.
+    lockstep: bool,
 }
 
 /// A plant whose force sensor is a device: the rest is `inner`.
@@ -142,7 +152,24 @@ pub fn plant<const N: usize>(
     spec: &HardwareSpec,
     inner: Box<dyn LoopPlant<N>>,
     dt: f64,
+    interface: Interface,
 ) -> Result<Box<dyn LoopPlant<N>>, ConfigError> {
+    let inner = match &spec.robot {
+        Some(r) => {
+            if interface != Interface::Position {
+                return Err(cx.err(
+                    "hardware.robot",
+                    format!("{} takes joint position set-points; the controller commands torques (use a position-interface kind: admittance, fuzzy_pi, force_p, contour_force)", r.device),
+                ));
+            }
+            let real_sensor = spec
+                .sensor
+                .as_ref()
+                .is_some_and(|s| s.address != "rehearse");
+            robot::plant(cx, r, inner, dt, real_sensor)?
+        }
+        None => inner,
+    };
     let Some(s) = &spec.sensor else {
         return Ok(inner);
     };
@@ -156,17 +183,7 @@ pub fn plant<const N: usize>(
     let fault = match &s.rehearse_fault {
         None => None,
         Some(f) => {
-            let kind = match f.kind.as_str() {
-                "silent" => Fault::Silent,
-                "corrupt" => Fault::Corrupt,
-                "device_fault" => Fault::DeviceFault,
-                k => {
-                    return Err(cx.err(
-                        "hardware.sensor.rehearse_fault.kind",
-                        format!("unknown fault `{k}`: one of silent, corrupt, device_fault"),
-                    ))
-                }
-            };
+            let kind = fault_kind(cx, "hardware.sensor.rehearse_fault.kind", &f.kind, false)?;
             if s.address != "rehearse" {
                 return Err(cx.err(
                     "hardware.sensor.rehearse_fault",
@@ -188,6 +205,7 @@ pub fn plant<const N: usize>(
                 let cfg = sim::netft::Config {
                     rate: 1.0 / dt,
                     scale,
+                    lockstep: true,
                     ..Default::default()
                 };
                 let (h, _) = sim::netft::spawn(cfg, cell.clone()).map_err(|e| {
@@ -199,7 +217,12 @@ pub fn plant<const N: usize>(
                 (a, Some(h))
             } else {
                 (
-                    socket_addr(cx, &s.address, forcectl_drivers::proto::netft::PORT)?,
+                    socket_addr(
+                        cx,
+                        "hardware.sensor.address",
+                        &s.address,
+                        forcectl_drivers::proto::netft::PORT,
+                    )?,
                     None,
                 )
             };
@@ -250,16 +273,18 @@ pub fn plant<const N: usize>(
             handle,
             cell,
             fault,
+            lockstep: s.device == "netft",
         }),
         time: 0.0,
         started: false,
     };
     // the device must answer now: a wrong address is a configuration error
+    let mut want = None;
     if let Some(r) = &p.rehearsal {
         let m = p.inner.measure().map_err(|e| cx.err("hardware", e))?;
-        r.cell.set(m.wrench.to_array());
+        want = r.lockstep.then(|| r.cell.set(m.wrench.to_array()));
     }
-    let first = p.sensor.read(open_timeout).map_err(|e| {
+    let first = p.read_sample(open_timeout, want).map_err(|e| {
         cx.err(
             "hardware.sensor.address",
             format!("{}: does not answer ({e})", p.name),
@@ -269,7 +294,30 @@ pub fn plant<const N: usize>(
     Ok(Box::new(p))
 }
 
-fn socket_addr(cx: &Ctx, address: &str, default_port: u16) -> Result<SocketAddr, ConfigError> {
+/// The fault of a rehearsal named `kind` (at `key`); `close` for TCP devices.
+fn fault_kind(cx: &Ctx, key: &str, kind: &str, tcp: bool) -> Result<Fault, ConfigError> {
+    Ok(match kind {
+        "silent" => Fault::Silent,
+        "corrupt" => Fault::Corrupt,
+        "device_fault" => Fault::DeviceFault,
+        "close" if tcp => Fault::Close,
+        k => {
+            let kinds = if tcp {
+                "silent, corrupt, device_fault, close"
+            } else {
+                "silent, corrupt, device_fault"
+            };
+            return Err(cx.err(key, format!("unknown fault `{k}`: one of {kinds}")));
+        }
+    })
+}
+
+fn socket_addr(
+    cx: &Ctx,
+    key: &str,
+    address: &str,
+    default_port: u16,
+) -> Result<SocketAddr, ConfigError> {
     let with_port = if address.parse::<SocketAddr>().is_ok()
         || address
             .rsplit_once(':')
@@ -281,14 +329,9 @@ fn socket_addr(cx: &Ctx, address: &str, default_port: u16) -> Result<SocketAddr,
     };
     with_port
         .to_socket_addrs()
-        .map_err(|e| cx.err("hardware.sensor.address", format!("`{address}`: {e}")))?
+        .map_err(|e| cx.err(key, format!("`{address}`: {e}")))?
         .next()
-        .ok_or_else(|| {
-            cx.err(
-                "hardware.sensor.address",
-                format!("`{address}`: no address"),
-            )
-        })
+        .ok_or_else(|| cx.err(key, format!("`{address}`: no address")))
 }
 
 fn netft_scale(
@@ -333,28 +376,51 @@ impl<const N: usize> HardwareSensorPlant<N> {
     fn fault(&self, what: String) -> PlantError {
         PlantError(format!("hardware.sensor ({}): {what}", self.name))
     }
+
+    /// A sample, waiting at most `timeout`; with `want`, the sample of that
+    /// number (older ones skipped).
+    fn read_sample(
+        &mut self,
+        timeout: Duration,
+        want: Option<u32>,
+    ) -> Result<FtReading, forcectl_drivers::Error> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let s = self
+                .sensor
+                .read(deadline.saturating_duration_since(Instant::now()))?;
+            match want {
+                Some(v) if s.sample != Some(v) => continue,
+                _ => return Ok(s),
+            }
+        }
+    }
 }
 
 impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
     fn measure(&mut self) -> Result<Measurement<f64, N>, PlantError> {
         let mut m = self.inner.measure()?;
+        let mut want = None;
         if let Some(r) = &self.rehearsal {
-            r.cell.set(m.wrench.to_array());
             if let Some((f, at)) = r.fault {
                 if self.time >= at - 1e-12 {
                     r.handle.inject(Some(f));
                 }
             }
+            let v = r.cell.set(m.wrench.to_array());
+            want = r.lockstep.then_some(v);
         }
         // the first period waits for a fresh sample (opening the log may have
-        // taken longer than the timeout); then samples are held, not awaited
-        let wait = if self.started {
-            Duration::ZERO
-        } else {
+        // taken longer than the timeout), as does each period of a lock-step
+        // rehearsal (the sample of this period's wrench); otherwise samples
+        // are held, not awaited
+        let wait = if !self.started || want.is_some() {
             self.timeout
+        } else {
+            Duration::ZERO
         };
         self.started = true;
-        match self.sensor.read(wait) {
+        match self.read_sample(wait, want) {
             Ok(s) => {
                 self.last = Some((s, Instant::now()));
                 self.last_error = None;

@@ -291,6 +291,14 @@ impl<T: Transport> Cia402<T> {
 
     /// One cycle: RPDO (controlword, target in units), SYNC, wait for TPDO.
     pub fn cycle(&mut self, target: f64) -> Result<DriveFeedback> {
+        self.start_cycle(target)?;
+        self.finish_cycle()
+    }
+
+    /// The first half of a cycle: RPDO (controlword, target in units) and
+    /// SYNC; [`Cia402::finish_cycle`] waits for the answer (so that several
+    /// drives can be synchronised before any answer is awaited).
+    pub fn start_cycle(&mut self, target: f64) -> Result<()> {
         let sw = self.last.map(|l| l.statusword).unwrap_or(0);
         let cw = self.master.controlword(sw, self.enable);
         let inc = (target * self.config.increments_per_unit).round();
@@ -305,7 +313,14 @@ impl<T: Transport> Cia402<T> {
             .rpdo
             .pack(0x200 + node, &[cw as u32, inc as i32 as u32])?;
         self.bus.send(&rpdo)?;
-        self.bus.send(&canopen::sync())?;
+        self.bus.send(&canopen::sync())
+    }
+
+    /// The second half of a cycle: wait for TPDO1 (the timeout), watching
+    /// heartbeat and emergencies; a drive in fault while enabled is an
+    /// error.
+    pub fn finish_cycle(&mut self) -> Result<DriveFeedback> {
+        let node = self.config.node as u16;
         let deadline = Instant::now() + self.config.timeout;
         loop {
             if self.heartbeat.check(self.bus.now()) == Liveness::Lost {
@@ -363,6 +378,11 @@ impl<T: Transport> Cia402<T> {
         self.bus
             .send(&canopen::nmt(NmtCommand::Stop, self.config.node))?;
         r
+    }
+
+    /// How long an SDO answer or a TPDO is awaited from now on.
+    pub fn set_timeout(&mut self, timeout: Duration) {
+        self.config.timeout = timeout;
     }
 
     /// The last feedback.

@@ -15,7 +15,7 @@ use forcectl_sim::servo::PositionServo;
 use nalgebra::SVector;
 use serialport::SerialPort;
 
-use super::{lock, Fault, Handle, Shared};
+use super::{lock, Coupling, Fault, Handle, Shared};
 use crate::io::serial::{self, TTYPort};
 use crate::proto::canopen::{
     self, addr, Address, Emergency, Mapped, NmtCommand, NmtState, SdoRequest, SdoResponse,
@@ -79,6 +79,7 @@ struct Node {
     qd: f64,
     setpoint: SVector<f64, 1>,
     last_heartbeat: Instant,
+    coupling: Option<(Coupling, usize)>,
 }
 
 const DEVICE_TYPE: u32 = 0x0002_0192; // CiA 402, servo drive
@@ -140,6 +141,7 @@ impl Node {
             qd: 0.0,
             setpoint: SVector::zeros(),
             last_heartbeat: Instant::now(),
+            coupling: None,
         };
         n.refresh();
         Ok(n)
@@ -250,13 +252,26 @@ impl Node {
 
     /// SYNC: take the target, move for one interpolation period, answer
     /// with TPDO1.
-    fn sync(&mut self) -> Option<Frame> {
+    fn sync(&mut self, shared: &Shared) -> Option<Frame> {
         let period = self.get(cia402::INTERPOLATION_PERIOD) as f64
             * 10f64.powi(self.get(cia402::INTERPOLATION_INDEX) as u8 as i8 as i32);
         let target =
             self.get(cia402::TARGET_POSITION) as i32 as f64 / self.config.increments_per_unit;
         let csp = self.get(cia402::MODES_OF_OPERATION) as u8 as i8 == cia402::MODE_CSP;
         let enabled = self.drive.is_enabled() && csp;
+        if let Some((c, j)) = &self.coupling {
+            // lock step: hand the target over, report the state the
+            // simulation reaches with it
+            let state = match enabled.then(|| c.receive(*j, &[target])).flatten() {
+                Some(published) => c.wait_published(published, Duration::from_secs(1), shared),
+                None => Some(c.get()),
+            };
+            if let Some(s) = state {
+                self.q = s.q[*j];
+                self.qd = s.qd[*j];
+            }
+            return self.tpdo();
+        }
         let h = 1.0e-4;
         let steps = ((period / h).round() as usize).clamp(1, 1000);
         for _ in 0..steps {
@@ -275,6 +290,11 @@ impl Node {
             self.qd += tau / self.config.inertia * h;
             self.q += self.qd * h;
         }
+        self.tpdo()
+    }
+
+    /// TPDO1 of the present state, if it is configured and the node runs.
+    fn tpdo(&mut self) -> Option<Frame> {
         self.refresh();
         let comm = self.get(addr(0x1800, 1));
         if comm & 0x8000_0000 != 0 || self.nmt != NmtState::Operational {
@@ -289,9 +309,36 @@ impl Node {
 
 /// Start the drive on a new pty; the handle's address is the pty's path.
 pub fn spawn(config: Config) -> io::Result<(Handle, JointCell)> {
+    start(config, None)
+}
+
+/// Start a drive for joint `joint` of a simulation someone else steps
+/// ([`Coupling`]): on SYNC, enabled in CSP mode, it hands its target over
+/// and answers with the position the simulation reaches; otherwise it
+/// reports the published position.
+pub fn spawn_coupled(
+    config: Config,
+    coupling: Coupling,
+    joint: usize,
+) -> io::Result<(Handle, JointCell)> {
+    if joint >= coupling.get().q.len() {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "no such joint in the coupling",
+        ));
+    }
+    start(config, Some((coupling, joint)))
+}
+
+fn start(config: Config, coupling: Option<(Coupling, usize)>) -> io::Result<(Handle, JointCell)> {
     canopen::node_id(config.node)
         .map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e.to_string()))?;
-    let node = Node::new(config)?;
+    let mut node = Node::new(config)?;
+    if let Some((c, j)) = &coupling {
+        node.q = c.get().q[*j];
+        node.refresh();
+    }
+    node.coupling = coupling;
     let (device, client) = serial::pty_pair()?;
     let path = client
         .name()
@@ -369,7 +416,7 @@ fn run(mut port: TTYPort, _client: TTYPort, mut node: Node, shared: &Shared, joi
                         let _ = port.write_all(b"\r");
                     }
                     Line::Frame(f) if !silent => {
-                        for reply in handle(&mut node, &f) {
+                        for reply in handle(&mut node, &f, shared) {
                             send(&mut port, &reply);
                         }
                     }
@@ -381,7 +428,7 @@ fn run(mut port: TTYPort, _client: TTYPort, mut node: Node, shared: &Shared, joi
     }
 }
 
-fn handle(node: &mut Node, f: &Frame) -> Vec<Frame> {
+fn handle(node: &mut Node, f: &Frame, shared: &Shared) -> Vec<Frame> {
     let id = node.config.node;
     let Some(cob) = f.standard_id() else {
         return vec![];
@@ -402,7 +449,7 @@ fn handle(node: &mut Node, f: &Frame) -> Vec<Frame> {
         return vec![];
     }
     if cob == canopen::SYNC_ID {
-        return node.sync().into_iter().collect();
+        return node.sync(shared).into_iter().collect();
     }
     if cob == 0x600 + id as u16 {
         return match SdoRequest::decode(f, id) {

@@ -10,6 +10,8 @@
 
 #[allow(unused_imports)]
 use std::prelude::rust_2021::*;
+#[allow(unused_imports)]
+use std::vec;
 
 pub mod cia402;
 pub mod ft300;
@@ -35,23 +37,32 @@ pub enum Fault {
 }
 
 /// The wrench a simulated sensor reports, `[Fx, Fy, Fz, Tx, Ty, Tz]` in N
-/// and N·m, shared with whoever drives the simulation.
+/// and N·m, shared with whoever drives the simulation; each setting has a
+/// version (a lock-step sensor reports each version once, numbered).
 #[derive(Debug, Clone, Default)]
-pub struct WrenchCell(Arc<Mutex<[f64; 6]>>);
+pub struct WrenchCell(Arc<Mutex<([f64; 6], u32)>>);
 
 impl WrenchCell {
     /// Starting at `w`.
     pub fn new(w: [f64; 6]) -> Self {
-        Self(Arc::new(Mutex::new(w)))
+        Self(Arc::new(Mutex::new((w, 0))))
     }
 
-    /// Set the wrench.
-    pub fn set(&self, w: [f64; 6]) {
-        *lock(&self.0) = w;
+    /// Set the wrench; its version.
+    pub fn set(&self, w: [f64; 6]) -> u32 {
+        let mut c = lock(&self.0);
+        c.1 = c.1.wrapping_add(1);
+        c.0 = w;
+        c.1
     }
 
     /// The wrench.
     pub fn get(&self) -> [f64; 6] {
+        lock(&self.0).0
+    }
+
+    /// The wrench and its version.
+    pub fn versioned(&self) -> ([f64; 6], u32) {
         *lock(&self.0)
     }
 }
@@ -158,5 +169,144 @@ impl Ticker {
             self.next = now + self.period;
         }
         true
+    }
+}
+
+/// A robot simulator coupled to a simulation that someone else steps (a
+/// rehearsal): the device reports the joint state its owner publishes and
+/// hands over each set-point it decodes, so the protocol carries the whole
+/// loop while the physics stays the owner's, in lock step: the device
+/// reports each published state once, and the owner waits for the
+/// set-points of a period before it steps.
+#[derive(Debug, Clone)]
+pub struct Coupling(Arc<(Mutex<CouplingState>, std::sync::Condvar)>);
+
+/// What a [`Coupling`] holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CouplingState {
+    /// The simulation's time, s.
+    pub time: f64,
+    /// Joint positions, rad (or m).
+    pub q: Vec<f64>,
+    /// Joint velocities.
+    pub qd: Vec<f64>,
+    /// How many states were published.
+    pub published: u64,
+    /// The last set-point decoded, per joint.
+    pub targets: Vec<f64>,
+    /// Set-points decoded, per joint.
+    pub received: Vec<u64>,
+    /// Set-points are taken (after the drives' set-up).
+    pub stepping: bool,
+}
+
+impl Coupling {
+    /// `q0.len()` joints at rest at `q0`, not stepping yet.
+    pub fn new(q0: &[f64]) -> Self {
+        let n = q0.len();
+        Self(Arc::new((
+            Mutex::new(CouplingState {
+                time: 0.0,
+                q: q0.to_vec(),
+                qd: vec![0.0; n],
+                published: 0,
+                targets: q0.to_vec(),
+                received: vec![0; n],
+                stepping: false,
+            }),
+            std::sync::Condvar::new(),
+        )))
+    }
+
+    /// A copy of the state.
+    pub fn get(&self) -> CouplingState {
+        lock(&self.0 .0).clone()
+    }
+
+    /// Take set-points from now on (or not).
+    pub fn set_stepping(&self, on: bool) {
+        lock(&self.0 .0).stepping = on;
+        self.0 .1.notify_all();
+    }
+
+    /// The owner: the joint state at `time`.
+    pub fn publish(&self, time: f64, q: &[f64], qd: &[f64]) {
+        let mut s = lock(&self.0 .0);
+        s.time = time;
+        s.q.copy_from_slice(q);
+        s.qd.copy_from_slice(qd);
+        s.published += 1;
+        drop(s);
+        self.0 .1.notify_all();
+    }
+
+    /// The owner: wait until every joint has had `count` set-points (at
+    /// most `timeout`); the set-points, or `None` on a timeout.
+    pub fn wait_targets(&self, count: u64, timeout: Duration) -> Option<Vec<f64>> {
+        let deadline = Instant::now() + timeout;
+        let mut s = lock(&self.0 .0);
+        loop {
+            if s.received.iter().all(|&r| r >= count) {
+                return Some(s.targets.clone());
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return None;
+            }
+            s = self
+                .0
+                 .1
+                .wait_timeout(s, left)
+                .unwrap_or_else(|p| p.into_inner())
+                .0;
+        }
+    }
+
+    /// The device: set-points decoded for joints `first..`; the number of
+    /// states published before them (`None` while not stepping: they are
+    /// ignored).
+    pub(crate) fn receive(&self, first: usize, targets: &[f64]) -> Option<u64> {
+        let mut s = lock(&self.0 .0);
+        if !s.stepping {
+            return None;
+        }
+        let published = s.published;
+        for (j, &x) in targets.iter().enumerate() {
+            let j = first + j;
+            if j < s.targets.len() {
+                s.targets[j] = x;
+                s.received[j] += 1;
+            }
+        }
+        drop(s);
+        self.0 .1.notify_all();
+        Some(published)
+    }
+
+    /// The device: wait until more than `published` states were published
+    /// (at most `timeout`, or until `shared` stops); the state.
+    pub(crate) fn wait_published(
+        &self,
+        published: u64,
+        timeout: Duration,
+        shared: &Shared,
+    ) -> Option<CouplingState> {
+        let deadline = Instant::now() + timeout;
+        let mut s = lock(&self.0 .0);
+        loop {
+            if s.published > published {
+                return Some(s.clone());
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() || shared.stopped() {
+                return None;
+            }
+            s = self
+                .0
+                 .1
+                .wait_timeout(s, left.min(Duration::from_millis(20)))
+                .unwrap_or_else(|p| p.into_inner())
+                .0;
+        }
     }
 }

@@ -22,6 +22,9 @@ pub struct Config {
     pub scale: Scale,
     /// Serve `netftapi2.xml` over HTTP on this address too.
     pub http: Option<SocketAddr>,
+    /// Lock step (a rehearsal): a record each time the wrench is set, its
+    /// `ft_sequence` the wrench's version, instead of records at `rate`.
+    pub lockstep: bool,
 }
 
 impl Default for Config {
@@ -36,6 +39,7 @@ impl Default for Config {
                 torque_unit: netft::TorqueUnit::Nm,
             },
             http: None,
+            lockstep: false,
         }
     }
 }
@@ -104,11 +108,15 @@ fn run(
     let (mut rdt, mut ft) = (0u32, 0u32);
     let mut bias = [0i32; 6];
     let mut buf = [0u8; 64];
+    // lock step: the version last sent (none yet: the present one is sent)
+    let mut version = None;
     // socket timeouts are rounded to the kernel's tick: poll without
     // blocking, and sleep (a high-resolution timer) until the next sample
     let _ = socket.set_nonblocking(true);
     while !shared.stopped() {
-        if !ticker.due_soon() {
+        if config.lockstep {
+            std::thread::sleep(Duration::from_micros(50));
+        } else if !ticker.due_soon() {
             std::thread::sleep(ticker.until().min(Duration::from_millis(1)));
         }
         while let Ok((n, from)) = socket.recv_from(&mut buf) {
@@ -139,10 +147,20 @@ fn run(
                 let _ = c.write_all(reply.as_bytes());
             }
         }
-        if !ticker.due() {
-            continue;
+        if config.lockstep {
+            let v = wrench.versioned().1;
+            // a version set before anyone listens is sent once someone does
+            if version == Some(v) || client.is_none() {
+                continue;
+            }
+            version = Some(v);
+            ft = v;
+        } else {
+            if !ticker.due() {
+                continue;
+            }
+            ft = ft.wrapping_add(1);
         }
-        ft = ft.wrapping_add(1);
         let Some(to) = client else { continue };
         let fault = shared.fault();
         if fault == Some(Fault::Silent) {

@@ -14,7 +14,7 @@ use std::time::Duration;
 use forcectl_sim::servo::PositionServo;
 use nalgebra::SVector;
 
-use super::{lock, Fault, Handle, Shared, Ticker, WrenchCell};
+use super::{lock, Coupling, Fault, Handle, Shared, Ticker, WrenchCell};
 use crate::proto::rtde::{
     self, Decoder, FieldType, Packet, Recipe, Reply, Request, Side, Text, Value,
 };
@@ -91,6 +91,33 @@ impl Arm {
 
 /// Start the controller; `wrench` is what `actual_TCP_force` reports.
 pub fn spawn(config: Config, wrench: WrenchCell) -> io::Result<(Handle, JointsCell)> {
+    start(config, wrench, None)
+}
+
+/// Start a controller coupled to a simulation someone else steps
+/// ([`Coupling`], its first joints; the others stay at `config.q0`): each
+/// state published is sent once, as a data package stamped with the
+/// simulation's time, and each input package's registers are handed over
+/// as the set-point.
+pub fn spawn_coupled(
+    config: Config,
+    wrench: WrenchCell,
+    coupling: Coupling,
+) -> io::Result<(Handle, JointsCell)> {
+    if coupling.get().q.len() > 6 {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "a UR controller has six joints",
+        ));
+    }
+    start(config, wrench, Some(coupling))
+}
+
+fn start(
+    config: Config,
+    wrench: WrenchCell,
+    coupling: Option<Coupling>,
+) -> io::Result<(Handle, JointsCell)> {
     let servo = PositionServo::<6>::with_bandwidth(
         &SVector::from(config.inertia),
         config.bandwidth,
@@ -122,7 +149,15 @@ pub fn spawn(config: Config, wrench: WrenchCell) -> io::Result<(Handle, JointsCe
             while !s.stopped() {
                 match listener.accept() {
                     Ok((stream, _)) => {
-                        let _ = session(stream, &mut arm, &config, &wrench, &s, &j);
+                        let _ = session(
+                            stream,
+                            &mut arm,
+                            &config,
+                            &wrench,
+                            &s,
+                            &j,
+                            coupling.as_ref(),
+                        );
                     }
                     Err(_) => std::thread::sleep(Duration::from_millis(2)),
                 }
@@ -190,6 +225,7 @@ fn session(
     wrench: &WrenchCell,
     shared: &Shared,
     joints: &JointsCell,
+    coupling: Option<&Coupling>,
 ) -> io::Result<()> {
     stream.set_nodelay(true)?;
     stream.set_nonblocking(false)?;
@@ -204,6 +240,8 @@ fn session(
     let mut ticker = Ticker::new(Duration::from_secs_f64(1.0 / s.frequency));
     let mut buf = [0u8; 4096];
     let mut out = vec![0u8; 8192];
+    // the state published last is sent first
+    let mut sent = coupling.map_or(0, |c| c.get().published.saturating_sub(1));
     loop {
         if shared.stopped() {
             return Ok(());
@@ -221,9 +259,16 @@ fn session(
         }
         // socket timeouts are rounded to the kernel's tick: read without
         // blocking, sleep (a high-resolution timer) until the next package
-        if !ticker.due_soon() {
-            std::thread::sleep(ticker.until().min(Duration::from_millis(1)));
-        }
+        let fresh = match coupling {
+            // lock step: woken by a new state, or soon to read set-points
+            Some(c) => c.wait_published(sent, Duration::from_micros(100), shared),
+            None => {
+                if !ticker.due_soon() {
+                    std::thread::sleep(ticker.until().min(Duration::from_millis(1)));
+                }
+                None
+            }
+        };
         stream.set_nonblocking(true)?;
         let r = stream.read(&mut buf);
         stream.set_nonblocking(false)?;
@@ -294,6 +339,10 @@ fn session(
                                                 arm.target[j] = s.registers[j];
                                             }
                                         }
+                                        if let Some(c) = coupling {
+                                            let n = c.get().q.len();
+                                            c.receive(0, &s.registers[..n]);
+                                        }
                                     }
                                 }
                                 continue;
@@ -313,10 +362,25 @@ fn session(
                 ) => {}
             Err(e) => return Err(e),
         }
-        if !ticker.due() {
-            continue;
+        match (coupling, fresh) {
+            // a state is sent once the session runs
+            (Some(_), None) => continue,
+            (Some(_), Some(_)) if !s.running => continue,
+            (Some(_), Some(state)) => {
+                sent = state.published;
+                for (j, (&q, &qd)) in state.q.iter().zip(&state.qd).enumerate() {
+                    arm.q[j] = q;
+                    arm.qd[j] = qd;
+                }
+                arm.time = state.time;
+            }
+            (None, _) => {
+                if !ticker.due() {
+                    continue;
+                }
+                arm.step(1.0 / s.frequency);
+            }
         }
-        arm.step(1.0 / s.frequency);
         *lock(&joints.0) = [arm.q[0], arm.q[1], arm.q[2], arm.q[3], arm.q[4], arm.q[5]];
         if !s.running {
             continue;

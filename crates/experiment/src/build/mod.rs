@@ -242,7 +242,8 @@ impl Assembler for Assembly<'_> {
                     "a replay drives no devices: remove [replay] or [hardware]",
                 ));
             }
-            robot.plant = crate::hardware::plant(cx, h, robot.plant, common.dt)?;
+            robot.plant =
+                crate::hardware::plant(cx, h, robot.plant, common.dt, controller.interface())?;
         }
         Ok(Box::new(Session::new(SessionParts {
             plant: robot.plant,
