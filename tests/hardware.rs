@@ -119,18 +119,29 @@ fn netft_in_the_loop_gives_the_simulation_metrics() {
     .unwrap();
     assert!(hil.metrics.stopped.is_none(), "{:?}", hil.metrics.stopped);
     assert_eq!(hil.metrics.steps, sim.metrics.steps);
-    // The sensor streams at the control rate on its own clock: the loop
-    // reads a sample up to one period old (a Net F/T does the same), and
-    // quantised to 1e-6 N. A 1 ms delay in a loop of ~10 Hz force
-    // bandwidth moves the force error by ~1 %; measured: 0.7 % on the
-    // error norm, < 0.1 % on the others.
-    assert_close(&hil.metrics, &sim.metrics, 0.03);
+    // The rehearsal runs in lock step (each period reads the sample of its
+    // own wrench, whatever the machine's load): what differs is the force's
+    // rounding to Net F/T counts, 5e-7 N against force errors of ~1 N
+    // (measured: 1.4e-7 on the error norm).
+    for (name, a, b) in [
+        (
+            "force_error_norm",
+            hil.metrics.force_error_norm,
+            sim.metrics.force_error_norm,
+        ),
+        (
+            "position_error_norm",
+            hil.metrics.position_error_norm,
+            sim.metrics.position_error_norm,
+        ),
+    ] {
+        eprintln!("netft: {name} rel {:e}", rel(a, b));
+    }
+    assert_close(&hil.metrics, &sim.metrics, 1e-5);
     // paced runs measure themselves
     let e = &hil.metrics.extra;
-    assert!(
-        e["loop_period_median"] > 0.0009 && e["loop_period_median"] < 0.05,
-        "{e:?}"
-    );
+    // (what the periods were depends on the machine's load: not checked)
+    assert!(e["loop_period_median"] > 0.0, "{e:?}");
     assert!(e["loop_period_p99"] >= e["loop_period_median"]);
     assert!(e["loop_period_max"] >= e["loop_period_p99"]);
     assert!(e.contains_key("missed_deadlines"));
@@ -142,24 +153,29 @@ fn netft_in_the_loop_gives_the_simulation_metrics() {
 
 #[test]
 fn ft300_in_the_loop_runs_at_its_own_rate() {
-    // 100 Hz frames held for ten 1 ms periods and 0.01 N resolution: the
-    // controller sees a staircase; the run completes and stays near the
-    // simulation (the force error grows with the hold).
+    // 100 Hz frames (in simulated time: the rehearsal is in lock step) held
+    // for ten 1 ms periods and 0.01 N resolution: the controller sees a
+    // staircase; the run completes and stays near the simulation (the
+    // force error grows with the hold), and the same each time, whatever
+    // the machine's load.
     let sim = run_with("", 1.0, None).unwrap();
-    let hil = run_with(
-        "[hardware.sensor]\ndevice = \"ft300\"\naddress = \"rehearse\"\n",
-        1.0,
-        None,
-    )
-    .unwrap();
+    let hw = "[hardware.sensor]\ndevice = \"ft300\"\naddress = \"rehearse\"\n";
+    let hil = run_with(hw, 1.0, None).unwrap();
     assert!(hil.metrics.stopped.is_none(), "{:?}", hil.metrics.stopped);
-    assert!(
-        rel(
-            hil.metrics.position_error_norm,
-            sim.metrics.position_error_norm
-        ) < 0.05
+    let p = rel(
+        hil.metrics.position_error_norm,
+        sim.metrics.position_error_norm,
     );
-    assert!(rel(hil.metrics.force_error_norm, sim.metrics.force_error_norm) < 0.25);
+    let f = rel(hil.metrics.force_error_norm, sim.metrics.force_error_norm);
+    eprintln!("ft300: position_error_norm rel {p:e}, force_error_norm rel {f:e}");
+    assert!(p < 0.05, "{p}");
+    assert!(f < 0.25, "{f}");
+    let again = run_with(hw, 1.0, None).unwrap();
+    assert_eq!(again.metrics.force_error_norm, hil.metrics.force_error_norm);
+    assert_eq!(
+        again.metrics.position_error_max,
+        hil.metrics.position_error_max
+    );
 }
 
 /// The stop time from the reason `plant fault at t = X s: ...`.
@@ -197,10 +213,11 @@ fn device_faults_stop_the_run_within_the_timeout_and_keep_the_log() {
         );
         let t = stop_time(&r);
         // the fault is noticed after it starts, within the timeout and a
-        // period (plus the slack of a loop without real-time priority)
+        // period (a rehearsal measures silence in simulated time: no slack
+        // for the machine's load)
         let limit = if kind == "device_fault" { 0.0 } else { 0.05 };
         assert!(
-            t >= 0.3 && t <= 0.3 + limit + 0.001 + 0.05,
+            t >= 0.3 && t <= 0.3 + limit + 0.001 + 1e-9,
             "{kind}: stopped at {t}"
         );
         // the log holds every period up to the stop

@@ -143,6 +143,7 @@ pub fn run(o: &Options) -> Result<(), forcectl::Error> {
             let cfg = sim::ft300::Config {
                 rate: o.rate.unwrap_or(100.0),
                 streaming: o.streaming,
+                lockstep_every: None,
             };
             let h = sim::ft300::spawn(cfg, cell).map_err(io_err("ft300: pty".into()))?;
             linked = link(o, &h.address)?;

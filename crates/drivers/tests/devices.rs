@@ -92,6 +92,7 @@ fn ft300_stops_a_running_stream_reads_registers_and_streams() {
     let cfg = sim::ft300::Config {
         rate: 200.0,
         streaming: true,
+        ..Default::default()
     };
     let h = sim::ft300::spawn(cfg, cell.clone()).unwrap();
     let port = serial::open(&h.address, 19200).unwrap();

@@ -127,6 +127,10 @@ struct Rehearsal {
     /// The simulator sends one sample per wrench set, numbered with its
     /// version (netft): each period reads the sample of its own wrench.
     lockstep: bool,
+    /// The simulator sends a sample every `n` wrenches set, at its own
+    /// rate in simulated time (ft300): those periods read it, the others
+    /// hold the last.
+    every: Option<u32>,
 }
 
 /// A plant whose force sensor is a device: the rest is `inner`.
@@ -138,6 +142,8 @@ pub struct HardwareSensorPlant<const N: usize> {
     tare: Option<Tare<f64>>,
     want_tare: bool,
     last: Option<(FtReading, Instant)>,
+    /// The simulated time of the last sample.
+    last_time: f64,
     last_error: Option<forcectl_drivers::Error>,
     rehearsal: Option<Rehearsal>,
     time: f64,
@@ -198,6 +204,11 @@ pub fn plant<const N: usize>(
     };
     let rehearse = s.address == "rehearse";
     let cell = WrenchCell::default();
+    // a rehearsed FT 300 streams at its ~100 Hz in simulated time
+    let every = (rehearse && s.device == "ft300").then(|| {
+        let rate = sim::ft300::Config::default().rate;
+        ((1.0 / (rate * dt)).round() as u32).max(1)
+    });
     let (sensor, rehearsal, name) = match s.device.as_str() {
         "netft" => {
             let scale = netft_scale(cx, s, rehearse, open_timeout)?;
@@ -239,9 +250,13 @@ pub fn plant<const N: usize>(
                 ));
             }
             let (path, handle) = if rehearse {
-                let h = sim::ft300::spawn(sim::ft300::Config::default(), cell.clone()).map_err(
-                    |e| cx.err("hardware.sensor.address", format!("ft300 rehearsal: {e}")),
-                )?;
+                let cfg = sim::ft300::Config {
+                    lockstep_every: every,
+                    ..Default::default()
+                };
+                let h = sim::ft300::spawn(cfg, cell.clone()).map_err(|e| {
+                    cx.err("hardware.sensor.address", format!("ft300 rehearsal: {e}"))
+                })?;
                 (h.address.clone(), Some(h))
             } else {
                 (s.address.clone(), None)
@@ -268,12 +283,14 @@ pub fn plant<const N: usize>(
         tare: None,
         want_tare: s.tare,
         last: None,
+        last_time: 0.0,
         last_error: None,
         rehearsal: rehearsal.map(|handle| Rehearsal {
             handle,
             cell,
             fault,
             lockstep: s.device == "netft",
+            every,
         }),
         time: 0.0,
         started: false,
@@ -282,7 +299,8 @@ pub fn plant<const N: usize>(
     let mut want = None;
     if let Some(r) = &p.rehearsal {
         let m = p.inner.measure().map_err(|e| cx.err("hardware", e))?;
-        want = r.lockstep.then(|| r.cell.set(m.wrench.to_array()));
+        let v = r.cell.set(m.wrench.to_array());
+        want = r.lockstep.then_some(v);
     }
     let first = p.read_sample(open_timeout, want).map_err(|e| {
         cx.err(
@@ -401,6 +419,8 @@ impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
     fn measure(&mut self) -> Result<Measurement<f64, N>, PlantError> {
         let mut m = self.inner.measure()?;
         let mut want = None;
+        // a lock-step rehearsal: this period's sample is due
+        let mut due = false;
         if let Some(r) = &self.rehearsal {
             if let Some((f, at)) = r.fault {
                 if self.time >= at - 1e-12 {
@@ -409,12 +429,13 @@ impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
             }
             let v = r.cell.set(m.wrench.to_array());
             want = r.lockstep.then_some(v);
+            due = r.lockstep || r.every.is_some_and(|n| v.wrapping_sub(1) % n == 0);
         }
         // the first period waits for a fresh sample (opening the log may have
         // taken longer than the timeout), as does each period of a lock-step
-        // rehearsal (the sample of this period's wrench); otherwise samples
-        // are held, not awaited
-        let wait = if !self.started || want.is_some() {
+        // rehearsal whose sample is due; otherwise samples are held, not
+        // awaited
+        let wait = if !self.started || due {
             self.timeout
         } else {
             Duration::ZERO
@@ -423,7 +444,15 @@ impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
         match self.read_sample(wait, want) {
             Ok(s) => {
                 self.last = Some((s, Instant::now()));
+                self.last_time = self.time;
                 self.last_error = None;
+            }
+            // lock step: the due sample did not come within the timeout
+            Err(e) if due && e.kind() == ErrorKind::Timeout => {
+                return Err(self.fault(format!(
+                    "no sample for {} s (timeout)",
+                    self.timeout.as_secs_f64()
+                )));
             }
             Err(e)
                 if matches!(
@@ -440,7 +469,12 @@ impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
         let Some((sample, at)) = self.last else {
             return Err(self.fault("no sample".into()));
         };
-        let age = at.elapsed();
+        // a rehearsal runs in lock step with the simulation: its silences
+        // are measured in simulated time, whatever the machine's load
+        let age = match self.rehearsal {
+            Some(_) => Duration::from_secs_f64((self.time - self.last_time).max(0.0)),
+            None => at.elapsed(),
+        };
         if age > self.timeout {
             let why = match self.last_error {
                 Some(e) => format!("only corrupt data for {:.3} s ({e})", age.as_secs_f64()),

@@ -25,6 +25,10 @@ pub struct Config {
     pub rate: f64,
     /// Start streaming at once, as a sensor left streaming does.
     pub streaming: bool,
+    /// Lock step (a rehearsal): a stream frame each time the wrench is set
+    /// with a version `v` where `(v - 1) % n == 0` (versions 1, 1 + n, ...),
+    /// carrying that wrench, instead of frames at `rate`.
+    pub lockstep_every: Option<u32>,
 }
 
 impl Default for Config {
@@ -32,6 +36,7 @@ impl Default for Config {
         Self {
             rate: 100.0,
             streaming: false,
+            lockstep_every: None,
         }
     }
 }
@@ -85,12 +90,15 @@ fn run(mut port: TTYPort, _client: TTYPort, config: Config, wrench: WrenchCell, 
     let mut buf = [0u8; 256];
     let mut out = [0u8; 300];
     let mut corrupt_flip = 0u8;
+    let mut version = None;
     while !shared.stopped() {
-        let _ = port.set_timeout(
-            ticker
+        let wait = match config.lockstep_every {
+            Some(_) => Duration::from_micros(100),
+            None => ticker
                 .until()
                 .clamp(Duration::from_micros(100), Duration::from_millis(5)),
-        );
+        };
+        let _ = port.set_timeout(wait);
         let fault = shared.fault();
         let n = match port.read(&mut buf) {
             Ok(n) => n,
@@ -104,7 +112,8 @@ fn run(mut port: TTYPort, _client: TTYPort, config: Config, wrench: WrenchCell, 
                 0
             }
         };
-        let sample = Sample::from_si(&wrench.get());
+        let (w, v) = wrench.versioned();
+        let mut sample = Sample::from_si(&w);
         if streaming {
             for &b in &buf[..n] {
                 jam = if b == ft300::JAM_BYTE { jam + 1 } else { 0 };
@@ -129,7 +138,19 @@ fn run(mut port: TTYPort, _client: TTYPort, config: Config, wrench: WrenchCell, 
                 jam = 0;
             }
         }
-        if ticker.due() && streaming && fault != Some(Fault::Silent) {
+        let due = match config.lockstep_every {
+            // the stream's start sends the present wrench (the driver waits
+            // for a first frame); then only versions 1, 1 + n, ...
+            Some(every) if streaming && version != Some(v) => {
+                let first = version.is_none();
+                version = Some(v);
+                sample = Sample::from_si(&w);
+                first || v.wrapping_sub(1) % every.max(1) == 0
+            }
+            Some(_) => false,
+            None => ticker.due(),
+        };
+        if due && streaming && fault != Some(Fault::Silent) {
             let mut f = [0u8; ft300::STREAM_FRAME_LEN];
             if sample.encode_stream_frame(&mut f).is_ok() {
                 if fault == Some(Fault::Corrupt) {
