@@ -446,6 +446,23 @@ fn bad_robot_settings_are_configuration_errors_naming_the_key() {
         e.contains(&format!("ur 127.0.0.1:{tcp_port}: does not answer")),
         "{e}"
     );
+    // run.priority: a SCHED_FIFO priority, 1..99
+    let ov = [("run.priority".to_string(), "0".to_string())];
+    let e = match load_str(
+        &admittance(),
+        Some(root().join("experiments/position-interface/hil.toml")),
+        &ov,
+    )
+    .map(|l| run(&l, RunOptions::default()))
+    {
+        Err(e) => e.to_string(),
+        Ok(Err(e)) => e.to_string(),
+        Ok(Ok(_)) => panic!("priority 0 ran"),
+    };
+    assert!(
+        e.contains("`run.priority`: 0: a SCHED_FIFO priority is 1..99"),
+        "{e}"
+    );
     // a torque-interface controller cannot drive a position-interface robot
     let text = format!(
         "{}\n[hardware.robot]\ndevice = \"ur\"\naddress = \"rehearse\"\n",

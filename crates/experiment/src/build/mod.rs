@@ -245,6 +245,10 @@ impl Assembler for Assembly<'_> {
             robot.plant =
                 crate::hardware::plant(cx, h, robot.plant, common.dt, controller.interface())?;
         }
+        if let Some(p) = exp.run.priority {
+            // the thread that builds the run is the one that runs it
+            set_priority(cx, p)?;
+        }
         Ok(Box::new(Session::new(SessionParts {
             plant: robot.plant,
             controller,
@@ -372,4 +376,33 @@ fn task_plan<const N: usize>(
         None => None,
     };
     Ok(crate::runner::TaskPlan { approach, lift_off })
+}
+
+/// The calling thread at SCHED_FIFO priority `p` (`run.priority`).
+fn set_priority(cx: &Ctx, p: i64) -> Result<(), ConfigError> {
+    use thread_priority::{
+        set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy,
+        ThreadPriority, ThreadPriorityValue, ThreadSchedulePolicy,
+    };
+    let value = u8::try_from(p)
+        .ok()
+        .filter(|p| (1..=99).contains(p))
+        .and_then(|p| ThreadPriorityValue::try_from(p).ok())
+        .ok_or_else(|| {
+            cx.err(
+                "run.priority",
+                format!("{p}: a SCHED_FIFO priority is 1..99"),
+            )
+        })?;
+    set_thread_priority_and_policy(
+        thread_native_id(),
+        ThreadPriority::Crossplatform(value),
+        ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+    )
+    .map_err(|e| {
+        cx.err(
+            "run.priority",
+            format!("SCHED_FIFO priority {p} refused by the operating system ({e:?}): run as root, give the binary CAP_SYS_NICE (setcap cap_sys_nice+ep), or raise the rtprio limit in /etc/security/limits.conf; or remove run.priority"),
+        )
+    })
 }

@@ -30,6 +30,11 @@ pub struct RunSpec {
     /// Pace the loop to the wall clock (needed with real devices).
     #[serde(default)]
     pub realtime: bool,
+    /// Run the loop's thread at this SCHED_FIFO real-time priority, 1..99
+    /// (Linux and other POSIX systems; refused by the OS without the
+    /// right, e.g. CAP_SYS_NICE or an rtprio limit).
+    #[serde(default)]
+    pub priority: Option<i64>,
     /// RK4 steps per control period in simulation.
     #[serde(default = "default_substeps")]
     pub substeps: u32,
