@@ -46,6 +46,11 @@ use crate::controllers::Interface;
 use crate::plant::{LoopPlant, PlantError};
 
 mod robot;
+
+/// The least wall-clock time a rehearsal's answers are awaited: its
+/// silences count in simulated time, and a loaded machine may leave a
+/// simulator thread unscheduled for longer than a device timeout.
+pub(crate) const REHEARSAL_WAIT: Duration = Duration::from_secs(2);
 pub use robot::{Addresses, HardwareRobotPlant, RobotDeviceSpec};
 
 /// The `[hardware]` table.
@@ -139,6 +144,9 @@ pub struct HardwareSensorPlant<const N: usize> {
     sensor: Sensor,
     name: String,
     timeout: Duration,
+    /// Wall-clock wait for a sample: the timeout, or for a rehearsal at
+    /// least [`REHEARSAL_WAIT`].
+    wait: Duration,
     tare: Option<Tare<f64>>,
     want_tare: bool,
     last: Option<(FtReading, Instant)>,
@@ -184,8 +192,13 @@ pub fn plant<const N: usize>(
         None => (20.0 * dt).max(0.05),
     };
     let timeout = Duration::from_secs_f64(timeout);
+    let wait = if s.address == "rehearse" {
+        timeout.max(REHEARSAL_WAIT)
+    } else {
+        timeout
+    };
     // the first sample may take longer (a stream being stopped and started)
-    let open_timeout = timeout.max(Duration::from_millis(500));
+    let open_timeout = wait.max(Duration::from_millis(500));
     let fault = match &s.rehearse_fault {
         None => None,
         Some(f) => {
@@ -280,6 +293,7 @@ pub fn plant<const N: usize>(
         sensor,
         name,
         timeout,
+        wait,
         tare: None,
         want_tare: s.tare,
         last: None,
@@ -436,7 +450,7 @@ impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
         // rehearsal whose sample is due; otherwise samples are held, not
         // awaited
         let wait = if !self.started || due {
-            self.timeout
+            self.wait
         } else {
             Duration::ZERO
         };
@@ -450,7 +464,8 @@ impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
             // lock step: the due sample did not come within the timeout
             Err(e) if due && e.kind() == ErrorKind::Timeout => {
                 return Err(self.fault(format!(
-                    "no sample for {} s (timeout)",
+                    "no sample for {} s (timeout {} s)",
+                    wait.as_secs_f64(),
                     self.timeout.as_secs_f64()
                 )));
             }

@@ -263,7 +263,8 @@ impl Node {
             // lock step: hand the target over, report the state the
             // simulation reaches with it
             let state = match enabled.then(|| c.receive(*j, &[target])).flatten() {
-                Some(published) => c.wait_published(published, Duration::from_secs(1), shared),
+                // the owner steps the simulation: long on a loaded machine
+                Some(published) => c.wait_published(published, Duration::from_secs(10), shared),
                 None => Some(c.get()),
             };
             if let Some(s) = state {

@@ -123,6 +123,11 @@ pub struct HardwareRobotPlant<const N: usize> {
     device: Device,
     name: String,
     timeout: Duration,
+    /// How long a device's answer is awaited in wall-clock time: the
+    /// timeout, or for a rehearsal (whose silences count in simulated
+    /// time) at least [`super::REHEARSAL_WAIT`], so that a loaded machine
+    /// does not fail it.
+    wait: Duration,
     dt: f64,
     /// Periods advanced.
     k: u64,
@@ -166,8 +171,13 @@ pub fn plant<const N: usize>(
         None => (20.0 * dt).max(0.05),
     };
     let timeout = Duration::from_secs_f64(timeout);
-    let open_timeout = timeout.max(Duration::from_millis(500));
     let rehearse = s.address.is_rehearse();
+    let wait = if rehearse {
+        timeout.max(super::REHEARSAL_WAIT)
+    } else {
+        timeout
+    };
+    let open_timeout = wait.max(Duration::from_millis(500));
     if !rehearse && !real_sensor {
         return Err(cx.err(
             "hardware.robot.address",
@@ -349,7 +359,7 @@ pub fn plant<const N: usize>(
                     node,
                     period: Duration::from_millis(ms.round() as u64),
                     heartbeat: Duration::from_secs_f64(heartbeat),
-                    heartbeat_timeout: Duration::from_secs_f64(3.0 * heartbeat).max(timeout),
+                    heartbeat_timeout: Duration::from_secs_f64(3.0 * heartbeat).max(wait),
                     timeout: open_timeout,
                     increments_per_unit: inc,
                 };
@@ -360,7 +370,7 @@ pub fn plant<const N: usize>(
                     .map_err(|e| err(&format!("not enabled ({e})")))?;
                 let _ = (j, fb);
                 // from now on a cycle's answer is awaited for `timeout`
-                d.set_timeout(timeout);
+                d.set_timeout(wait);
                 drives.push(d);
             }
             let name = format!("cia402 nodes {nodes:?}");
@@ -378,6 +388,7 @@ pub fn plant<const N: usize>(
         device,
         name,
         timeout,
+        wait,
         dt,
         k: 0,
         q: m0.q,
@@ -425,7 +436,7 @@ impl<const N: usize> HardwareRobotPlant<N> {
         let timeout = if self.last_state.is_none() {
             first
         } else {
-            self.timeout
+            self.wait
         };
         let lockstep = self.rehearsal.is_some();
         let now = self.time();
@@ -508,7 +519,7 @@ impl<const N: usize> HardwareRobotPlant<N> {
 impl<const N: usize> LoopPlant<N> for HardwareRobotPlant<N> {
     fn measure(&mut self) -> Result<Measurement<f64, N>, PlantError> {
         self.inject();
-        self.feedback(self.timeout)?;
+        self.feedback(self.wait)?;
         let mut m = if self.rehearsal.is_some() {
             self.inner.measure()?
         } else {
@@ -549,10 +560,10 @@ impl<const N: usize> LoopPlant<N> for HardwareRobotPlant<N> {
     fn advance(&mut self, dt: f64) -> Result<(), PlantError> {
         if let Some(r) = &self.rehearsal {
             // lock step: the set-points the device decoded drive the simulation
-            let Some(targets) = r.coupling.wait_targets(self.sent, self.timeout) else {
+            let Some(targets) = r.coupling.wait_targets(self.sent, self.wait) else {
                 return Err(self.fault(format!(
                     "the rehearsed device passed no set-point on within {} s",
-                    self.timeout.as_secs_f64()
+                    self.wait.as_secs_f64()
                 )));
             };
             let q = SVector::<f64, N>::from_column_slice(&targets[..N]);
