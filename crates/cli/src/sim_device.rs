@@ -129,6 +129,7 @@ pub fn run(o: &Options) -> Result<(), forcectl::Error> {
                     source: std::io::Error::other(e.to_string()),
                 })?,
                 http: o.http_port.map(|p| SocketAddr::new(o.bind, p)),
+                lockstep: false,
             };
             let (h, http) = sim::netft::spawn(cfg, cell)
                 .map_err(io_err(format!("netft: udp {}:{port}", o.bind)))?;
@@ -142,6 +143,7 @@ pub fn run(o: &Options) -> Result<(), forcectl::Error> {
             let cfg = sim::ft300::Config {
                 rate: o.rate.unwrap_or(100.0),
                 streaming: o.streaming,
+                lockstep_every: None,
             };
             let h = sim::ft300::spawn(cfg, cell).map_err(io_err("ft300: pty".into()))?;
             linked = link(o, &h.address)?;

@@ -42,7 +42,16 @@ use forcectl_drivers::ErrorKind;
 use serde::Deserialize;
 
 use crate::context::Ctx;
+use crate::controllers::Interface;
 use crate::plant::{LoopPlant, PlantError};
+
+mod robot;
+
+/// The least wall-clock time a rehearsal's answers are awaited: its
+/// silences count in simulated time, and a loaded machine may leave a
+/// simulator thread unscheduled for longer than a device timeout.
+pub(crate) const REHEARSAL_WAIT: Duration = Duration::from_secs(2);
+pub use robot::{Addresses, HardwareRobotPlant, RobotDeviceSpec};
 
 /// The `[hardware]` table.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -51,6 +60,9 @@ pub struct HardwareSpec {
     /// A force/torque sensor in place of the simulated one.
     #[serde(default)]
     pub sensor: Option<SensorDeviceSpec>,
+    /// A robot in place of the simulated one.
+    #[serde(default)]
+    pub robot: Option<RobotDeviceSpec>,
 }
 
 /// `[hardware.sensor]`.
@@ -117,6 +129,13 @@ struct Rehearsal {
     handle: sim::Handle,
     cell: WrenchCell,
     fault: Option<(Fault, f64)>,
+    /// The simulator sends one sample per wrench set, numbered with its
+    /// version (netft): each period reads the sample of its own wrench.
+    lockstep: bool,
+    /// The simulator sends a sample every `n` wrenches set, at its own
+    /// rate in simulated time (ft300): those periods read it, the others
+    /// hold the last.
+    every: Option<u32>,
 }
 
 /// A plant whose force sensor is a device: the rest is `inner`.
@@ -125,9 +144,14 @@ pub struct HardwareSensorPlant<const N: usize> {
     sensor: Sensor,
     name: String,
     timeout: Duration,
+    /// Wall-clock wait for a sample: the timeout, or for a rehearsal at
+    /// least [`REHEARSAL_WAIT`].
+    wait: Duration,
     tare: Option<Tare<f64>>,
     want_tare: bool,
     last: Option<(FtReading, Instant)>,
+    /// The simulated time of the last sample.
+    last_time: f64,
     last_error: Option<forcectl_drivers::Error>,
     rehearsal: Option<Rehearsal>,
     time: f64,
@@ -142,7 +166,24 @@ pub fn plant<const N: usize>(
     spec: &HardwareSpec,
     inner: Box<dyn LoopPlant<N>>,
     dt: f64,
+    interface: Interface,
 ) -> Result<Box<dyn LoopPlant<N>>, ConfigError> {
+    let inner = match &spec.robot {
+        Some(r) => {
+            if interface != Interface::Position {
+                return Err(cx.err(
+                    "hardware.robot",
+                    format!("{} takes joint position set-points; the controller commands torques (use a position-interface kind: admittance, fuzzy_pi, force_p, contour_force)", r.device),
+                ));
+            }
+            let real_sensor = spec
+                .sensor
+                .as_ref()
+                .is_some_and(|s| s.address != "rehearse");
+            robot::plant(cx, r, inner, dt, real_sensor)?
+        }
+        None => inner,
+    };
     let Some(s) = &spec.sensor else {
         return Ok(inner);
     };
@@ -151,22 +192,17 @@ pub fn plant<const N: usize>(
         None => (20.0 * dt).max(0.05),
     };
     let timeout = Duration::from_secs_f64(timeout);
+    let wait = if s.address == "rehearse" {
+        timeout.max(REHEARSAL_WAIT)
+    } else {
+        timeout
+    };
     // the first sample may take longer (a stream being stopped and started)
-    let open_timeout = timeout.max(Duration::from_millis(500));
+    let open_timeout = wait.max(Duration::from_millis(500));
     let fault = match &s.rehearse_fault {
         None => None,
         Some(f) => {
-            let kind = match f.kind.as_str() {
-                "silent" => Fault::Silent,
-                "corrupt" => Fault::Corrupt,
-                "device_fault" => Fault::DeviceFault,
-                k => {
-                    return Err(cx.err(
-                        "hardware.sensor.rehearse_fault.kind",
-                        format!("unknown fault `{k}`: one of silent, corrupt, device_fault"),
-                    ))
-                }
-            };
+            let kind = fault_kind(cx, "hardware.sensor.rehearse_fault.kind", &f.kind, false)?;
             if s.address != "rehearse" {
                 return Err(cx.err(
                     "hardware.sensor.rehearse_fault",
@@ -181,6 +217,11 @@ pub fn plant<const N: usize>(
     };
     let rehearse = s.address == "rehearse";
     let cell = WrenchCell::default();
+    // a rehearsed FT 300 streams at its ~100 Hz in simulated time
+    let every = (rehearse && s.device == "ft300").then(|| {
+        let rate = sim::ft300::Config::default().rate;
+        ((1.0 / (rate * dt)).round() as u32).max(1)
+    });
     let (sensor, rehearsal, name) = match s.device.as_str() {
         "netft" => {
             let scale = netft_scale(cx, s, rehearse, open_timeout)?;
@@ -188,6 +229,7 @@ pub fn plant<const N: usize>(
                 let cfg = sim::netft::Config {
                     rate: 1.0 / dt,
                     scale,
+                    lockstep: true,
                     ..Default::default()
                 };
                 let (h, _) = sim::netft::spawn(cfg, cell.clone()).map_err(|e| {
@@ -199,7 +241,12 @@ pub fn plant<const N: usize>(
                 (a, Some(h))
             } else {
                 (
-                    socket_addr(cx, &s.address, forcectl_drivers::proto::netft::PORT)?,
+                    socket_addr(
+                        cx,
+                        "hardware.sensor.address",
+                        &s.address,
+                        forcectl_drivers::proto::netft::PORT,
+                    )?,
                     None,
                 )
             };
@@ -216,9 +263,13 @@ pub fn plant<const N: usize>(
                 ));
             }
             let (path, handle) = if rehearse {
-                let h = sim::ft300::spawn(sim::ft300::Config::default(), cell.clone()).map_err(
-                    |e| cx.err("hardware.sensor.address", format!("ft300 rehearsal: {e}")),
-                )?;
+                let cfg = sim::ft300::Config {
+                    lockstep_every: every,
+                    ..Default::default()
+                };
+                let h = sim::ft300::spawn(cfg, cell.clone()).map_err(|e| {
+                    cx.err("hardware.sensor.address", format!("ft300 rehearsal: {e}"))
+                })?;
                 (h.address.clone(), Some(h))
             } else {
                 (s.address.clone(), None)
@@ -242,24 +293,30 @@ pub fn plant<const N: usize>(
         sensor,
         name,
         timeout,
+        wait,
         tare: None,
         want_tare: s.tare,
         last: None,
+        last_time: 0.0,
         last_error: None,
         rehearsal: rehearsal.map(|handle| Rehearsal {
             handle,
             cell,
             fault,
+            lockstep: s.device == "netft",
+            every,
         }),
         time: 0.0,
         started: false,
     };
     // the device must answer now: a wrong address is a configuration error
+    let mut want = None;
     if let Some(r) = &p.rehearsal {
         let m = p.inner.measure().map_err(|e| cx.err("hardware", e))?;
-        r.cell.set(m.wrench.to_array());
+        let v = r.cell.set(m.wrench.to_array());
+        want = r.lockstep.then_some(v);
     }
-    let first = p.sensor.read(open_timeout).map_err(|e| {
+    let first = p.read_sample(open_timeout, want).map_err(|e| {
         cx.err(
             "hardware.sensor.address",
             format!("{}: does not answer ({e})", p.name),
@@ -269,7 +326,30 @@ pub fn plant<const N: usize>(
     Ok(Box::new(p))
 }
 
-fn socket_addr(cx: &Ctx, address: &str, default_port: u16) -> Result<SocketAddr, ConfigError> {
+/// The fault of a rehearsal named `kind` (at `key`); `close` for TCP devices.
+fn fault_kind(cx: &Ctx, key: &str, kind: &str, tcp: bool) -> Result<Fault, ConfigError> {
+    Ok(match kind {
+        "silent" => Fault::Silent,
+        "corrupt" => Fault::Corrupt,
+        "device_fault" => Fault::DeviceFault,
+        "close" if tcp => Fault::Close,
+        k => {
+            let kinds = if tcp {
+                "silent, corrupt, device_fault, close"
+            } else {
+                "silent, corrupt, device_fault"
+            };
+            return Err(cx.err(key, format!("unknown fault `{k}`: one of {kinds}")));
+        }
+    })
+}
+
+fn socket_addr(
+    cx: &Ctx,
+    key: &str,
+    address: &str,
+    default_port: u16,
+) -> Result<SocketAddr, ConfigError> {
     let with_port = if address.parse::<SocketAddr>().is_ok()
         || address
             .rsplit_once(':')
@@ -281,14 +361,9 @@ fn socket_addr(cx: &Ctx, address: &str, default_port: u16) -> Result<SocketAddr,
     };
     with_port
         .to_socket_addrs()
-        .map_err(|e| cx.err("hardware.sensor.address", format!("`{address}`: {e}")))?
+        .map_err(|e| cx.err(key, format!("`{address}`: {e}")))?
         .next()
-        .ok_or_else(|| {
-            cx.err(
-                "hardware.sensor.address",
-                format!("`{address}`: no address"),
-            )
-        })
+        .ok_or_else(|| cx.err(key, format!("`{address}`: no address")))
 }
 
 fn netft_scale(
@@ -333,31 +408,66 @@ impl<const N: usize> HardwareSensorPlant<N> {
     fn fault(&self, what: String) -> PlantError {
         PlantError(format!("hardware.sensor ({}): {what}", self.name))
     }
+
+    /// A sample, waiting at most `timeout`; with `want`, the sample of that
+    /// number (older ones skipped).
+    fn read_sample(
+        &mut self,
+        timeout: Duration,
+        want: Option<u32>,
+    ) -> Result<FtReading, forcectl_drivers::Error> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let s = self
+                .sensor
+                .read(deadline.saturating_duration_since(Instant::now()))?;
+            match want {
+                Some(v) if s.sample != Some(v) => continue,
+                _ => return Ok(s),
+            }
+        }
+    }
 }
 
 impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
     fn measure(&mut self) -> Result<Measurement<f64, N>, PlantError> {
         let mut m = self.inner.measure()?;
+        let mut want = None;
+        // a lock-step rehearsal: this period's sample is due
+        let mut due = false;
         if let Some(r) = &self.rehearsal {
-            r.cell.set(m.wrench.to_array());
             if let Some((f, at)) = r.fault {
                 if self.time >= at - 1e-12 {
                     r.handle.inject(Some(f));
                 }
             }
+            let v = r.cell.set(m.wrench.to_array());
+            want = r.lockstep.then_some(v);
+            due = r.lockstep || r.every.is_some_and(|n| v.wrapping_sub(1) % n == 0);
         }
         // the first period waits for a fresh sample (opening the log may have
-        // taken longer than the timeout); then samples are held, not awaited
-        let wait = if self.started {
-            Duration::ZERO
+        // taken longer than the timeout), as does each period of a lock-step
+        // rehearsal whose sample is due; otherwise samples are held, not
+        // awaited
+        let wait = if !self.started || due {
+            self.wait
         } else {
-            self.timeout
+            Duration::ZERO
         };
         self.started = true;
-        match self.sensor.read(wait) {
+        match self.read_sample(wait, want) {
             Ok(s) => {
                 self.last = Some((s, Instant::now()));
+                self.last_time = self.time;
                 self.last_error = None;
+            }
+            // lock step: the due sample did not come within the timeout
+            Err(e) if due && e.kind() == ErrorKind::Timeout => {
+                return Err(self.fault(format!(
+                    "no sample for {} s (timeout {} s)",
+                    wait.as_secs_f64(),
+                    self.timeout.as_secs_f64()
+                )));
             }
             Err(e)
                 if matches!(
@@ -374,7 +484,12 @@ impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
         let Some((sample, at)) = self.last else {
             return Err(self.fault("no sample".into()));
         };
-        let age = at.elapsed();
+        // a rehearsal runs in lock step with the simulation: its silences
+        // are measured in simulated time, whatever the machine's load
+        let age = match self.rehearsal {
+            Some(_) => Duration::from_secs_f64((self.time - self.last_time).max(0.0)),
+            None => at.elapsed(),
+        };
         if age > self.timeout {
             let why = match self.last_error {
                 Some(e) => format!("only corrupt data for {:.3} s ({e})", age.as_secs_f64()),
