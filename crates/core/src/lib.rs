@@ -35,6 +35,19 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// A controller in its loop must not panic: no index or slice that can be out
+// of range, no unwrap, expect or panic outside the tests (issue 18). Per-axis
+// loops use iterators, or `linalg::Elem` (a defined value outside the vector)
+// where the index is a validated axis; see `linalg`.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::indexing_slicing,
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic
+    )
+)]
 
 #[cfg(feature = "std")]
 extern crate std;

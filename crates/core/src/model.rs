@@ -8,6 +8,7 @@
 use nalgebra::{SMatrix, SVector, Vector2};
 
 use crate::error::{check, ParamError};
+use crate::linalg::Elem;
 use crate::plant::Wrench;
 use crate::real::{c, Real};
 
@@ -105,13 +106,13 @@ impl<T: Real> Planar2Link<T> {
     ) -> Result<Self, ParamError> {
         for i in 0..2 {
             let at = |e: ParamError| e.at(i);
-            check::positive(length[i], "length").map_err(at)?;
-            check::positive(mass[i], "mass").map_err(at)?;
-            check::non_negative(com[i], "com").map_err(at)?;
-            if com[i] > length[i] {
-                return Err(ParamError::out_of_range("com").at(i).got(com[i]));
+            check::positive(length.at(i), "length").map_err(at)?;
+            check::positive(mass.at(i), "mass").map_err(at)?;
+            check::non_negative(com.at(i), "com").map_err(at)?;
+            if com.at(i) > length.at(i) {
+                return Err(ParamError::out_of_range("com").at(i).got(com.at(i)));
             }
-            check::non_negative(inertia[i], "inertia").map_err(at)?;
+            check::non_negative(inertia.at(i), "inertia").map_err(at)?;
         }
         check::non_negative(gravity, "gravity")?;
         Ok(Self {

@@ -24,6 +24,7 @@ use core::fmt;
 use nalgebra::SVector;
 
 use crate::error::{check, ParamError};
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::{Command, Measurement};
 use crate::real::{is_finite, Real};
@@ -255,14 +256,14 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
             }
         };
         for i in 0..N {
-            nn(limits.force[i], "force")?;
-            nn(limits.joint_velocity[i], "joint_velocity")?;
-            nn(limits.torque[i], "torque")?;
-            nn(limits.command_step[i], "command_step")?;
-            if !(limits.workspace_min[i] <= limits.workspace_max[i]) {
+            nn(limits.force.at(i), "force")?;
+            nn(limits.joint_velocity.at(i), "joint_velocity")?;
+            nn(limits.torque.at(i), "torque")?;
+            nn(limits.command_step.at(i), "command_step")?;
+            if !(limits.workspace_min.at(i) <= limits.workspace_max.at(i)) {
                 return Err(ParamError::out_of_range("workspace"));
             }
-            if !(limits.joint_min[i] <= limits.joint_max[i]) {
+            if !(limits.joint_min.at(i) <= limits.joint_max.at(i)) {
                 return Err(ParamError::out_of_range("joint_position"));
             }
         }
@@ -335,7 +336,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
         SVector::from_fn(|i, _| {
             let mut s = T::zero();
             for k in 0..N {
-                s += self.weights[k] * j[(k, i)] * j[(k, i)];
+                s += self.weights.at(k) * j.at2(k, i) * j.at2(k, i);
             }
             s * d
         })
@@ -374,7 +375,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
                 return Some(Fault::StaleMeasurement);
             }
             for i in 0..N {
-                if f[i].abs() > l.force[i] {
+                if f.at(i).abs() > l.force.at(i) {
                     return Some(Fault::Force { axis: i });
                 }
             }
@@ -397,18 +398,18 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
                 s.last_force = Some((meas.time, *f));
             }
             for i in 0..N {
-                if !(x[i] >= l.workspace_min[i] && x[i] <= l.workspace_max[i]) {
+                if !(x.at(i) >= l.workspace_min.at(i) && x.at(i) <= l.workspace_max.at(i)) {
                     return Some(Fault::Workspace { axis: i });
                 }
-                if !(meas.q[i] >= l.joint_min[i] && meas.q[i] <= l.joint_max[i]) {
+                if !(meas.q.at(i) >= l.joint_min.at(i) && meas.q.at(i) <= l.joint_max.at(i)) {
                     return Some(Fault::JointPosition { joint: i });
                 }
-                if meas.qd[i].abs() > l.joint_velocity[i] {
+                if meas.qd.at(i).abs() > l.joint_velocity.at(i) {
                     return Some(Fault::JointVelocity { joint: i });
                 }
             }
             // contact loss: only after contact was made, only while force is required
-            let f_n = f[self.normal_axis];
+            let f_n = f.at(self.normal_axis);
             if f_n > l.contact_force {
                 s.contact_made = true;
                 s.no_contact_since = None;
@@ -446,7 +447,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
                     Some(Fault::NonFiniteCommand)
                 } else {
                     (0..N)
-                        .find(|&i| tau[i].abs() > l.torque[i])
+                        .find(|&i| tau.at(i).abs() > l.torque.at(i))
                         .map(|joint| Fault::Torque { joint })
                 }
             }
@@ -456,7 +457,7 @@ impl<T: Real, const N: usize> Supervisor<T, N> {
                 } else {
                     let step = s.last_position_command.and_then(|prev| {
                         (0..N)
-                            .find(|&i| (q[i] - prev[i]).abs() > l.command_step[i])
+                            .find(|&i| (q.at(i) - prev.at(i)).abs() > l.command_step.at(i))
                             .map(|joint| Fault::CommandStep { joint })
                     });
                     if step.is_none() {

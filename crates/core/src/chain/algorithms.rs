@@ -6,6 +6,7 @@ use nalgebra::{SMatrix, SVector, Vector3, Vector6};
 
 use super::spatial::{Force, Motion, Pose, SpatialInertia};
 use super::{Chain, JointKind};
+use crate::linalg::{at, put};
 use crate::real::{c, Real};
 
 /// Motion subspace of joint `kind` with `axis`: `(s_ω, s_v)`.
@@ -78,8 +79,8 @@ impl<T: Real, const N: usize> Chain<T, N> {
     /// pass over the joints (what a contact simulation needs each step).
     pub fn tip_jacobian(&self, q: &SVector<T, N>) -> (Pose<T>, SMatrix<T, 6, N>) {
         let poses = self.body_poses(q);
-        let tip = match self.dof.checked_sub(1) {
-            Some(last) => poses[last].compose(&self.tip),
+        let tip = match self.dof.checked_sub(1).and_then(|last| poses.get(last)) {
+            Some(last) => last.compose(&self.tip),
             None => self.tip,
         };
         let p_tip = tip.pos;
@@ -134,19 +135,26 @@ impl<T: Real, const N: usize> Chain<T, N> {
             ang: Vector3::zeros(),
             lin: base_acc,
         };
-        for (i, j) in self.joints().iter().enumerate() {
-            let (qdi, qddi) = (qd[i], qdd[i]);
+        for (((((j, xi), vo), ao), &qdi), &qddi) in self
+            .joints()
+            .iter()
+            .zip(x.iter())
+            .zip(v.iter_mut())
+            .zip(a.iter_mut())
+            .zip(qd.iter())
+            .zip(qdd.iter())
+        {
             let s = subspace(j.kind, &j.axis);
-            let mut vi = v_prev.to_child(&x[i]);
+            let mut vi = v_prev.to_child(xi);
             vi.ang += s.ang * qdi;
             vi.lin += s.lin * qdi;
-            let mut ai = a_prev.to_child(&x[i]);
+            let mut ai = a_prev.to_child(xi);
             // a_i += S q̈ + v_i ×ₘ (S q̇), ×ₘ: [ω × m_ω; ω × m_v + v × m_ω]
             let (sw, sv) = (s.ang * qdi, s.lin * qdi);
             ai.ang += s.ang * qddi + vi.ang.cross(&sw);
             ai.lin += s.lin * qddi + vi.ang.cross(&sv) + vi.lin.cross(&sw);
-            v[i] = vi;
-            a[i] = ai;
+            *vo = vi;
+            *ao = ai;
             v_prev = vi;
             a_prev = ai;
         }
@@ -187,18 +195,24 @@ impl<T: Real, const N: usize> Chain<T, N> {
         let joints = self.joints();
         let mut tau = SVector::<T, N>::zeros();
         let mut f_child = Force::zero();
-        for i in (0..self.dof).rev() {
-            let j = &joints[i];
+        for ((((j, ai), vi), xi), ti) in joints
+            .iter()
+            .zip(a.iter())
+            .zip(v.iter())
+            .zip(x.iter())
+            .zip(tau.iter_mut())
+            .rev()
+        {
             // f_i = I_i a_i + v_i ×* I_i v_i, ×*: [ω × n + v × f; ω × f]
-            let mut f = j.inertia.mul_motion(&a[i]);
-            let mom = j.inertia.mul_motion(&v[i]);
-            f.ang += v[i].ang.cross(&mom.ang) + v[i].lin.cross(&mom.lin);
-            f.lin += v[i].ang.cross(&mom.lin);
+            let mut f = j.inertia.mul_motion(ai);
+            let mom = j.inertia.mul_motion(vi);
+            f.ang += vi.ang.cross(&mom.ang) + vi.lin.cross(&mom.lin);
+            f.lin += vi.ang.cross(&mom.lin);
             // plus what the child body passes on
             f.ang += f_child.ang;
             f.lin += f_child.lin;
-            tau[i] = project(j.kind, &j.axis, &f);
-            f_child = f.to_parent(&x[i]);
+            *ti = project(j.kind, &j.axis, &f);
+            f_child = f.to_parent(xi);
         }
         tau
     }
@@ -234,23 +248,24 @@ impl<T: Real, const N: usize> Chain<T, N> {
         for (slot, j) in ic.iter_mut().zip(joints) {
             *slot = j.inertia;
         }
-        for i in (1..n).rev() {
-            let moved = ic[i].to_parent(&x[i]);
-            ic[i - 1] = ic[i - 1].add(&moved);
+        // body i passes its composite inertia, moved by X_i, to body i − 1
+        let mut moved: Option<SpatialInertia<T>> = None;
+        for (i, (slot, xi)) in ic.iter_mut().zip(x.iter()).take(n).enumerate().rev() {
+            if let Some(child) = moved {
+                *slot = slot.add(&child);
+            }
+            moved = (i > 0).then(|| slot.to_parent(xi));
         }
         let mut m = SMatrix::<T, N, N>::zeros();
-        for i in 0..n {
-            let ji = &joints[i];
-            let mut f = ic[i].mul_motion(&subspace(ji.kind, &ji.axis));
-            m[(i, i)] = project(ji.kind, &ji.axis, &f);
-            let mut k = i;
-            while k > 0 {
-                f = f.to_parent(&x[k]);
-                k -= 1;
-                let jk = &joints[k];
+        for (i, (ji, ici)) in joints.iter().zip(ic.iter()).enumerate() {
+            let mut f = ici.mul_motion(&subspace(ji.kind, &ji.axis));
+            put(&mut m, i, i, project(ji.kind, &ji.axis, &f));
+            // towards the base: f moved by X_{k+1}, projected on joint k, for k = i − 1 … 0
+            for (k, (xk1, jk)) in x.iter().skip(1).zip(joints).take(i).enumerate().rev() {
+                f = f.to_parent(xk1);
                 let mik = project(jk.kind, &jk.axis, &f);
-                m[(i, k)] = mik;
-                m[(k, i)] = mik;
+                put(&mut m, i, k, mik);
+                put(&mut m, k, i, mik);
             }
         }
         m
@@ -294,13 +309,16 @@ impl<T: Real, const N: usize> Chain<T, N> {
         let Some(last) = self.dof.checked_sub(1) else {
             return Vector6::zeros();
         };
-        let (vn, an) = (v[last], a[last]);
+        let poses = self.body_poses(q);
+        let (Some(&vn), Some(&an), Some(pose)) = (v.get(last), a.get(last), poses.get(last)) else {
+            return Vector6::zeros();
+        };
         let p = self.tip.pos;
         // the spatial acceleration moved to the tip point, then classical:
         // a_p = a_v + ω̇ × p + ω × (v + ω × p)
         let v_tip = vn.lin + vn.ang.cross(&p);
         let a_lin = an.lin + an.ang.cross(&p) + vn.ang.cross(&v_tip);
-        let r = self.body_poses(q)[last].rot;
+        let r = pose.rot;
         let (l, w) = (r * a_lin, r * an.ang);
         Vector6::new(l.x, l.y, l.z, w.x, w.y, w.z)
     }
@@ -338,41 +356,42 @@ pub fn cholesky_solve<T: Real, const N: usize>(
     if n > N {
         return None;
     }
+    // every index below is below n <= N
     let mut l = SMatrix::<T, N, N>::zeros();
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let mut d = at(a, j, j);
         for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
+            d -= at(&l, j, k) * at(&l, j, k);
         }
         if !(d > T::zero()) {
             return None;
         }
         let d = d.sqrt();
-        l[(j, j)] = d;
+        put(&mut l, j, j, d);
         for i in (j + 1)..n {
-            let mut s = a[(i, j)];
+            let mut s = at(a, i, j);
             for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
+                s -= at(&l, i, k) * at(&l, j, k);
             }
-            l[(i, j)] = s / d;
+            put(&mut l, i, j, s / d);
         }
     }
     let mut x = SVector::<T, N>::zeros();
     // L y = b
     for i in 0..n {
-        let mut s = b[i];
+        let mut s = at(b, i, 0);
         for k in 0..i {
-            s -= l[(i, k)] * x[k];
+            s -= at(&l, i, k) * at(&x, k, 0);
         }
-        x[i] = s / l[(i, i)];
+        put(&mut x, i, 0, s / at(&l, i, i));
     }
     // Lᵀ x = y
     for i in (0..n).rev() {
-        let mut s = x[i];
+        let mut s = at(&x, i, 0);
         for k in (i + 1)..n {
-            s -= l[(k, i)] * x[k];
+            s -= at(&l, k, i) * at(&x, k, 0);
         }
-        x[i] = s / l[(i, i)];
+        put(&mut x, i, 0, s / at(&l, i, i));
     }
     Some(x)
 }

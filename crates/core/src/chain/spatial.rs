@@ -341,7 +341,7 @@ pub fn check_inertia<T: Real>(i: &Matrix3<T>) -> Result<(), ParamError> {
         return Ok(());
     }
     let eig = i.symmetric_eigenvalues();
-    let (a, b, d) = (eig[0], eig[1], eig[2]);
+    let (a, b, d) = (eig.x, eig.y, eig.z);
     let ok = a >= -tol
         && b >= -tol
         && d >= -tol

@@ -29,6 +29,7 @@ use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use super::Chain;
 use crate::error::ParamError;
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::real::Real;
 
@@ -76,7 +77,7 @@ impl<T: Real, const N: usize> TaskChain<T, N> {
             return Err(ParamError::out_of_range("held"));
         }
         for (k, &j) in held.iter().enumerate() {
-            if j >= N || held[..k].contains(&j) {
+            if j >= N || held.iter().take(k).any(|&h| h == j) {
                 return Err(ParamError::out_of_range("held"));
             }
         }
@@ -88,8 +89,13 @@ impl<T: Real, const N: usize> TaskChain<T, N> {
         }
         let mut h = [0; MAX_HELD];
         let mut h0 = [T::zero(); MAX_HELD];
-        h[..held.len()].copy_from_slice(held);
-        h0[..held.len()].copy_from_slice(start);
+        // held.len() == start.len() <= MAX_HELD, checked above
+        for (d, s) in h.iter_mut().zip(held) {
+            *d = *s;
+        }
+        for (d, s) in h0.iter_mut().zip(start) {
+            *d = *s;
+        }
         Ok(Self {
             chain,
             frame,
@@ -106,7 +112,9 @@ impl<T: Real, const N: usize> TaskChain<T, N> {
 
     /// The held joints (indices), in task order after the 6-D pose.
     pub fn held(&self) -> &[usize] {
-        &self.held[..N.saturating_sub(6).min(MAX_HELD)]
+        self.held
+            .get(..N.saturating_sub(6).min(MAX_HELD))
+            .unwrap_or(&[])
     }
 
     /// The task frame `R_f` (base frame).
@@ -135,10 +143,10 @@ impl<T: Real, const N: usize> TaskChain<T, N> {
         let (a, b) = (rt * a, rt * b);
         let mut v = SVector::<T, N>::zeros();
         for i in 0..3.min(N) {
-            v[i] = a[i];
+            v.put(i, a.at(i));
         }
         for i in 3..6.min(N) {
-            v[i] = b[i - 3];
+            v.put(i, b.at(i - 3));
         }
         v
     }
@@ -188,7 +196,7 @@ impl<T: Real, const N: usize> Manipulator<T, N> for TaskChain<T, N> {
         let phi = rotation_vector(&(tip.rot * self.reference.transpose()));
         let mut x = self.stack(&tip.pos, &phi);
         for (k, &j) in self.held().iter().enumerate() {
-            x[6 + k] = q[j] - self.held_start[k];
+            x.put(6 + k, q.at(j) - self.held_start.at(k));
         }
         x
     }
@@ -200,24 +208,21 @@ impl<T: Real, const N: usize> Manipulator<T, N> for TaskChain<T, N> {
         let (lin, ang) = (rt * j.fixed_rows::<3>(0), rt * j.fixed_rows::<3>(3));
         for c in 0..N {
             for r in 0..3.min(N) {
-                out[(r, c)] = lin[(r, c)];
+                out.put2(r, c, lin.at2(r, c));
             }
             for r in 3..6.min(N) {
-                out[(r, c)] = ang[(r - 3, c)];
+                out.put2(r, c, ang.at2(r - 3, c));
             }
         }
         for (k, &jj) in self.held().iter().enumerate() {
-            out[(6 + k, jj)] = T::one();
+            out.put2(6 + k, jj, T::one());
         }
         out
     }
 
     fn jdot_qdot(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
         let a = self.chain.jdot_qdot(q, qd);
-        self.stack(
-            &Vector3::new(a[0], a[1], a[2]),
-            &Vector3::new(a[3], a[4], a[5]),
-        )
+        self.stack(&Vector3::new(a.x, a.y, a.z), &Vector3::new(a.w, a.a, a.b))
     }
 
     /// `[R_fᵀ·f; R_fᵀ·m; 0…]`: the wrench is taken in the base frame (as the

@@ -36,6 +36,7 @@ use crate::controller::{Controller, Output};
 use crate::error::{check, ParamError};
 use crate::filter::{LowPass1, LowPass1State};
 use crate::linalg::solve_damped;
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::{Command, Measurement};
 use crate::real::{c, is_finite, Real};
@@ -583,8 +584,8 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for Contour
         }
         // [RobustAdaptiveImpedance] section 6: the 5 Hz low-pass on the measured force
         let f = Vector2::new(
-            self.filter.update(&mut st.filter[0], f_task[a]),
-            self.filter.update(&mut st.filter[1], f_task[b]),
+            self.filter.update(&mut st.filter[0], f_task.at(a)),
+            self.filter.update(&mut st.filter[1], f_task.at(b)),
         );
         let (n, _) = self.frame(st.angle);
         let f_n = f.dot(&n);
@@ -597,7 +598,7 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for Contour
             (true, Estimate::Velocity) => {
                 // the tool's velocity against t̂: the angle the contour's tangent is turned by
                 let v_task = self.model.jacobian(&q) * meas.qd;
-                let v = Vector2::new(v_task[a], v_task[b]);
+                let v = Vector2::new(v_task.at(a), v_task.at(b));
                 let (_, t) = self.frame(st.angle);
                 if v.norm() > c::<T>(0.2) * r.speed.abs() && r.speed.abs() > T::zero() {
                     (t.x * v.y - t.y * v.x).atan2(t.dot(&v))
@@ -647,13 +648,13 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for Contour
         }
         let x = self.model.position(&q);
         let mut xd_c = SVector::<T, N>::zeros();
-        for i in 0..N {
-            xd_c[i] = if i == a {
+        for (i, out) in xd_c.iter_mut().enumerate() {
+            *out = if i == a {
                 v_plane.x
             } else if i == b {
                 v_plane.y
             } else {
-                (self.k_p[i] * (r.x_d[i] - x[i]))
+                (self.k_p.at(i) * (r.x_d.at(i) - x.at(i)))
                     .max(-self.max_speed)
                     .min(self.max_speed)
             };

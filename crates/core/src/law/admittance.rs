@@ -35,6 +35,7 @@ use nalgebra::SVector;
 use crate::controller::{Controller, Output, TaskReference};
 use crate::error::{check, ParamError};
 use crate::linalg::solve_damped;
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::{Command, Measurement};
 use crate::real::{c, is_finite, Real};
@@ -102,11 +103,11 @@ impl<T: Real> SlopeEstimate<T> {
                 if new.iter().all(|v| is_finite(*v)) {
                     self.slope = new;
                     let cap = c::<T>(1e10);
-                    for i in 0..2 {
-                        for j in 0..2 {
+                    for ((out, row), &ki) in self.p.iter_mut().zip(p.iter()).zip(k.iter()) {
+                        for ((o, &pij), &ppj) in out.iter_mut().zip(row.iter()).zip(pphi.iter()) {
                             // P ← (P − k·φᵀP)/λ, kept at most its initial size
-                            let v = (p[i][j] - k[i] * pphi[j]) / lambda;
-                            self.p[i][j] = v.max(-cap).min(cap);
+                            let v = (pij - ki * ppj) / lambda;
+                            *o = v.max(-cap).min(cap);
                         }
                     }
                 }
@@ -196,7 +197,9 @@ impl<T: Real, const N: usize> PositionTask<T, N> {
         let mut k = 0;
         for i in 0..N.min(3) {
             if i != self.force_axis && k < 2 {
-                t[k] = i;
+                if let Some(slot) = t.get_mut(k) {
+                    *slot = i;
+                }
                 k += 1;
             }
         }
@@ -221,25 +224,25 @@ impl<T: Real, const N: usize> PositionTask<T, N> {
         let a = self.force_axis;
         let lim = self.max_speed * self.period;
         let mut dx = SVector::<T, N>::zeros();
-        for i in 0..N {
+        for (i, out) in dx.iter_mut().enumerate() {
             if i != a {
-                dx[i] = (self.k_p[i] * (x_d[i] - x[i]) * self.period)
+                *out = (self.k_p.at(i) * (x_d.at(i) - x.at(i)) * self.period)
                     .max(-lim)
                     .min(lim);
             }
         }
         // the feed-forward of eq. (6): follow the slope of the path travelled in contact
         let tang = self.tangential();
-        let at = |v: &SVector<T, N>, i: usize| if i < N { v[i] } else { T::zero() };
+        let at = |v: &SVector<T, N>, i: usize| v.at(i);
         let xt = [at(x, tang[0]), at(x, tang[1])];
-        let in_contact = a < N.min(3) && f_e[a] > self.min_force;
-        slope.update(xt, x[a], in_contact, self.forgetting);
+        let in_contact = a < N.min(3) && f_e.at(a) > self.min_force;
+        slope.update(xt, x.at(a), in_contact, self.forgetting);
         let dz_f = if self.feed_forward {
             slope.slope[0] * at(&dx, tang[0]) + slope.slope[1] * at(&dx, tang[1])
         } else {
             T::zero()
         };
-        dx[a] = (dz + dz_f).max(-self.max_step).min(self.max_step);
+        dx.put(a, (dz + dz_f).max(-self.max_step).min(self.max_step));
         let j = model.jacobian(q);
         let (dq, singular) = solve_damped(&j, &dx, self.singular_damping);
         if dq.iter().all(|v| is_finite(*v)) {
@@ -405,7 +408,7 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for Admitta
         let a = self.task.force_axis;
         let x = self.model.position(&meas.q);
         let t_s = self.task.period;
-        let z = x[a];
+        let z = x.at(a);
         // [PositionInterface] eqs (3), (4): the differences of the measured Z
         let zd = if s.steps >= 1 {
             (z - s.z_prev) / t_s
@@ -418,7 +421,7 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for Admitta
             T::zero()
         };
         // [PositionInterface] eq. (5)
-        let df = r.f_d - f_e[a];
+        let df = r.f_d - f_e.at(a);
         // [PositionInterface] eq. (2)
         let dz_a = (df - self.m_d * zdd - self.d_d * zd) / self.k_d;
         s.z_prev = z;

@@ -25,6 +25,7 @@ use nalgebra::SVector;
 use crate::controller::{Controller, Output, TaskReference};
 use crate::error::{check, ParamError};
 use crate::linalg::solve_damped;
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::{Command, Measurement};
 use crate::real::{is_finite, Real};
@@ -164,16 +165,16 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for ForceP<
         if valid {
             let x = self.model.position(&q);
             let j = self.model.jacobian(&q);
-            let e_f = r.f_d - f_e[self.force_axis];
+            let e_f = r.f_d - f_e.at(self.force_axis);
             let mut xd_c = SVector::<T, N>::zeros();
             for i in 0..N {
                 let v = if i == self.force_axis {
                     // [RobustAdaptiveImpedance] eq. (31), fixed gains: ẋ_d = k_pf·e_f
                     self.k_pf * e_f
                 } else {
-                    r.xd_d[i] + self.k_p[i] * (r.x_d[i] - x[i])
+                    r.xd_d.at(i) + self.k_p.at(i) * (r.x_d.at(i) - x.at(i))
                 };
-                xd_c[i] = v.max(-self.max_speed).min(self.max_speed);
+                xd_c.put(i, v.max(-self.max_speed).min(self.max_speed));
             }
             let (qd_c, singular) = solve_damped(&j, &xd_c, self.singular_damping);
             if qd_c.iter().all(|v| is_finite(*v)) {

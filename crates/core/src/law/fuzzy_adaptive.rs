@@ -40,6 +40,7 @@
 use crate::controller::{Controller, Output, TaskReference};
 use crate::error::{check, ParamError};
 use crate::law::icft::{ImpedanceInternals, ImpedanceLoop};
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::Measurement;
 use crate::real::{c, is_finite, Real};
@@ -122,12 +123,12 @@ impl<const S: usize> Grid<S> {
         let m2 = Self::memberships(x2);
         let mut num = T::zero();
         let mut den = T::zero();
-        for i in 0..S {
-            for j in 0..S {
+        for (&m1i, (act_row, y_row)) in m1.iter().zip(act.iter_mut().zip(y.iter())) {
+            for ((&m2j, out), &yij) in m2.iter().zip(act_row.iter_mut()).zip(y_row.iter()) {
                 // product inference, singleton fuzzifier
-                let a = m1[i] * m2[j];
-                act[i][j] = a;
-                num += a * y[i][j];
+                let a = m1i * m2j;
+                *out = a;
+                num += a * yij;
                 den += a;
             }
         }
@@ -347,7 +348,7 @@ impl<T: Real, const N: usize, R> FuzzyAdaptive<T, N, R> {
         model: R,
     ) -> Result<Self, ParamError> {
         if corrector.mode == Correction::Adaptive {
-            let k_d = inner.impedance().k_d()[inner.force_axis()];
+            let k_d = inner.impedance().k_d().at(inner.force_axis());
             if k_d > T::zero() && !(corrector.inverse.out < corrector.learning_rate_bound(k_d)) {
                 return Err(ParamError::out_of_range("g_delta").got(corrector.inverse.out));
             }
@@ -432,7 +433,7 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for FuzzyAd
     /// The initial rule base; `x_t` where the tool is.
     fn init(&self, meas: &Measurement<T, N>) -> Self::State {
         let x = if meas.q.iter().all(|v| is_finite(*v)) {
-            self.model.position(&meas.q)[self.inner.force_axis()]
+            self.model.position(&meas.q).at(self.inner.force_axis())
         } else {
             T::zero()
         };
@@ -451,8 +452,8 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for FuzzyAd
         let model = &self.model;
         let axis = self.inner.force_axis();
         let f_e = model.task_force(&meas.q, &meas.wrench);
-        let f_n = f_e[axis];
-        let k_d = self.inner.impedance().k_d()[axis];
+        let f_n = f_e.at(axis);
+        let k_d = self.inner.impedance().k_d().at(axis);
         let valid = is_finite(f_n)
             && is_finite(r.task.f_d)
             && is_finite(r.x_e)

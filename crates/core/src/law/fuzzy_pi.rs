@@ -24,6 +24,7 @@ use crate::controller::{Controller, Output, TaskReference};
 use crate::error::{check, ParamError};
 use crate::fuzzy::{Connective, FuzzyError, FuzzySystem, Kind, Mf, Operators, Rule};
 use crate::law::admittance::{held, valid, IncrementInternals, PositionTask, SlopeEstimate};
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::{Command, Measurement};
 use crate::real::{c, Real};
@@ -216,7 +217,7 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for FuzzyPi
         let a = self.task.force_axis();
         let x = self.model.position(&meas.q);
         // [PositionInterface] eqs (10), (11)
-        let e = r.f_d - f_e[a];
+        let e = r.f_d - f_e.at(a);
         let de = match (s.started, self.variation) {
             (false, _) => T::zero(),
             (true, Variation::Rate) => (e - s.e_prev) / self.task.period(),

@@ -31,6 +31,7 @@ use nalgebra::SVector;
 use crate::controller::{Controller, Output};
 use crate::error::{check, ParamError};
 use crate::linalg::solve_damped;
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::{Command, Measurement};
 use crate::real::{c, is_finite, Real};
@@ -200,10 +201,10 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> GuardedMove<T, N, R> {
         state.travelled = (state.travelled + self.speed * dt.max(T::zero())).min(self.distance);
         let a = self.axis;
         let mut target = state.x0;
-        target[a] += self.direction * state.travelled;
+        target.put(a, target.at(a) + self.direction * state.travelled);
         let mut xd_target = SVector::<T, N>::zeros();
         if moving {
-            xd_target[a] = self.direction * self.speed;
+            xd_target.put(a, self.direction * self.speed);
         }
         internals.target = target;
         internals.travelled = state.travelled;

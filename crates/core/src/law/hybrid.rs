@@ -49,6 +49,7 @@ use nalgebra::SVector;
 use crate::controller::{Controller, Output, TaskReference};
 use crate::error::{check, ParamError};
 use crate::fuzzy::{Connective, Firing, FuzzySystem, Kind, Mf, Operators, Rule};
+use crate::linalg::Elem;
 use crate::linalg::{solve, solve_damped};
 use crate::model::Manipulator;
 use crate::plant::{Command, Measurement};
@@ -128,7 +129,7 @@ impl<T: Real> KpfSupervisor<T> {
         let hi = c::<T>(1.0e6);
         let x = f.add_input(T::zero(), hi, T::one())?;
         // the chapter's σ is the engine's σ·√2
-        let s = |i: usize| widths[i] / c::<T>(core::f64::consts::SQRT_2);
+        let s = |i: usize| widths.at(i) / c::<T>(core::f64::consts::SQRT_2);
         let fes = f.add_input_set(
             x,
             Mf::new(crate::fuzzy::MfKind::LeftGaussian, &[centres[0], s(0)])?,
@@ -442,7 +443,7 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for Hybrid<
         let lambda = self.singular_damping;
 
         // f̃_s = S(f_sd − f_s): the error on the force axis only
-        let e = r.f_d - f_s[a];
+        let e = r.f_d - f_s.at(a);
         // [LlamaPA10] eq. (7.25): ∫f̃_s dt
         s.integral += e * dt;
         // [LlamaPA10] eqs (7.26)-(7.27): K̂_pf(|f̃_sz|)·I, or the fixed gains
@@ -459,7 +460,7 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for Hybrid<
         let f_c = k_pf.component_mul(&j_a) * e + self.k_if.component_mul(&j_a) * s.integral;
         // [LlamaPA10] eq. (7.19): S_q·v = J⁻¹·S·J·v = w·(J·v)_a with w = J⁻¹·e_a
         let mut e_a = SVector::<T, N>::zeros();
-        e_a[a] = T::one();
+        e_a.put(a, T::one());
         let (w, sing_w) = solve_damped(&j, &e_a, lambda);
         let s_q = |v: &SVector<T, N>| w * j_a.dot(v);
         let sq_fc = match self.projection {
@@ -482,9 +483,9 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for Hybrid<
         let mut e_x = r.x_d - x;
         let mut e_xd = r.xd_d - xd;
         let mut a_x = xdd_d - model.jdot_qdot(&q, &qd);
-        e_x[a] = T::zero();
-        e_xd[a] = T::zero();
-        a_x[a] = T::zero();
+        e_x.put(a, T::zero());
+        e_xd.put(a, T::zero());
+        a_x.put(a, T::zero());
         let (q_err, s1) = solve_damped(&j, &e_x, lambda);
         let (qd_err, s2) = solve_damped(&j, &e_xd, lambda);
         let (qdd_d, s3) = solve_damped(&j, &a_x, lambda);

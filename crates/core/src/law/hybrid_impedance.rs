@@ -22,6 +22,7 @@ use crate::controller::{Controller, Output, TaskReference};
 use crate::error::{check, ParamError};
 use crate::law::impedance::Impedance;
 use crate::linalg::solve_damped;
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::{Command, Measurement};
 use crate::real::{is_finite, Real};
@@ -133,17 +134,17 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Controller<T, N> for HybridI
             self.impedance.k_d(),
         );
         let fa = self.force_axis;
-        let e_f = r.f_d - f[fa];
+        let e_f = r.f_d - f.at(fa);
         let mut a = SVector::<T, N>::zeros();
-        for i in 0..N {
-            let dxd = r.xd_d[i] - xd[i];
-            a[i] = if i == fa {
+        for (i, out) in a.iter_mut().enumerate() {
+            let dxd = r.xd_d.at(i) - xd.at(i);
+            *out = if i == fa {
                 // [RobustAdaptiveImpedance] eq. (20), read as eq. (22): D·ẍ + B·(ẋ − ẋ_d) = f_d − f
-                (b[i] * dxd + e_f) / m[i]
+                (b.at(i) * dxd + e_f) / m.at(i)
             } else {
                 // eq. (19): a_p = ẍ_d + D⁻¹·(B·Δẋ + K·Δx − f) (ẍ_d = 0: the references are
                 // positions and velocities)
-                (b[i] * dxd + k[i] * (r.x_d[i] - x[i]) - f[i]) / m[i]
+                (b.at(i) * dxd + k.at(i) * (r.x_d.at(i) - x.at(i)) - f.at(i)) / m.at(i)
             };
         }
         // eq. (18): τ = M̂·J⁻¹·(a − J̇·q̇) + Ĉ·q̇ + ĝ + Jᵀ·f

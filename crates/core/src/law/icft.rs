@@ -24,6 +24,7 @@ use crate::error::{check, ParamError};
 use crate::law::impedance::Impedance;
 use crate::law::virtual_trajectory::VirtualTrajectory;
 use crate::linalg::solve_damped;
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::{Command, Measurement};
 use crate::real::{is_finite, Real};
@@ -186,18 +187,21 @@ impl<T: Real, const N: usize> ImpedanceLoop<T, N> {
 
         let xd = j * qd;
         let mut u_c = SVector::<T, N>::zeros();
-        for i in 0..N {
+        for (i, out) in u_c.iter_mut().enumerate() {
             if i == self.force_axis {
                 // [BaptistaPredictive] eq. (7): u_f = m_d⁻¹(b_d(ẋ_v − ẋ) + k_d(x_v − x) − f_n)
-                u_c[i] = self
-                    .impedance
-                    .axis_acceleration(i, r.x_v - x[i], r.xd_v - xd[i], f_e[i]);
+                *out = self.impedance.axis_acceleration(
+                    i,
+                    r.x_v - x.at(i),
+                    r.xd_v - xd.at(i),
+                    f_e.at(i),
+                );
             } else {
-                let e = r.x_d[i] - x[i];
-                let e_dot = r.xd_d[i] - xd[i];
+                let e = r.x_d.at(i) - x.at(i);
+                let e_dot = r.xd_d.at(i) - xd.at(i);
                 // [BaptistaPredictive] eq. (6) on a position axis, then the PD compensation of eq. (14)
-                let u_p = self.impedance.axis_acceleration(i, e, e_dot, f_e[i]);
-                u_c[i] = u_p + self.kp[i] * e + self.kd[i] * e_dot;
+                let u_p = self.impedance.axis_acceleration(i, e, e_dot, f_e.at(i));
+                *out = u_p + self.kp.at(i) * e + self.kd.at(i) * e_dot;
             }
         }
         // [BaptistaPredictive] eq. (15): u_q = J⁻¹(u_c − J̇q̇)
@@ -336,9 +340,9 @@ impl<T: Real, const N: usize, R: Manipulator<T, N>> Icft<T, N, R> {
         let model = &self.model;
         let axis = self.inner.force_axis();
         let f_e = model.task_force(&meas.q, &meas.wrench);
-        let f_n = f_e[axis];
+        let f_n = f_e.at(axis);
         let kinematics = (model.position(&meas.q), model.jacobian(&meas.q));
-        let x_v = self.trajectory.position(r.f_d, f_n, kinematics.0[axis]);
+        let x_v = self.trajectory.position(r.f_d, f_n, kinematics.0.at(axis));
         if is_finite(x_v) {
             state.x_v = x_v;
         }

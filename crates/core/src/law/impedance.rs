@@ -53,9 +53,14 @@ impl<T: Real, const N: usize> Impedance<T, N> {
         check::each(&m_d, "m_d", check::positive)?;
         check::each(&k_d, "k_d", check::non_negative)?;
         check::each(&zeta, "zeta", check::non_negative)?;
-        let mut b_d = SVector::zeros();
-        for i in 0..N {
-            b_d[i] = critical_damping(m_d[i], k_d[i]) * zeta[i];
+        let mut b_d = SVector::<T, N>::zeros();
+        for (((b, &m), &k), &z) in b_d
+            .iter_mut()
+            .zip(m_d.iter())
+            .zip(k_d.iter())
+            .zip(zeta.iter())
+        {
+            *b = critical_damping(m, k) * z;
         }
         Self::new(m_d, b_d, k_d)
     }
@@ -82,9 +87,15 @@ impl<T: Real, const N: usize> Impedance<T, N> {
         e_dot: &SVector<T, N>,
         f_e: &SVector<T, N>,
     ) -> SVector<T, N> {
-        let mut u = SVector::zeros();
-        for i in 0..N {
-            u[i] = self.axis_acceleration(i, e[i], e_dot[i], f_e[i]);
+        let mut u = SVector::<T, N>::zeros();
+        for (i, (((out, &e), &e_dot), &f)) in u
+            .iter_mut()
+            .zip(e.iter())
+            .zip(e_dot.iter())
+            .zip(f_e.iter())
+            .enumerate()
+        {
+            *out = self.axis_acceleration(i, e, e_dot, f);
         }
         u
     }

@@ -378,7 +378,7 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
         let (mut dmin, mut dmax) = (T::zero(), T::zero());
         let mut first = true;
         for &a in inp.alternatives {
-            if a.abs() > p.rate_max || self.alts[..self.n_alts].contains(&a) {
+            if a.abs() > p.rate_max || self.alts.iter().take(self.n_alts).any(|&b| b == a) {
                 continue;
             }
             if let Some(slot) = self.alts.get_mut(self.n_alts) {
@@ -401,11 +401,13 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
         // ordering of children then breaks exact cost ties towards the least
         // change of x_v, in both solvers. Ties are real: out of contact the
         // model predicts no force for any candidate.
-        let alts = &mut self.alts[..self.n_alts];
+        let alts = self.alts.get_mut(..self.n_alts).unwrap_or(&mut []);
         for i in 1..alts.len() {
             let mut k = i;
             while k > 0 {
-                let (a, b) = (alts[k - 1], alts[k]);
+                let (Some(&a), Some(&b)) = (alts.get(k - 1), alts.get(k)) else {
+                    break;
+                };
                 if b.abs() < a.abs() || (b.abs() == a.abs() && b < a) {
                     alts.swap(k - 1, k);
                     k -= 1;
@@ -435,7 +437,7 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
             let want = ws.get(j - 1).copied().unwrap_or_else(T::zero);
             // nearest alternative (first on ties)
             let mut best = self.alts[0];
-            for &a in &self.alts[1..self.n_alts] {
+            for &a in self.alts.iter().take(self.n_alts).skip(1) {
                 if (a - want).abs() < (best - want).abs() {
                     best = a;
                 }
@@ -515,7 +517,9 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
                     j_u = node.cost;
                     have = true;
                     best_seq = [T::zero(); H];
-                    best_seq[..p.h_c].copy_from_slice(&self.path[..p.h_c]);
+                    for (b, &s) in best_seq.iter_mut().zip(self.path.iter()).take(p.h_c) {
+                        *b = s;
+                    }
                 }
             } else {
                 level += 1;
@@ -568,7 +572,7 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
         else {
             return;
         };
-        for &a in &self.alts[..self.n_alts] {
+        for &a in self.alts.iter().take(self.n_alts) {
             if !within(p, parent.xv + a) {
                 stats.infeasible += 1;
                 continue;
@@ -597,9 +601,15 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
             for i in 1..n {
                 let mut k = i;
                 while k > 0 {
-                    let (a, b) = (order[k - 1] as usize, order[k] as usize);
-                    let ka = children[a].cost + children[a].bound;
-                    let kb = children[b].cost + children[b].bound;
+                    // k < n <= the length of both; a defined stop otherwise
+                    let (Some(a), Some(b)) = (
+                        order.get(k - 1).and_then(|&a| children.get(usize::from(a))),
+                        order.get(k).and_then(|&b| children.get(usize::from(b))),
+                    ) else {
+                        break;
+                    };
+                    let ka = a.cost + a.bound;
+                    let kb = b.cost + b.bound;
                     if kb < ka {
                         order.swap(k - 1, k);
                         k -= 1;

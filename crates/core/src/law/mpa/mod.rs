@@ -32,6 +32,7 @@ use crate::error::{check, ParamError};
 use crate::filter::{LowPass1, LowPass1State};
 use crate::fuzzy::Mf;
 use crate::law::icft::{ImpedanceInternals, ImpedanceLoop, LoopOutput};
+use crate::linalg::Elem;
 use crate::model::Manipulator;
 use crate::plant::Measurement;
 use crate::real::{c, is_finite, Real};
@@ -93,7 +94,9 @@ impl<T: Real, const M: usize> Alternatives<T, M> {
             return Err(ParamError::out_of_range("alternatives"));
         }
         let mut v = [T::zero(); M];
-        v[..values.len()].copy_from_slice(values);
+        for (d, &s) in v.iter_mut().zip(values) {
+            *d = s;
+        }
         Ok(Self::Fixed {
             values: v,
             n: values.len(),
@@ -349,8 +352,8 @@ impl<T: Real, const N: usize, const H: usize, const M: usize, R: Manipulator<T, 
         // the inner loop's kinematics, computed once for both
         let kinematics = (model.position(&meas.q), model.jacobian(&meas.q));
         if q_ok && is_finite(f_n) {
-            let x = kinematics.0[axis];
-            let xdot = (kinematics.1 * meas.qd)[axis];
+            let x = kinematics.0.at(axis);
+            let xdot = (kinematics.1 * meas.qd).at(axis);
             // [BaptistaPredictive] eq. (18): e_m = f_n − f_m, f_m the model at the measured state
             let e_m = f_n - p.model().force(x, xdot);
             let e_mf = match &self.imc_filter {
@@ -364,7 +367,14 @@ impl<T: Real, const N: usize, const H: usize, const M: usize, R: Manipulator<T, 
             }
             // [BaptistaPredictive] eq. (25): predicted error of the warm start at k + H_p
             let mut pred = [T::zero(); H];
-            let n = predict(p, x, xdot, state.x_v, &state.warm[..h_c], &mut pred);
+            let n = predict(
+                p,
+                x,
+                xdot,
+                state.x_v,
+                state.warm.get(..h_c).unwrap_or(&[]),
+                &mut pred,
+            );
             let last = |i: usize| i.checked_sub(1);
             let e_pred = match (
                 last(h_p).and_then(|i| f_dc.get(i)),
@@ -389,9 +399,9 @@ impl<T: Real, const N: usize, const H: usize, const M: usize, R: Manipulator<T, 
                 x,
                 xdot,
                 xv_prev: state.x_v,
-                f_ref: &f_dc[..h_p],
-                alternatives: &alts[..n_alt],
-                warm_start: Some(&state.warm[..h_c]),
+                f_ref: f_dc.get(..h_p).unwrap_or(&[]),
+                alternatives: alts.get(..n_alt).unwrap_or(&[]),
+                warm_start: Some(state.warm.get(..h_c).unwrap_or(&[])),
             };
             let sol = if self.exhaustive {
                 state.bnb.solve_exhaustive(p, &input)
@@ -402,9 +412,9 @@ impl<T: Real, const N: usize, const H: usize, const M: usize, R: Manipulator<T, 
                 Status::Optimal | Status::BudgetExhausted => {
                     state.x_v += sol.sequence[0];
                     // the warm start of the next period: shifted, 0 appended
-                    for i in 0..H {
-                        state.warm[i] = if i + 1 < h_c {
-                            sol.sequence[i + 1]
+                    for (i, out) in state.warm.iter_mut().enumerate() {
+                        *out = if i + 1 < h_c {
+                            sol.sequence.at(i + 1)
                         } else {
                             T::zero()
                         };
