@@ -3,6 +3,7 @@
 mod alloc;
 mod chains;
 mod experiments;
+mod fuzz_regressions;
 mod fuzzy;
 mod fuzzy_adaptive;
 mod fuzzylite_suite;

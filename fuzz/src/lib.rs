@@ -1,0 +1,2 @@
+//! The fuzz targets' bodies (see `entries`).
+pub mod entries;
