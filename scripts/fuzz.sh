@@ -13,6 +13,8 @@
 # The fll target also takes fuzzylite's 61 examples when pyfuzzylite is
 # installed, or from FUZZYLITE_EXAMPLES (a folder of .fll files).
 #
+# FUZZ_NO_BUILD=1 runs the binaries already built in FUZZ_OUT/bin.
+#
 # FUZZ_OUT (default /tmp/fuzz18) holds, per target: corpus/TARGET (kept
 # between runs, seeded from the repository's own files the first time),
 # TARGET.log (libFuzzer's output: the `cov:` and `exec/s` lines) and
@@ -48,7 +50,7 @@ seed() {
             done
             while IFS=$'\t' read -r name args; do
                 case "$args" in *--set*) ;; *) continue ;; esac
-                f="$ROOT/tests/corpus/$(echo "$args" | grep -o 'files/[^ ]*\.toml\|\.\./\.\./experiments/[^ ]*\.toml' | head -1)"
+                f="$ROOT/tests/corpus/$(echo "$args" | grep -o 'files/[^ ]*\.toml\|\.\./\.\./experiments/[^ ]*\.toml' | head -1 || true)"
                 [ -f "$f" ] || continue
                 { cat "$f"; printf '\0'; echo "$args" | grep -o "\-\-set [^ ']*\|--set '[^']*'" |
                     sed "s/^--set //; s/^'//; s/'\$//"; } >"$dir/case_$name"
@@ -117,6 +119,8 @@ run() {
 # Builds the targets and copies them to $OUT/bin, so that editing the
 # sources while the fuzzers run changes nothing under them.
 build() {
+    # FUZZ_NO_BUILD=1: run the binaries already in $OUT/bin
+    if [ -n "${FUZZ_NO_BUILD:-}" ] && [ -d "$OUT/bin" ]; then return; fi
     (cd "$ROOT/fuzz" && nice -n 10 cargo +nightly fuzz build -O -a -s none "$@")
     mkdir -p "$OUT/bin"
     local t

@@ -12,8 +12,11 @@ use std::path::{Path, PathBuf};
 
 use forcectl_fuzzy::{Lite, System};
 
+/// A target's body.
+pub type Target = fn(&[u8]);
+
 /// Every target, by name (the folder names under `tests/fuzz_regressions/`).
-pub const TARGETS: &[(&str, fn(&[u8]))] = &[
+pub const TARGETS: &[(&str, Target)] = &[
     ("experiment", experiment),
     ("overrides", overrides),
     ("urdf", urdf),
