@@ -94,10 +94,15 @@ pub(crate) fn parse_rule(text: &str, names: &LiteNames) -> Result<Rule<f64, 4>, 
         .iter()
         .position(|t| t.1 == "then")
         .ok_or((text.len(), "the rule has no `then`".to_string()))?;
-    let with = toks.iter().position(|t| t.1 == "with");
-    let ante = &toks[1..then];
+    // the weight follows the consequent: a `with` before `then` is a bad antecedent word
+    let with = toks
+        .iter()
+        .skip(then + 1)
+        .position(|t| t.1 == "with")
+        .map(|p| p + then + 1);
+    let ante = toks.get(1..then).unwrap_or_default();
     let cons_end = with.unwrap_or(toks.len());
-    let cons = &toks[then + 1..cons_end];
+    let cons = toks.get(then + 1..cons_end).unwrap_or_default();
     let mut weight = 1.0;
     if let Some(w) = with {
         let Some(&(at, s)) = toks.get(w + 1) else {

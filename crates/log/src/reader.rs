@@ -106,6 +106,30 @@ pub fn read_from(mut r: impl Read, size: u64, path: &Path) -> Result<ReadLog, Lo
     Ok(acc.log)
 }
 
+/// Whether every record in the data of an uncompressed chunk (opcode, u64
+/// length, body) fits in it. mcap 0.26's `ChunkReader` does not bound a
+/// record's length before adding the 9 bytes of its opcode and length: a
+/// damaged length near `u64::MAX` overflows (a panic with overflow checks,
+/// a bad slice without), found by the `mcap` fuzz target
+/// (tests/fuzz_regressions/mcap/).
+fn records_fit(data: &[u8]) -> bool {
+    let mut rest = data;
+    while !rest.is_empty() {
+        let Some((head, tail)) = rest.split_at_checked(9) else {
+            return false;
+        };
+        let len = head
+            .get(1..)
+            .and_then(|b| <[u8; 8]>::try_from(b).ok())
+            .and_then(|b| usize::try_from(u64::from_le_bytes(b)).ok());
+        match len.and_then(|n| tail.get(n..)) {
+            Some(after) => rest = after,
+            None => return false,
+        }
+    }
+    true
+}
+
 struct Accumulator<'p> {
     path: &'p Path,
     log: ReadLog,
@@ -140,6 +164,15 @@ impl Accumulator<'_> {
                 // The chunk CRC is checked after its last record: read them all first, so that
                 // a damaged chunk is reported as such rather than as a bad message.
                 let span = (header.message_start_time, header.message_end_time);
+                if !records_fit(&data) {
+                    self.log.damaged.push(format!(
+                        "a chunk with the messages from log time {:.3} s to {:.3} s: \
+                         a record's length runs past the chunk's end",
+                        span.0 as f64 * 1e-9,
+                        span.1 as f64 * 1e-9
+                    ));
+                    return Ok(());
+                }
                 let records = match mcap::read::ChunkReader::new(header, &data)
                     .and_then(|chunk| chunk.collect::<Result<Vec<_>, _>>())
                 {
