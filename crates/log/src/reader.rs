@@ -82,6 +82,11 @@ pub fn read_from(mut r: impl Read, size: u64, path: &Path) -> Result<ReadLog, Lo
                 };
                 reader.notify_read(read);
             }
+            // Attachments are not read (forcectl writes none). mcap 0.26's parse_record slices
+            // an attachment's body before checking its length: a damaged one panics
+            // (found by the `mcap` fuzz target, tests/fuzz_regressions/mcap/).
+            Ok(LinearReadEvent::Record { opcode, .. })
+                if opcode == mcap::records::op::ATTACHMENT => {}
             Ok(LinearReadEvent::Record { opcode, data }) => {
                 let record = mcap::parse_record(opcode, data).map_err(|e| acc.mcap_err(e))?;
                 acc.record(record)?;

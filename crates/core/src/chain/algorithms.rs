@@ -6,7 +6,7 @@ use nalgebra::{SMatrix, SVector, Vector3, Vector6};
 
 use super::spatial::{Force, Motion, Pose, SpatialInertia};
 use super::{Chain, JointKind};
-use crate::linalg::{at, put};
+use crate::linalg::{at, put, Elem};
 use crate::real::{c, Real};
 
 /// Motion subspace of joint `kind` with `axis`: `(s_ω, s_v)`.
@@ -195,14 +195,13 @@ impl<T: Real, const N: usize> Chain<T, N> {
         let joints = self.joints();
         let mut tau = SVector::<T, N>::zeros();
         let mut f_child = Force::zero();
-        for ((((j, ai), vi), xi), ti) in joints
-            .iter()
-            .zip(a.iter())
-            .zip(v.iter())
-            .zip(x.iter())
-            .zip(tau.iter_mut())
-            .rev()
-        {
+        for i in (0..self.dof).rev() {
+            // i < dof <= N: always inside; a defined stop otherwise
+            let (Some(j), Some(ai), Some(vi), Some(xi)) =
+                (joints.get(i), a.get(i), v.get(i), x.get(i))
+            else {
+                break;
+            };
             // f_i = I_i a_i + v_i ×* I_i v_i, ×*: [ω × n + v × f; ω × f]
             let mut f = j.inertia.mul_motion(ai);
             let mom = j.inertia.mul_motion(vi);
@@ -211,7 +210,7 @@ impl<T: Real, const N: usize> Chain<T, N> {
             // plus what the child body passes on
             f.ang += f_child.ang;
             f.lin += f_child.lin;
-            *ti = project(j.kind, &j.axis, &f);
+            tau.put(i, project(j.kind, &j.axis, &f));
             f_child = f.to_parent(xi);
         }
         tau
@@ -248,21 +247,28 @@ impl<T: Real, const N: usize> Chain<T, N> {
         for (slot, j) in ic.iter_mut().zip(joints) {
             *slot = j.inertia;
         }
-        // body i passes its composite inertia, moved by X_i, to body i − 1
-        let mut moved: Option<SpatialInertia<T>> = None;
-        for (i, (slot, xi)) in ic.iter_mut().zip(x.iter()).take(n).enumerate().rev() {
-            if let Some(child) = moved {
-                *slot = slot.add(&child);
+        for i in (1..n).rev() {
+            // i < n = dof <= N: always inside; a defined stop otherwise
+            let (Some(child), Some(xi)) = (ic.get(i), x.get(i)) else {
+                break;
+            };
+            let moved = child.to_parent(xi);
+            if let Some(parent) = ic.get_mut(i - 1) {
+                *parent = parent.add(&moved);
             }
-            moved = (i > 0).then(|| slot.to_parent(xi));
         }
         let mut m = SMatrix::<T, N, N>::zeros();
         for (i, (ji, ici)) in joints.iter().zip(ic.iter()).enumerate() {
             let mut f = ici.mul_motion(&subspace(ji.kind, &ji.axis));
             put(&mut m, i, i, project(ji.kind, &ji.axis, &f));
-            // towards the base: f moved by X_{k+1}, projected on joint k, for k = i − 1 … 0
-            for (k, (xk1, jk)) in x.iter().skip(1).zip(joints).take(i).enumerate().rev() {
-                f = f.to_parent(xk1);
+            // towards the base: f moved by X_k, projected on joint k − 1, for k = i … 1
+            let mut k = i;
+            while k > 0 {
+                let (Some(xk), Some(jk)) = (x.get(k), joints.get(k - 1)) else {
+                    break;
+                };
+                f = f.to_parent(xk);
+                k -= 1;
                 let mik = project(jk.kind, &jk.axis, &f);
                 put(&mut m, i, k, mik);
                 put(&mut m, k, i, mik);
