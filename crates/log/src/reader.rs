@@ -82,6 +82,11 @@ pub fn read_from(mut r: impl Read, size: u64, path: &Path) -> Result<ReadLog, Lo
                 };
                 reader.notify_read(read);
             }
+            // Attachments are not read (forcectl writes none). mcap 0.26's parse_record slices
+            // an attachment's body before checking its length: a damaged one panics
+            // (found by the `mcap` fuzz target, tests/fuzz_regressions/mcap/).
+            Ok(LinearReadEvent::Record { opcode, .. })
+                if opcode == mcap::records::op::ATTACHMENT => {}
             Ok(LinearReadEvent::Record { opcode, data }) => {
                 let record = mcap::parse_record(opcode, data).map_err(|e| acc.mcap_err(e))?;
                 acc.record(record)?;
@@ -104,6 +109,67 @@ pub fn read_from(mut r: impl Read, size: u64, path: &Path) -> Result<ReadLog, Lo
         }
     }
     Ok(acc.log)
+}
+
+/// Whether every record in the data of an uncompressed chunk (opcode, u64
+/// length, body) fits in it. mcap 0.26's `ChunkReader` does not bound a
+/// record's length before adding the 9 bytes of its opcode and length: a
+/// damaged length near `u64::MAX` overflows (a panic with overflow checks,
+/// a bad slice without), found by the `mcap` fuzz target
+/// (tests/fuzz_regressions/mcap/).
+fn records_fit(data: &[u8]) -> bool {
+    let mut rest = data;
+    while !rest.is_empty() {
+        let Some((head, tail)) = rest.split_at_checked(9) else {
+            return false;
+        };
+        let len = head
+            .get(1..)
+            .and_then(|b| <[u8; 8]>::try_from(b).ok())
+            .and_then(|b| usize::try_from(u64::from_le_bytes(b)).ok());
+        match len.and_then(|n| tail.get(n..)) {
+            Some(after) => rest = after,
+            None => return false,
+        }
+    }
+    true
+}
+
+/// The largest chunk [`decompress`] unpacks: forcectl writes 256 KiB chunks, other writers
+/// a few MiB; a damaged size field must not make the reader allocate gigabytes.
+const MAX_CHUNK: u64 = 1 << 30;
+
+/// A chunk's records, unpacked from `compression` ("zstd" or "lz4"): exactly `size` bytes,
+/// else what is wrong.
+fn decompress(compression: &str, data: &[u8], size: u64) -> Result<Vec<u8>, String> {
+    if size > MAX_CHUNK {
+        return Err(format!("it claims {size} bytes uncompressed"));
+    }
+    let decoder: Box<dyn Read + '_> = match compression {
+        "zstd" => {
+            Box::new(zstd::stream::read::Decoder::with_buffer(data).map_err(|e| e.to_string())?)
+        }
+        "lz4" => Box::new(lz4::Decoder::new(data).map_err(|e| e.to_string())?),
+        other => return Err(format!("unknown compression {other:?}")),
+    };
+    // grows as the data unpack, never past the size the chunk states (plus one byte, to see
+    // a chunk that unpacks to more)
+    let mut plain = Vec::new();
+    decoder
+        .take(size + 1)
+        .read_to_end(&mut plain)
+        .map_err(|e| e.to_string())?;
+    if plain.len() as u64 != size {
+        return Err(format!(
+            "{} bytes where the chunk states {size}",
+            if plain.len() as u64 > size {
+                format!("more than {size}")
+            } else {
+                plain.len().to_string()
+            }
+        ));
+    }
+    Ok(plain)
 }
 
 struct Accumulator<'p> {
@@ -141,23 +207,46 @@ impl Accumulator<'_> {
                 // a damaged chunk is reported as such rather than as a bad message.
                 let span = (header.message_start_time, header.message_end_time);
                 let compression = header.compression.clone();
+                let span_text = format!(
+                    "a chunk with the messages from log time {:.3} s to {:.3} s",
+                    span.0 as f64 * 1e-9,
+                    span.1 as f64 * 1e-9
+                );
+                // Decompressed here, so that the records' lengths can be checked before
+                // mcap's ChunkReader trusts them; it then reads an uncompressed chunk and
+                // checks its CRC.
+                let (header, data) = if compression.is_empty() {
+                    (header, data)
+                } else {
+                    match decompress(&compression, &data, header.uncompressed_size) {
+                        Ok(plain) => (
+                            mcap::records::ChunkHeader {
+                                compression: String::new(),
+                                compressed_size: plain.len() as u64,
+                                ..header
+                            },
+                            std::borrow::Cow::Owned(plain),
+                        ),
+                        Err(what) => {
+                            self.log.damaged.push(format!(
+                                "{span_text}: its {compression} data do not decompress ({what})"
+                            ));
+                            return Ok(());
+                        }
+                    }
+                };
+                if !records_fit(&data) {
+                    self.log.damaged.push(format!(
+                        "{span_text}: a record's length runs past the chunk's end"
+                    ));
+                    return Ok(());
+                }
                 let records = match mcap::read::ChunkReader::new(header, &data)
                     .and_then(|chunk| chunk.collect::<Result<Vec<_>, _>>())
                 {
                     Ok(r) => r,
                     Err(e) => {
-                        let what = match e {
-                            McapError::BadChunkCrc { .. } => e.to_string(),
-                            _ if !compression.is_empty() => {
-                                format!("its {compression} data do not decompress ({e})")
-                            }
-                            _ => e.to_string(),
-                        };
-                        self.log.damaged.push(format!(
-                            "a chunk with the messages from log time {:.3} s to {:.3} s: {what}",
-                            span.0 as f64 * 1e-9,
-                            span.1 as f64 * 1e-9
-                        ));
+                        self.log.damaged.push(format!("{span_text}: {e}"));
                         return Ok(());
                     }
                 };
