@@ -20,19 +20,25 @@ fn icft() -> String {
     std::fs::read_to_string(root().join("experiments/baptista-predictive/icft.toml")).unwrap()
 }
 
-/// ICFT for `duration` s with `hardware` appended.
-fn run_with(
+fn admittance() -> String {
+    std::fs::read_to_string(root().join("experiments/position-interface/admittance.toml")).unwrap()
+}
+
+/// The experiment `file` (under experiments/) with `hardware` appended, for
+/// `duration` s, with the `overrides` besides the duration.
+fn run_experiment(
+    file: &str,
     hardware: &str,
     duration: f64,
+    overrides: &[(String, String)],
     log: Option<PathBuf>,
 ) -> Result<RunResult, forcectl::Error> {
-    let text = format!("{}\n{hardware}\n", icft());
-    let ov = [("run.duration".to_string(), duration.to_string())];
-    let loaded = load_str(
-        &text,
-        Some(root().join("experiments/baptista-predictive/hil.toml")),
-        &ov,
-    )?;
+    let path = root().join("experiments").join(file);
+    let text = format!("{}\n{hardware}\n", std::fs::read_to_string(&path).unwrap());
+    let mut ov = vec![("run.duration".to_string(), duration.to_string())];
+    ov.extend_from_slice(overrides);
+    // named beside the experiment, so relative paths resolve as they do for it
+    let loaded = load_str(&text, Some(path.with_file_name("hil.toml")), &ov)?;
     run(
         &loaded,
         RunOptions {
@@ -43,8 +49,19 @@ fn run_with(
     )
 }
 
-fn admittance() -> String {
-    std::fs::read_to_string(root().join("experiments/position-interface/admittance.toml")).unwrap()
+/// ICFT for `duration` s with `hardware` appended.
+fn run_with(
+    hardware: &str,
+    duration: f64,
+    log: Option<PathBuf>,
+) -> Result<RunResult, forcectl::Error> {
+    run_experiment(
+        "baptista-predictive/icft.toml",
+        hardware,
+        duration,
+        &[],
+        log,
+    )
 }
 
 /// The position-interface admittance experiment for `duration` s (metrics
@@ -54,26 +71,16 @@ fn run_admittance(
     duration: f64,
     log: Option<PathBuf>,
 ) -> Result<RunResult, forcectl::Error> {
-    let text = format!("{}\n{hardware}\n", admittance());
-    let ov = [
-        ("run.duration".to_string(), duration.to_string()),
-        (
-            "metrics.window".to_string(),
-            format!("[{}, {duration}]", 0.2 * duration),
-        ),
-    ];
-    let loaded = load_str(
-        &text,
-        Some(root().join("experiments/position-interface/hil.toml")),
-        &ov,
-    )?;
-    run(
-        &loaded,
-        RunOptions {
-            log,
-            series: false,
-            ..Default::default()
-        },
+    let window = (
+        "metrics.window".to_string(),
+        format!("[{}, {duration}]", 0.2 * duration),
+    );
+    run_experiment(
+        "position-interface/admittance.toml",
+        hardware,
+        duration,
+        &[window],
+        log,
     )
 }
 
