@@ -74,4 +74,11 @@ pub enum LogError {
         /// What is wrong.
         what: String,
     },
+    /// A [`BackgroundSink`](crate::BackgroundSink) whose thread has stopped (after the
+    /// error an earlier call returned) or that was finished.
+    #[error("{}: the log is closed (its writer stopped after an earlier error)", path.display())]
+    Closed {
+        /// The log file.
+        path: PathBuf,
+    },
 }

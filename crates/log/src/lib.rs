@@ -17,7 +17,10 @@
 //!   drift.
 //! - [`topics`]: the messages of forcectl's topics (`/robot/joint_state`, `/sensor/wrench`, ...).
 //! - [`Sink`]: where a run's messages go: an MCAP file, or nowhere (benchmarks, tests).
+//! - [`BackgroundSink`]: an MCAP file written on a thread of its own (JSON, compression and the
+//!   file's I/O off the run's thread).
 
+mod background;
 mod error;
 pub mod foxglove;
 pub mod json;
@@ -26,12 +29,13 @@ mod sink;
 pub mod topics;
 mod writer;
 
+pub use background::{BackgroundSink, DEFAULT_QUEUE};
 pub use error::LogError;
 pub use reader::{read_from, read_log, ReadLog};
 pub use sink::{NullSink, Sink};
 pub use writer::{
     Compression, LogOptions, LogWriter, TopicId, DEFAULT_CHUNK_SIZE, MESSAGE_ENCODING,
-    SCHEMA_ENCODING,
+    SCHEMA_ENCODING, ZSTD_LEVEL,
 };
 
 #[cfg(test)]

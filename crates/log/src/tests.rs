@@ -547,3 +547,227 @@ fn sigkill_leaves_complete_chunks() {
         assert_eq!(*v, serde_json::to_value(wrench(i as u64)).unwrap());
     }
 }
+
+// ---- BackgroundSink ----
+
+/// A record with a field of every kind, odd numbers included.
+struct Every {
+    i: u64,
+    names: Vec<&'static str>,
+}
+
+impl forcectl_core::record::Record<f64> for Every {
+    fn visit(&self, v: &mut dyn forcectl_core::record::Visitor<f64>) {
+        let x = self.i as f64;
+        v.real("t", "time, s", x * 1e-3);
+        v.real(
+            "odd",
+            "not finite",
+            if self.i % 3 == 0 {
+                f64::NAN
+            } else {
+                f64::INFINITY
+            },
+        );
+        v.reals("q", "joints, rad", &[x.sin(), -x / 7.0, 1e-300, f64::NAN]);
+        v.reals("none", "no values", &[]);
+        v.flag("contact", "in contact", self.i % 2 == 0);
+        v.count("k", "period", self.i);
+        v.label(
+            "mode",
+            "mode",
+            if self.i % 2 == 0 {
+                "free"
+            } else {
+                "\"qu\u{f6}te\"\n"
+            },
+            &[],
+        );
+        v.labels("joints", "names", &self.names);
+        v.text("note", "text", (self.i % 4 == 1).then_some("a note"));
+    }
+}
+
+fn every(i: u64, joints: usize) -> Every {
+    const NAMES: [&str; 4] = ["shoulder", "elbow", "wrist", "tool"];
+    Every {
+        i,
+        names: (0..joints).map(|j| NAMES[j % 4]).collect(),
+    }
+}
+
+const EVERY: topics::Topic = topics::Topic {
+    name: "/every",
+    schema: "forcectl.Every",
+    title: "Every kind of field",
+};
+
+/// Writes the same messages through `sink`: records (one with more joint
+/// names than the replay keeps on its stack), a Foxglove message and
+/// metadata.
+fn write_every(mut sink: Box<dyn Sink>) {
+    sink.metadata("run", &entries(&[("seed", "000")])).unwrap();
+    let id = sink.add_topic(&EVERY, &every(0, 2)).unwrap();
+    let tf = sink
+        .add_foxglove("/tf", foxglove::Kind::FrameTransforms)
+        .unwrap();
+    for i in 0..2000 {
+        sink.write(id, i * 1_000_000, &every(i, if i == 7 { 40 } else { 2 }))
+            .unwrap();
+        if i % 20 == 0 {
+            let frame = foxglove::FrameTransform {
+                timestamp: foxglove::Time::from_secs(i as f64 * 1e-3),
+                parent_frame_id: "base",
+                child_frame_id: "tool",
+                translation: [i as f64, 0.5, -1.0].into(),
+                rotation: [0.0, 0.0, 0.0, 1.0].into(),
+            };
+            let msg = foxglove::Message::FrameTransforms(foxglove::FrameTransforms {
+                transforms: &[frame],
+            });
+            sink.write_foxglove(tf, i * 1_000_000, &msg).unwrap();
+        }
+    }
+    sink.metadata("metrics", &entries(&[("iae", "0.5")]))
+        .unwrap();
+    sink.finish().unwrap();
+}
+
+#[test]
+fn background_sink_writes_the_writers_file_byte_for_byte() {
+    for compression in [Compression::Zstd, Compression::Lz4, Compression::None] {
+        let options = LogOptions {
+            chunk_size: 8192,
+            compression,
+        };
+        let direct = TempPath::new("direct");
+        let background = TempPath::new("background");
+        write_every(Box::new(
+            LogWriter::create_with(&direct.0, options).unwrap(),
+        ));
+        let w = LogWriter::create_with(&background.0, options).unwrap();
+        // a short queue: the caller waits for room many times
+        write_every(Box::new(BackgroundSink::spawn(w, 3).unwrap()));
+        let (a, b) = (
+            std::fs::read(&direct.0).unwrap(),
+            std::fs::read(&background.0).unwrap(),
+        );
+        assert!(a.len() > 20_000, "{compression}: {} bytes", a.len());
+        assert!(a == b, "{compression}: the files differ");
+        let log = read_log(&background.0).unwrap();
+        assert!(!log.truncated);
+        assert_eq!(log.messages["/every"].len(), 2000);
+        assert_eq!(log.messages["/tf"].len(), 100);
+        let m = &log.messages["/every"][7].1;
+        assert_eq!(m["joints"].as_array().unwrap().len(), 40);
+        assert_eq!(m["odd"], serde_json::Value::Null);
+        assert_eq!(log.messages["/every"][2].1["mode"], "free");
+        assert_eq!(log.messages["/every"][1].1["mode"], "\"qu\u{f6}te\"\n");
+        assert_eq!(log.messages["/every"][1].1["note"], "a note");
+        assert_eq!(log.messages["/every"][2].1["note"], serde_json::Value::Null);
+    }
+}
+
+#[test]
+fn background_sink_errors_of_a_call_leave_the_log_going() {
+    let path = TempPath::new("bg-calls");
+    let mut sink = BackgroundSink::spawn(LogWriter::create(&path.0).unwrap(), 16).unwrap();
+    let id = sink.add_topic(&EVERY, &every(0, 2)).unwrap();
+    assert_eq!(sink.add_topic(&EVERY, &every(0, 2)).unwrap(), id);
+    // another schema for the same topic
+    let other = topics::Topic {
+        schema: "forcectl.Other",
+        ..EVERY
+    };
+    assert!(matches!(
+        sink.add_topic(&other, &every(0, 2)),
+        Err(LogError::TopicConflict { .. })
+    ));
+    assert!(matches!(
+        sink.write(TopicId(9), 0, &every(0, 2)),
+        Err(LogError::UnknownTopic { id: 9, .. })
+    ));
+    sink.write(id, 5, &every(5, 2)).unwrap();
+    Box::new(sink).finish().unwrap();
+    let log = read_log(&path.0).unwrap();
+    assert_eq!(log.messages["/every"].len(), 1);
+    assert_eq!(log.messages["/every"][0].0, 5);
+}
+
+/// A file that takes `room` bytes, then fails every write.
+struct Full {
+    inner: Cursor<Vec<u8>>,
+    room: usize,
+}
+
+impl Write for Full {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        if self.inner.get_ref().len() + buf.len() > self.room {
+            return Err(io::Error::new(io::ErrorKind::StorageFull, "disk full"));
+        }
+        self.inner.write(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+impl io::Seek for Full {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        self.inner.seek(pos)
+    }
+}
+
+#[test]
+fn background_sink_reports_a_file_error_then_closed() {
+    let full = Full {
+        inner: Cursor::new(Vec::new()),
+        room: 50_000,
+    };
+    let w = LogWriter::with_options(
+        full,
+        LogOptions {
+            chunk_size: 4096,
+            compression: Compression::None,
+        },
+    )
+    .unwrap();
+    let mut sink = BackgroundSink::spawn(w, 8).unwrap();
+    let id = sink.add_topic(&EVERY, &every(0, 2)).unwrap();
+    let mut first = None;
+    for i in 0..100_000 {
+        if let Err(e) = sink.write(id, i, &every(i, 2)) {
+            first = Some((i, e));
+            break;
+        }
+    }
+    let (i, e) = first.expect("the full disk was never reported");
+    // 50 kB hold a few hundred messages: the error comes within the queue's length after
+    assert!((100..2000).contains(&i), "reported at message {i}");
+    assert!(
+        e.to_string().contains("disk full") && e.to_string().contains("<mcap stream>"),
+        "{e}"
+    );
+    assert!(matches!(
+        sink.write(id, i + 1, &every(i + 1, 2)),
+        Err(LogError::Closed { .. })
+    ));
+    assert!(matches!(
+        Box::new(sink).finish(),
+        Err(LogError::Closed { .. })
+    ));
+}
+
+#[test]
+fn dropped_background_sink_still_finishes_the_file() {
+    let path = TempPath::new("bg-dropped");
+    let mut sink = BackgroundSink::spawn(LogWriter::create(&path.0).unwrap(), 4).unwrap();
+    let id = sink.add_topic(&EVERY, &every(0, 2)).unwrap();
+    for i in 0..100 {
+        sink.write(id, i, &every(i, 2)).unwrap();
+    }
+    drop(sink);
+    let log = read_log(&path.0).unwrap();
+    assert!(!log.truncated);
+    assert_eq!(log.messages["/every"].len(), 100);
+}

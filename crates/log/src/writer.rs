@@ -13,6 +13,10 @@ use crate::LogError;
 /// Chunk size used by [`LogWriter::create`]: the most message data a SIGKILL can lose.
 pub const DEFAULT_CHUNK_SIZE: u64 = 256 * 1024;
 
+/// The zstd level of [`Compression::Zstd`]: on forcectl's JSON chunks both faster and smaller
+/// than zstd's default (3).
+pub const ZSTD_LEVEL: u32 = 1;
+
 /// Message encoding of every channel.
 pub const MESSAGE_ENCODING: &str = "json";
 /// Schema encoding of every schema.
@@ -28,15 +32,16 @@ const STREAM_NAME: &str = "<mcap stream>";
 
 /// How a [`LogWriter`] compresses each chunk.
 ///
-/// Measured on the seed 000 ICFT run (3 s, 1 kHz, JSON messages): 3.5 MB uncompressed,
-/// about 0.35 MB with zstd (10x) and 0.75 MB with lz4; see the README's "Looking at a log".
+/// Measured on the seed 000 ICFT run (3 s, 1 kHz, JSON messages, with the 3D topics): 3.99 MB
+/// uncompressed, 1.21 MB with zstd and 1.83 MB with lz4 (the message indexes, 16 bytes a
+/// message, stay uncompressed); see the README's "Looking at a log".
 /// Every reader forcectl is checked with reads all three: this crate's reader, Python's
 /// `mcap` package, the Go mcap library and Foxglove.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Compression {
     /// Chunks stored as they are.
     None,
-    /// Zstandard at its default level (3), one thread: the smallest logs.
+    /// Zstandard at level 1 ([`ZSTD_LEVEL`]), one thread: the smallest logs.
     #[default]
     Zstd,
     /// LZ4 (frame format): about 3x larger than zstd and several times faster to compress,
@@ -177,9 +182,14 @@ impl<W: Write + Seek> LogWriter<W> {
         let chunk_size = log_options.chunk_size;
         let options = mcap::WriteOptions::new()
             .compression(log_options.compression.mcap())
-            // the default level of each (zstd 3); no compression threads: a run's thread
-            // compresses its own chunks, and a sweep's runs do not spawn threads of their own
-            .compression_level(0)
+            // zstd at level 1: on forcectl's JSON chunks of 256 KiB both faster and smaller
+            // than its default 3 (the seed 000 ICFT log: 4.6x against 4.1x); lz4 at its default.
+            // No compression threads: the writer's thread compresses its own chunks, and a
+            // sweep's runs do not spawn threads of their own
+            .compression_level(match log_options.compression {
+                Compression::Zstd => ZSTD_LEVEL,
+                Compression::Lz4 | Compression::None => 0,
+            })
             .compression_threads(0)
             .library(format!(
                 "{}/{} ({})",
@@ -211,10 +221,18 @@ impl<W: Write + Seek> LogWriter<W> {
         })
     }
 
+    /// An error of the MCAP library; one of the file's I/O as such (the
+    /// library's message would hide its cause: "disk full", "permission denied").
     fn mcap_err(&self, source: McapError) -> LogError {
-        LogError::Mcap {
-            path: self.path.clone(),
-            source,
+        match source {
+            McapError::Io(source) => LogError::Io {
+                path: self.path.clone(),
+                source,
+            },
+            source => LogError::Mcap {
+                path: self.path.clone(),
+                source,
+            },
         }
     }
 
@@ -271,36 +289,62 @@ impl<W: Write + Seek> LogWriter<W> {
         log_time_ns: u64,
         msg: &M,
     ) -> Result<(), LogError> {
+        let mut buf = std::mem::take(&mut self.buf);
+        buf.clear();
+        let result = match serde_json::to_writer(&mut buf, msg) {
+            Ok(()) => self.write_encoded(topic, log_time_ns, &buf),
+            Err(source) => Err(LogError::Encode {
+                path: self.path.clone(),
+                topic: self.topic_name(topic),
+                source,
+            }),
+        };
+        self.buf = buf;
+        result
+    }
+
+    /// Logs `json`, a message already encoded as JSON (by [`write`](Self::write)'s rules), on
+    /// `topic`, with log time = publish time = `log_time_ns`.
+    pub fn write_encoded(
+        &mut self,
+        topic: TopicId,
+        log_time_ns: u64,
+        json: &[u8],
+    ) -> Result<(), LogError> {
         let Some(t) = self.topics.get_mut(topic.0 as usize) else {
             return Err(LogError::UnknownTopic {
                 path: self.path.clone(),
                 id: topic.0,
             });
         };
-        self.buf.clear();
-        if let Err(source) = serde_json::to_writer(&mut self.buf, msg) {
-            return Err(LogError::Encode {
-                path: self.path.clone(),
-                topic: t.name.clone(),
-                source,
-            });
-        }
         let header = MessageHeader {
             channel_id: t.channel_id,
             sequence: t.next_sequence,
             log_time: log_time_ns,
             publish_time: log_time_ns,
         };
-        if let Err(e) = self.mcap.write_to_known_channel(&header, &self.buf) {
+        if let Err(e) = self.mcap.write_to_known_channel(&header, json) {
             return Err(self.mcap_err(e));
         }
         t.next_sequence = t.next_sequence.wrapping_add(1);
         self.open_chunk_messages += 1;
-        self.open_chunk_bytes += MESSAGE_RECORD_OVERHEAD + self.buf.len() as u64;
+        self.open_chunk_bytes += MESSAGE_RECORD_OVERHEAD + json.len() as u64;
         if self.open_chunk_bytes >= self.chunk_size {
             self.flush()?;
         }
         Ok(())
+    }
+
+    /// The name of `topic`, for errors (`?` for an id this writer did not hand out).
+    pub(crate) fn topic_name(&self, topic: TopicId) -> String {
+        self.topics
+            .get(topic.0 as usize)
+            .map_or_else(|| "?".to_owned(), |t| t.name.clone())
+    }
+
+    /// The file (or stream name) this writer writes, for errors.
+    pub(crate) fn path(&self) -> &Path {
+        &self.path
     }
 
     /// Writes a metadata record `name` with `entries`. This closes the open chunk, and the

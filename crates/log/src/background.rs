@@ -1,0 +1,499 @@
+//! A [`Sink`] whose file work runs on a thread of its own.
+//!
+//! [`BackgroundSink`] takes a [`LogWriter`] to a thread (`forcectl-log`)
+//! and hands it the run's messages through a bounded queue. The run's
+//! thread only copies each message's fields into a buffer (a *tape*: the
+//! fields as the record visits them, names and values, no formatting); the
+//! log's thread turns the tape back into the record's visits, writes the
+//! JSON, fills, compresses and writes the chunks. The JSON is the one
+//! [`LogWriter`] would write for the record itself, byte for byte: the
+//! same serializer visits the same fields. Foxglove's messages (`/tf`,
+//! `/scene`, tens of hertz) are encoded as JSON on the run's thread and
+//! sent as they are.
+//!
+//! - Nothing is dropped: when the queue is full (the disk or the
+//!   compression falls behind), the run's thread waits for room.
+//! - Buffers come back from the log's thread and are reused: no
+//!   allocation per message once the queue has turned over.
+//! - Errors: a topic id this sink did not hand out, or a message that
+//!   cannot be encoded, is an error of that call, as with [`LogWriter`]. An
+//!   error of the file (I/O, MCAP) stops the log's thread; the next call
+//!   (or [`Sink::finish`]) returns it, and every call after that
+//!   [`LogError::Closed`]. The log then ends with the last chunk handed to
+//!   the OS before the error (the MCAP library completes the file as it
+//!   drops). A panic of the log's thread is resumed on the caller's.
+//! - A SIGKILL loses, beyond the open chunk, the messages still queued (at
+//!   most the queue's length).
+//! - Dropping the sink without [`Sink::finish`] finishes the log on its
+//!   thread and waits for it (errors are then lost).
+
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+use std::path::PathBuf;
+use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
+use std::thread::JoinHandle;
+
+use forcectl_core::record::{Record, Visitor};
+
+use crate::foxglove;
+use crate::json::{schema, Json};
+use crate::topics::Topic;
+use crate::{LogError, LogWriter, Sink, TopicId};
+
+/// Messages a [`BackgroundSink`] queues by default before the caller waits:
+/// at the 8 to 10 messages per period of a run, about half a second of a
+/// 1 kHz loop.
+pub const DEFAULT_QUEUE: usize = 4096;
+
+/// What the log's thread is asked to do.
+enum Job {
+    /// Add a topic (the caller waits for the id).
+    Topic {
+        name: String,
+        schema_name: String,
+        schema: serde_json::Value,
+        reply: SyncSender<Result<TopicId, LogError>>,
+    },
+    /// A record's fields, as a [`Tape`].
+    Record { id: TopicId, t: u64, tape: Vec<u8> },
+    /// A message already encoded as JSON.
+    Json { id: TopicId, t: u64, json: Vec<u8> },
+    /// A metadata record.
+    Metadata {
+        name: String,
+        entries: BTreeMap<String, String>,
+    },
+}
+
+/// A [`Sink`] that writes a [`LogWriter`]'s file on a thread of its own
+/// (see the [module](self)).
+pub struct BackgroundSink {
+    jobs: Option<SyncSender<Job>>,
+    /// Buffers the log's thread is done with.
+    spare: Receiver<Vec<u8>>,
+    thread: Option<JoinHandle<Result<(), LogError>>>,
+    path: PathBuf,
+    /// The topics handed out, by id.
+    topics: Vec<String>,
+}
+
+impl BackgroundSink {
+    /// Moves `writer` to a new thread, with room for `queue` messages (at
+    /// least one) between the caller and it.
+    pub fn spawn<W: Write + Seek + Send + 'static>(
+        writer: LogWriter<W>,
+        queue: usize,
+    ) -> Result<Self, LogError> {
+        let path = writer.path().to_owned();
+        let (jobs, inbox) = mpsc::sync_channel(queue.max(1));
+        // more room than buffers can be out at once: returning one never waits
+        let (give_back, spare) = mpsc::sync_channel(queue.max(1) + 4);
+        let thread = std::thread::Builder::new()
+            .name("forcectl-log".into())
+            .spawn(move || serve(writer, inbox, give_back))
+            .map_err(|source| LogError::Io {
+                path: path.clone(),
+                source,
+            })?;
+        Ok(Self {
+            jobs: Some(jobs),
+            spare,
+            thread: Some(thread),
+            path,
+            topics: Vec::new(),
+        })
+    }
+
+    /// A buffer to fill: one back from the log's thread, or a new one.
+    fn buffer(&self) -> Vec<u8> {
+        let mut b = self
+            .spare
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(512));
+        b.clear();
+        b
+    }
+
+    fn check(&self, id: TopicId) -> Result<(), LogError> {
+        if (id.0 as usize) < self.topics.len() {
+            Ok(())
+        } else {
+            Err(LogError::UnknownTopic {
+                path: self.path.clone(),
+                id: id.0,
+            })
+        }
+    }
+
+    fn send(&mut self, job: Job) -> Result<(), LogError> {
+        let Some(jobs) = &self.jobs else {
+            return Err(self.closed());
+        };
+        if jobs.send(job).is_err() {
+            return Err(self.stopped());
+        }
+        Ok(())
+    }
+
+    fn closed(&self) -> LogError {
+        LogError::Closed {
+            path: self.path.clone(),
+        }
+    }
+
+    /// The log's thread has ended before its time: its error (a panic is
+    /// resumed here).
+    fn stopped(&mut self) -> LogError {
+        self.jobs = None;
+        match self.thread.take().map(JoinHandle::join) {
+            Some(Ok(Err(e))) => e,
+            Some(Err(panic)) => std::panic::resume_unwind(panic),
+            Some(Ok(Ok(()))) | None => self.closed(),
+        }
+    }
+
+    fn topic(
+        &mut self,
+        name: &str,
+        schema_name: &str,
+        schema: serde_json::Value,
+    ) -> Result<TopicId, LogError> {
+        let (reply, answer) = mpsc::sync_channel(1);
+        self.send(Job::Topic {
+            name: name.to_owned(),
+            schema_name: schema_name.to_owned(),
+            schema,
+            reply,
+        })?;
+        let id = match answer.recv() {
+            Ok(r) => r?,
+            Err(_) => return Err(self.stopped()),
+        };
+        let i = id.0 as usize;
+        if i == self.topics.len() {
+            self.topics.push(name.to_owned());
+        }
+        Ok(id)
+    }
+}
+
+impl Sink for BackgroundSink {
+    fn add_topic(&mut self, topic: &Topic, sample: &dyn Record<f64>) -> Result<TopicId, LogError> {
+        self.topic(
+            topic.name,
+            topic.schema,
+            schema(topic.schema, topic.title, sample),
+        )
+    }
+
+    fn write(
+        &mut self,
+        id: TopicId,
+        log_time_ns: u64,
+        msg: &dyn Record<f64>,
+    ) -> Result<(), LogError> {
+        self.check(id)?;
+        let mut tape = self.buffer();
+        msg.visit(&mut Tape(&mut tape));
+        self.send(Job::Record {
+            id,
+            t: log_time_ns,
+            tape,
+        })
+    }
+
+    fn add_foxglove(
+        &mut self,
+        topic: &'static str,
+        kind: foxglove::Kind,
+    ) -> Result<TopicId, LogError> {
+        self.topic(topic, kind.schema_name(), kind.schema())
+    }
+
+    fn write_foxglove(
+        &mut self,
+        id: TopicId,
+        log_time_ns: u64,
+        msg: &foxglove::Message<'_>,
+    ) -> Result<(), LogError> {
+        self.check(id)?;
+        let mut json = self.buffer();
+        if let Err(source) = serde_json::to_writer(&mut json, msg) {
+            return Err(LogError::Encode {
+                path: self.path.clone(),
+                topic: self.topics.get(id.0 as usize).cloned().unwrap_or_default(),
+                source,
+            });
+        }
+        self.send(Job::Json {
+            id,
+            t: log_time_ns,
+            json,
+        })
+    }
+
+    fn metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<(), LogError> {
+        self.send(Job::Metadata {
+            name: name.to_owned(),
+            entries: entries.clone(),
+        })
+    }
+
+    fn finish(mut self: Box<Self>) -> Result<(), LogError> {
+        if self.jobs.take().is_none() {
+            return Err(self.closed());
+        }
+        match self.thread.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(panic)) => std::panic::resume_unwind(panic),
+            None => Err(self.closed()),
+        }
+    }
+}
+
+impl Drop for BackgroundSink {
+    fn drop(&mut self) {
+        self.jobs = None;
+        if let Some(t) = self.thread.take() {
+            // the log is finished on its thread; errors and panics have no one to go to
+            let _ = t.join();
+        }
+    }
+}
+
+/// The log's thread: every job in order, then the summary and footer.
+fn serve<W: Write + Seek>(
+    mut w: LogWriter<W>,
+    inbox: Receiver<Job>,
+    give_back: SyncSender<Vec<u8>>,
+) -> Result<(), LogError> {
+    let mut scratch = Scratch::default();
+    let back = |b: Vec<u8>| match give_back.try_send(b) {
+        Ok(()) | Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {}
+    };
+    for job in inbox {
+        match job {
+            Job::Topic {
+                name,
+                schema_name,
+                schema,
+                reply,
+            } => {
+                // a conflicting topic is the caller's error; the log goes on
+                let _ = reply.send(w.add_topic(&name, &schema_name, &schema));
+            }
+            Job::Record { id, t, tape } => {
+                w.write(id, t, &Json(&Replay::new(&tape, &mut scratch)))?;
+                back(tape);
+            }
+            Job::Json { id, t, json } => {
+                w.write_encoded(id, t, &json)?;
+                back(json);
+            }
+            Job::Metadata { name, entries } => w.write_metadata(&name, &entries)?,
+        }
+    }
+    w.finish().map(|_| ())
+}
+
+// A tape: per field, its kind (one byte), its name (a u16 length and the
+// bytes), then its value: f64 (8 bytes, little-endian), a list of f64 (a
+// u32 count, then each), a flag (one byte), a count (u64), a word (a u32
+// length and the bytes), a list of words (a u32 count, then each word),
+// free text (a byte 0 for none, 1 and the word). Descriptions and a
+// label's choices are left out: the JSON does not carry them.
+const REAL: u8 = 0;
+const REALS: u8 = 1;
+const FLAG: u8 = 2;
+const COUNT: u8 = 3;
+const LABEL: u8 = 4;
+const LABELS: u8 = 5;
+const TEXT: u8 = 6;
+
+/// Records a record's visit on a tape.
+struct Tape<'a>(&'a mut Vec<u8>);
+
+impl Tape<'_> {
+    fn field(&mut self, kind: u8, name: &str) {
+        // names are short identifiers; one longer than 65535 bytes is cut there
+        let name = &name.as_bytes()[..name.len().min(u16::MAX as usize)];
+        self.0.push(kind);
+        self.0.extend_from_slice(&(name.len() as u16).to_le_bytes());
+        self.0.extend_from_slice(name);
+    }
+
+    fn len(&mut self, n: usize) {
+        self.0.extend_from_slice(&(n as u32).to_le_bytes());
+    }
+
+    fn word(&mut self, w: &str) {
+        let w = &w.as_bytes()[..w.len().min(u32::MAX as usize)];
+        self.len(w.len());
+        self.0.extend_from_slice(w);
+    }
+}
+
+impl Visitor<f64> for Tape<'_> {
+    fn real(&mut self, name: &str, _: &str, value: f64) {
+        self.field(REAL, name);
+        self.0.extend_from_slice(&value.to_le_bytes());
+    }
+    fn reals(&mut self, name: &str, _: &str, values: &[f64]) {
+        self.field(REALS, name);
+        self.len(values.len());
+        for v in values {
+            self.0.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    fn flag(&mut self, name: &str, _: &str, value: bool) {
+        self.field(FLAG, name);
+        self.0.push(value as u8);
+    }
+    fn count(&mut self, name: &str, _: &str, value: u64) {
+        self.field(COUNT, name);
+        self.0.extend_from_slice(&value.to_le_bytes());
+    }
+    fn label(&mut self, name: &str, _: &str, value: &str, _: &'static [&'static str]) {
+        self.field(LABEL, name);
+        self.word(value);
+    }
+    fn labels(&mut self, name: &str, _: &str, values: &[&str]) {
+        self.field(LABELS, name);
+        self.len(values.len());
+        for v in values {
+            self.word(v);
+        }
+    }
+    fn text(&mut self, name: &str, _: &str, value: Option<&str>) {
+        self.field(TEXT, name);
+        match value {
+            None => self.0.push(0),
+            Some(w) => {
+                self.0.push(1);
+                self.word(w);
+            }
+        }
+    }
+}
+
+/// Reused storage for [`Replay`]'s lists.
+#[derive(Default)]
+struct Scratch {
+    reals: Vec<f64>,
+    words: Vec<(usize, usize)>,
+}
+
+/// A tape played back as the record it was taken from.
+struct Replay<'a> {
+    tape: &'a [u8],
+    scratch: core::cell::RefCell<&'a mut Scratch>,
+}
+
+impl<'a> Replay<'a> {
+    fn new(tape: &'a [u8], scratch: &'a mut Scratch) -> Self {
+        Self {
+            tape,
+            scratch: core::cell::RefCell::new(scratch),
+        }
+    }
+}
+
+/// Reads a tape front to back; `None` past its end (a tape is only ever
+/// read by the code that wrote it, so that would be a bug here: the visit
+/// then stops).
+struct Reader<'a> {
+    tape: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn bytes(&mut self, n: usize) -> Option<&'a [u8]> {
+        let b = self.tape.get(self.at..self.at.checked_add(n)?)?;
+        self.at += n;
+        Some(b)
+    }
+    fn array<const N: usize>(&mut self) -> Option<[u8; N]> {
+        self.bytes(N)?.try_into().ok()
+    }
+    fn u8(&mut self) -> Option<u8> {
+        self.array::<1>().map(|[b]| b)
+    }
+    fn len(&mut self) -> Option<usize> {
+        self.array().map(u32::from_le_bytes).map(|n| n as usize)
+    }
+    fn f64(&mut self) -> Option<f64> {
+        self.array().map(f64::from_le_bytes)
+    }
+    fn str(&mut self, n: usize) -> Option<&'a str> {
+        core::str::from_utf8(self.bytes(n)?).ok()
+    }
+    fn word(&mut self) -> Option<&'a str> {
+        let n = self.len()?;
+        self.str(n)
+    }
+}
+
+impl Record<f64> for Replay<'_> {
+    fn visit(&self, v: &mut dyn Visitor<f64>) {
+        let mut scratch = self.scratch.borrow_mut();
+        let mut r = Reader {
+            tape: self.tape,
+            at: 0,
+        };
+        let _ = play(&mut r, &mut scratch, v);
+    }
+}
+
+fn play(r: &mut Reader<'_>, s: &mut Scratch, v: &mut dyn Visitor<f64>) -> Option<()> {
+    while r.at < r.tape.len() {
+        let kind = r.u8()?;
+        let n = u16::from_le_bytes(r.array()?) as usize;
+        let name = r.str(n)?;
+        match kind {
+            REAL => v.real(name, "", r.f64()?),
+            REALS => {
+                let n = r.len()?;
+                s.reals.clear();
+                for _ in 0..n {
+                    s.reals.push(r.f64()?);
+                }
+                v.reals(name, "", &s.reals);
+            }
+            FLAG => v.flag(name, "", r.u8()? != 0),
+            COUNT => v.count(name, "", u64::from_le_bytes(r.array()?)),
+            LABEL => v.label(name, "", r.word()?, &[]),
+            LABELS => {
+                let n = r.len()?;
+                s.words.clear();
+                for _ in 0..n {
+                    let len = r.len()?;
+                    s.words.push((r.at, len));
+                    r.bytes(len)?;
+                }
+                let tape = r.tape;
+                let words = s.words.iter().map(|&(at, len)| {
+                    tape.get(at..at + len)
+                        .and_then(|b| core::str::from_utf8(b).ok())
+                        .unwrap_or("")
+                });
+                // a short list of joint names: on the stack when it fits
+                let mut small = [""; 32];
+                if s.words.len() <= small.len() {
+                    for (slot, w) in small.iter_mut().zip(words) {
+                        *slot = w;
+                    }
+                    v.labels(name, "", &small[..s.words.len()]);
+                } else {
+                    let all: Vec<&str> = words.collect();
+                    v.labels(name, "", &all);
+                }
+            }
+            TEXT => match r.u8()? {
+                0 => v.text(name, "", None),
+                _ => v.text(name, "", Some(r.word()?)),
+            },
+            _ => return None,
+        }
+    }
+    Some(())
+}
