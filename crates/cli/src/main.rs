@@ -48,7 +48,7 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
         /// Compression of the log's chunks: zstd (smallest), lz4 (fastest) or none;
-        /// auto: zstd, or lz4 when the loop is paced (run.realtime, hardware).
+        /// auto: zstd (chunks are compressed on the log's own thread, beside the loop).
         #[arg(long, default_value = "auto", value_name = "ALGORITHM",
               value_parser = ["auto", "zstd", "lz4", "none"])]
         compression: String,
@@ -360,6 +360,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, forcectl::Error> {
                 RunOptions {
                     log: Some(out.clone()),
                     compression,
+                    log_thread: true,
                     series: false,
                     progress: Some(&mut progress),
                     cancel: Some(cancel),

@@ -418,8 +418,9 @@ fn ctrl_c_finishes_the_log_cleanly() {
 
 #[test]
 fn sigkill_leaves_every_complete_chunk_readable() {
-    // a paced run compresses its chunks with lz4 (auto); zstd is the other compressor
-    for compression in ["auto", "zstd"] {
+    // auto is zstd (compressed on the log's thread, the messages still queued lost
+    // with the process); lz4 is the other compressor
+    for compression in ["auto", "lz4"] {
         sigkill_leaves_every_complete_chunk_readable_with(compression);
     }
 }

@@ -62,7 +62,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 pub use forcectl_log::Compression;
-use forcectl_log::{LogOptions, LogWriter};
+use forcectl_log::{BackgroundSink, LogOptions, LogWriter, DEFAULT_QUEUE};
 
 pub use error::{ConfigError, Error};
 pub use experiment::{load_file, load_str, Loaded};
@@ -86,10 +86,17 @@ pub struct RunOptions<'a> {
     /// Where to write the MCAP log (`None`: no log).
     pub log: Option<PathBuf>,
     /// How the log's chunks are compressed. `None` (the default): zstd, or lz4 for a
-    /// paced run (`run.realtime`, hardware), whose loop thread compresses each 256 KiB chunk
-    /// as it fills: lz4 takes about a millisecond for one, zstd about four (measured under
-    /// load on the project's 2-core machine).
+    /// paced run (`run.realtime`, hardware) without [`log_thread`](Self::log_thread), whose
+    /// loop thread then compresses each 256 KiB chunk as it fills: lz4 takes about a
+    /// millisecond for one, zstd about four (measured under load on the project's 2-core
+    /// machine).
     pub compression: Option<Compression>,
+    /// Write the log on a thread of its own (default true): the run's thread only copies
+    /// each message's fields, the JSON, the compression and the file's I/O run beside it
+    /// ([`BackgroundSink`]). A SIGKILL then loses, beyond the open chunk, the messages still
+    /// queued (at most [`forcectl_log::DEFAULT_QUEUE`]). Sweeps, which already run one point
+    /// per core, turn it off.
+    pub log_thread: bool,
     /// Keep the series (for Python and plots; default true).
     pub series: bool,
     /// Called every few steps with `(steps done, steps in all)`.
@@ -103,6 +110,7 @@ impl Default for RunOptions<'_> {
         Self {
             log: None,
             compression: None,
+            log_thread: true,
             series: true,
             progress: None,
             cancel: None,
@@ -129,16 +137,23 @@ pub fn run(loaded: &Loaded, opts: RunOptions) -> Result<RunResult, Error> {
 /// Runs a built run to its end.
 pub fn drive(mut r: Box<dyn Run>, mut opts: RunOptions) -> Result<RunResult, Error> {
     if let Some(p) = &opts.log {
-        let compression = opts.compression.unwrap_or(if r.paced() {
-            Compression::Lz4
-        } else {
-            Compression::Zstd
-        });
+        let compression = opts
+            .compression
+            .unwrap_or(if r.paced() && !opts.log_thread {
+                Compression::Lz4
+            } else {
+                Compression::Zstd
+            });
         let options = LogOptions {
             compression,
             ..LogOptions::default()
         };
-        r.attach_log(Box::new(LogWriter::create_with(p, options)?))?;
+        let writer = LogWriter::create_with(p, options)?;
+        if opts.log_thread {
+            r.attach_log(Box::new(BackgroundSink::spawn(writer, DEFAULT_QUEUE)?))?;
+        } else {
+            r.attach_log(Box::new(writer))?;
+        }
     }
     if opts.series {
         r.collect_series();

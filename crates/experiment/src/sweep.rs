@@ -566,6 +566,8 @@ pub fn run_one(s: &Sweep, i: usize, log: Option<PathBuf>, cancel: Option<&Atomic
                 built,
                 RunOptions {
                     log: log.clone(),
+                    // a sweep already keeps every core busy with its points
+                    log_thread: false,
                     series: false,
                     progress: None,
                     cancel,
