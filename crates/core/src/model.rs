@@ -180,13 +180,83 @@ impl<T: Real> Planar2Link<T> {
     }
 }
 
-impl<T: Real> Manipulator<T, 2> for Planar2Link<T> {
-    fn mass_matrix(&self, q: &Vector2<T>) -> SMatrix<T, 2, 2> {
+/// The sines and cosines a [`Planar2Link`]'s terms take at one configuration,
+/// computed once ([`new`](Self::new)) for the several terms of one instant:
+/// the simulator's right-hand side needs the tool's position, the Jacobian,
+/// `M`, `C·q̇` and `g` at the same `q`. Each `*_at` term from it is the
+/// [`Manipulator`] method's, to the bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Planar2Trig<T> {
+    /// `sin q1`.
+    pub s1: T,
+    /// `cos q1`.
+    pub c1: T,
+    /// `sin q2`.
+    pub s2: T,
+    /// `cos q2`.
+    pub c2: T,
+    /// `sin(q1 + q2)`.
+    pub s12: T,
+    /// `cos(q1 + q2)`.
+    pub c12: T,
+}
+
+impl<T: Real> Planar2Trig<T> {
+    /// The sines and cosines at `q`.
+    #[inline]
+    pub fn new(q: &Vector2<T>) -> Self {
+        let q12 = q[0] + q[1];
+        Self {
+            s1: q[0].sin(),
+            c1: q[0].cos(),
+            s2: q[1].sin(),
+            c2: q[1].cos(),
+            s12: q12.sin(),
+            c12: q12.cos(),
+        }
+    }
+}
+
+impl<T: Real> Planar2Link<T> {
+    /// [`Manipulator::mass_matrix`] at the configuration of `t`.
+    #[inline]
+    pub fn mass_matrix_at(&self, t: &Planar2Trig<T>) -> SMatrix<T, 2, 2> {
+        self.mass_matrix_c(t.c2)
+    }
+
+    /// [`Manipulator::coriolis`] at the configuration of `t`.
+    #[inline]
+    pub fn coriolis_at(&self, t: &Planar2Trig<T>, qd: &Vector2<T>) -> Vector2<T> {
+        self.coriolis_s(t.s2, qd)
+    }
+
+    /// [`Manipulator::gravity`] at the configuration of `t`.
+    #[inline]
+    pub fn gravity_at(&self, t: &Planar2Trig<T>) -> Vector2<T> {
+        self.gravity_c(t.c1, t.c12)
+    }
+
+    /// [`Manipulator::position`] at the configuration of `t`.
+    #[inline]
+    pub fn position_at(&self, t: &Planar2Trig<T>) -> Vector2<T> {
+        let [l1, l2] = self.length;
+        Vector2::new(l1 * t.c1 + l2 * t.c12, l1 * t.s1 + l2 * t.s12)
+    }
+
+    /// [`Manipulator::jacobian`] at the configuration of `t`.
+    #[inline]
+    pub fn jacobian_at(&self, t: &Planar2Trig<T>) -> SMatrix<T, 2, 2> {
+        let [l1, l2] = self.length;
+        let (s1, c1, s12, c12) = (t.s1, t.c1, t.s12, t.c12);
+        SMatrix::<T, 2, 2>::new(-l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12)
+    }
+
+    #[inline]
+    fn mass_matrix_c(&self, c2: T) -> SMatrix<T, 2, 2> {
         let [m1, m2] = self.mass;
         let [lc1, lc2] = self.com;
         let [i1, i2] = self.inertia;
         let l1 = self.length[0];
-        let c2 = q[1].cos();
         let two = c::<T>(2.0);
         let m22 = m2 * lc2 * lc2 + i2;
         let m12 = m22 + m2 * l1 * lc2 * c2;
@@ -194,8 +264,9 @@ impl<T: Real> Manipulator<T, 2> for Planar2Link<T> {
         SMatrix::<T, 2, 2>::new(m11, m12, m12, m22)
     }
 
-    fn coriolis(&self, q: &Vector2<T>, qd: &Vector2<T>) -> Vector2<T> {
-        let h = self.mass[1] * self.length[0] * self.com[1] * q[1].sin();
+    #[inline]
+    fn coriolis_s(&self, s2: T, qd: &Vector2<T>) -> Vector2<T> {
+        let h = self.mass[1] * self.length[0] * self.com[1] * s2;
         let two = c::<T>(2.0);
         Vector2::new(
             -h * (two * qd[0] * qd[1] + qd[1] * qd[1]),
@@ -203,32 +274,55 @@ impl<T: Real> Manipulator<T, 2> for Planar2Link<T> {
         )
     }
 
-    fn gravity(&self, q: &Vector2<T>) -> Vector2<T> {
+    #[inline]
+    fn gravity_c(&self, c1: T, c12: T) -> Vector2<T> {
         let [m1, m2] = self.mass;
         let [lc1, lc2] = self.com;
         let l1 = self.length[0];
-        let (c1, c12) = (q[0].cos(), (q[0] + q[1]).cos());
         let g = self.gravity;
         Vector2::new(
             (m1 * lc1 + m2 * l1) * g * c1 + m2 * lc2 * g * c12,
             m2 * lc2 * g * c12,
         )
     }
+}
+
+impl<T: Real> Manipulator<T, 2> for Planar2Link<T> {
+    fn mass_matrix(&self, q: &Vector2<T>) -> SMatrix<T, 2, 2> {
+        self.mass_matrix_c(q[1].cos())
+    }
+
+    fn coriolis(&self, q: &Vector2<T>, qd: &Vector2<T>) -> Vector2<T> {
+        self.coriolis_s(q[1].sin(), qd)
+    }
+
+    fn gravity(&self, q: &Vector2<T>) -> Vector2<T> {
+        let q12 = q[0] + q[1];
+        self.gravity_c(q[0].cos(), q12.cos())
+    }
 
     fn position(&self, q: &Vector2<T>) -> Vector2<T> {
-        let [l1, l2] = self.length;
         let q12 = q[0] + q[1];
-        Vector2::new(
-            l1 * q[0].cos() + l2 * q12.cos(),
-            l1 * q[0].sin() + l2 * q12.sin(),
-        )
+        self.position_at(&Planar2Trig {
+            s1: q[0].sin(),
+            c1: q[0].cos(),
+            s2: T::zero(),
+            c2: T::zero(),
+            s12: q12.sin(),
+            c12: q12.cos(),
+        })
     }
 
     fn jacobian(&self, q: &Vector2<T>) -> SMatrix<T, 2, 2> {
-        let [l1, l2] = self.length;
         let q12 = q[0] + q[1];
-        let (s1, c1, s12, c12) = (q[0].sin(), q[0].cos(), q12.sin(), q12.cos());
-        SMatrix::<T, 2, 2>::new(-l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12)
+        self.jacobian_at(&Planar2Trig {
+            s1: q[0].sin(),
+            c1: q[0].cos(),
+            s2: T::zero(),
+            c2: T::zero(),
+            s12: q12.sin(),
+            c12: q12.cos(),
+        })
     }
 
     fn jdot_qdot(&self, q: &Vector2<T>, qd: &Vector2<T>) -> Vector2<T> {

@@ -12,7 +12,7 @@
 //! ([`PositionServo`], set with [`PlanarArmWorld::with_servo`]): the torque
 //! is then the servo's, recomputed at every integration step.
 
-use forcectl_core::model::{Manipulator, Planar2Link};
+use forcectl_core::model::{Manipulator, Planar2Link, Planar2Trig};
 use forcectl_core::plant::{Command, GroundTruth, Measurement, Plant, Truth as PlantTruth, Wrench};
 use nalgebra::{Vector2, Vector3, Vector4};
 
@@ -161,13 +161,20 @@ impl PlanarArmWorld {
     }
 
     fn contact_at(&self, t: f64, s: &Vector4<f64>) -> ContactState {
+        if self.env.is_none() || !self.surface_present {
+            return ContactState::default();
+        }
+        let trig = Planar2Trig::new(&Vector2::new(s[0], s[1]));
+        let p = self.arm.position_at(&trig);
+        let v = self.arm.jacobian_at(&trig) * Vector2::new(s[2], s[3]);
+        self.contact_with(t, &p, &v)
+    }
+
+    /// The contact with the tool point at `p`, moving at `v`.
+    fn contact_with(&self, t: f64, p: &Vector2<f64>, v: &Vector2<f64>) -> ContactState {
         match &self.env {
             Some(env) if self.surface_present => {
-                let q = Vector2::new(s[0], s[1]);
-                let qd = Vector2::new(s[2], s[3]);
-                let p = self.arm.position(&q);
-                let v = self.arm.jacobian(&q) * qd;
-                env.contact_within(t, &p, &v, self.stiffness_factor, &self.stick)
+                env.contact_within(t, p, v, self.stiffness_factor, &self.stick)
             }
             _ => ContactState::default(),
         }
@@ -178,14 +185,14 @@ impl PlanarArmWorld {
     /// 0 without a surface or with a singular `M`). The friction's gains per sub-step come from it (see
     /// [`crate::contact::Friction::bristle_gains`] and
     /// [`crate::contact::Friction::force_within`]).
-    fn mobility(&self, q: &Vector2<f64>) -> f64 {
+    fn mobility(&self, trig: &Planar2Trig<f64>) -> f64 {
         if self.env.is_none() || !self.surface_present {
             return 0.0;
         }
-        let Some(chol) = self.arm.mass_matrix(q).cholesky() else {
+        let Some(chol) = self.arm.mass_matrix_at(trig).cholesky() else {
             return 0.0;
         };
-        let j = self.arm.jacobian(q);
+        let j = self.arm.jacobian_at(trig);
         let trace = (j * chol.solve(&j.transpose())).trace();
         if trace > 0.0 && trace.is_finite() {
             trace
@@ -197,11 +204,17 @@ impl PlanarArmWorld {
     /// Commits the friction's stiction state at time `t`, state `s`: the
     /// next sub-step starts from the bristle's deflection there.
     fn commit_friction(&mut self, t: f64, s: &Vector4<f64>) {
+        self.commit_friction_at(t, &Planar2Trig::new(&Vector2::new(s[0], s[1])), s);
+    }
+
+    /// [`commit_friction`](Self::commit_friction) with the sines and cosines of `s`'s angles.
+    fn commit_friction_at(&mut self, t: f64, trig: &Planar2Trig<f64>, s: &Vector4<f64>) {
         let Some(env) = &self.env else { return };
-        let p = self.arm.position(&Vector2::new(s[0], s[1]));
+        let p = self.arm.position_at(trig);
         // the anchor follows the tool out of contact too (a fault may remove the surface)
         let along = (p - env.line.origin).dot(&env.line.tangent);
-        let stiction = self.contact_at(t, s).stiction;
+        let v = self.arm.jacobian_at(trig) * Vector2::new(s[2], s[3]);
+        let stiction = self.contact_with(t, &p, &v).stiction;
         self.stick.commit(
             nalgebra::Vector1::new(along),
             nalgebra::Vector1::new(stiction),
@@ -212,14 +225,18 @@ impl PlanarArmWorld {
     pub fn derivative(&self, t: f64, s: &Vector4<f64>, tau: &Vector2<f64>) -> Vector4<f64> {
         let q = Vector2::new(s[0], s[1]);
         let qd = Vector2::new(s[2], s[3]);
-        let f_e = self.contact_at(t, s).force;
-        let j = self.arm.jacobian(&q);
+        // every term at this q from one set of sines and cosines
+        let trig = Planar2Trig::new(&q);
+        let j = self.arm.jacobian_at(&trig);
+        let f_e = self
+            .contact_with(t, &self.arm.position_at(&trig), &(j * qd))
+            .force;
         let rhs = tau
             - j.transpose() * f_e
-            - self.arm.coriolis(&q, &qd)
-            - self.arm.gravity(&q)
+            - self.arm.coriolis_at(&trig, &qd)
+            - self.arm.gravity_at(&trig)
             - self.friction.torque(&qd);
-        let m = self.arm.mass_matrix(&q);
+        let m = self.arm.mass_matrix_at(&trig);
         let qdd = m
             .cholesky()
             .map(|ch| ch.solve(&rhs))
@@ -236,8 +253,9 @@ impl PlanarArmWorld {
         for i in 0..self.substeps {
             let t = t0 + i as f64 * h;
             let (q, qd) = (Vector2::new(s[0], s[1]), Vector2::new(s[2], s[3]));
-            self.commit_friction(t, &s);
-            let mobility = self.mobility(&q);
+            let trig = Planar2Trig::new(&q);
+            self.commit_friction_at(t, &trig, &s);
+            let mobility = self.mobility(&trig);
             self.stick.begin(mobility, h);
             let arm = &self.arm;
             let tau = self.drive.torque(&q, &qd, |q| arm.gravity(q), h);
