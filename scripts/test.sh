@@ -61,7 +61,9 @@ step "python package (maturin) and pytest"
 "$PY" -m pytest -q crates/py/tests $(ls -d tests/python 2>/dev/null || true)
 
 step "MCAP log checked with the official Go mcap library"
-cargo run --release --quiet -p forcectl-cli -- run experiments/baptista-predictive/icft.toml -o target/icft.mcap --quiet --json >/dev/null
+# the forcectl binary `cargo test` built for the CLI's tests (opt-level 1):
+# one 3 s run needs no release build of its own
+target/debug/forcectl run experiments/baptista-predictive/icft.toml -o target/icft.mcap --quiet --json >/dev/null
 if command -v go >/dev/null 2>&1; then
   (cd tools/mcapcheck && go run . ../../target/icft.mcap)
 else
