@@ -24,21 +24,28 @@ impl<const N: usize> RxBuffer<N> {
 
     /// Append as much of `bytes` as fits; the number appended.
     pub fn extend(&mut self, bytes: &[u8]) -> usize {
-        let n = bytes.len().min(N - self.len);
-        self.data[self.len..self.len + n].copy_from_slice(&bytes[..n]);
+        // `len` <= N always: the free space is `data[len..]`
+        let free = self.data.get_mut(self.len..).unwrap_or_default();
+        let n = bytes.len().min(free.len());
+        if let (Some(dst), Some(src)) = (free.get_mut(..n), bytes.get(..n)) {
+            dst.copy_from_slice(src);
+        }
         self.len += n;
         n
     }
 
     /// The bytes held.
     pub fn as_slice(&self) -> &[u8] {
-        &self.data[..self.len]
+        // `len` <= N always: the fallback is never taken
+        self.data.get(..self.len).unwrap_or_default()
     }
 
     /// Drop the first `n` bytes (all if `n` exceeds the length).
     pub fn consume(&mut self, n: usize) {
         let n = n.min(self.len);
-        self.data.copy_within(n..self.len, 0);
+        if let Some(rest) = self.data.get_mut(..self.len) {
+            rest.copy_within(n.., 0);
+        }
         self.len -= n;
     }
 

@@ -16,6 +16,7 @@
 //! `canopen` package implements the same (canopen/sdo, canopen/nmt.py).
 
 use super::slcan::{Frame, Id};
+use super::wire::Writer;
 use crate::error::{Error, ErrorKind, Result};
 
 /// COB-ID of SYNC.
@@ -177,10 +178,9 @@ impl Emergency {
         if !(0x081..=0x0FF).contains(&id) {
             return Err(Error::new(ErrorKind::UnexpectedReply, C));
         }
-        let d = f.data();
-        if d.len() != 8 {
+        let Ok(d) = <&[u8; 8]>::try_from(f.data()) else {
             return Err(Error::new(ErrorKind::Length, C));
-        }
+        };
         Ok(Self {
             node: (id - 0x080) as u8,
             code: u16::from_le_bytes([d[0], d[1]]),
@@ -267,7 +267,7 @@ impl SdoRequest {
                 // ccs 1, expedited, size indicated, n = 4 - len
                 d[0] = 0x23 | ((4 - len) << 2);
                 d[4..8].copy_from_slice(data);
-                for b in &mut d[4 + *len as usize..] {
+                for b in d[4..].iter_mut().skip(*len as usize) {
                     *b = 0;
                 }
                 at
@@ -291,10 +291,9 @@ impl SdoRequest {
         if f.standard_id() != Some(0x600 + node as u16) {
             return Err(Error::new(ErrorKind::UnexpectedReply, C));
         }
-        let d = f.data();
-        if d.len() != 8 {
+        let Ok(d) = <&[u8; 8]>::try_from(f.data()) else {
             return Err(Error::new(ErrorKind::Length, C));
-        }
+        };
         let at = addr(u16::from_le_bytes([d[1], d[2]]), d[3]);
         let cs = d[0];
         match cs >> 5 {
@@ -306,7 +305,9 @@ impl SdoRequest {
                     4
                 };
                 let mut data = [0u8; 4];
-                data[..len as usize].copy_from_slice(&d[4..4 + len as usize]);
+                for (v, b) in data.iter_mut().zip(&d[4..]).take(len as usize) {
+                    *v = *b;
+                }
                 Ok(SdoRequest::Download { at, len, data })
             }
             4 if cs == 0x80 => Ok(SdoRequest::Abort {
@@ -351,7 +352,9 @@ impl SdoResponse {
             SdoResponse::Uploaded { at, len, data } => {
                 let len = (*len).clamp(1, 4);
                 d[0] = 0x43 | ((4 - len) << 2);
-                d[4..4 + len as usize].copy_from_slice(&data[..len as usize]);
+                for (b, v) in d[4..].iter_mut().zip(data).take(len as usize) {
+                    *b = *v;
+                }
                 at
             }
             SdoResponse::Downloaded(at) => {
@@ -375,10 +378,9 @@ impl SdoResponse {
         if f.standard_id() != Some(0x580 + node as u16) {
             return Err(Error::new(ErrorKind::UnexpectedReply, C));
         }
-        let d = f.data();
-        if d.len() != 8 {
+        let Ok(d) = <&[u8; 8]>::try_from(f.data()) else {
             return Err(Error::new(ErrorKind::Length, C));
-        }
+        };
         let at = addr(u16::from_le_bytes([d[1], d[2]]), d[3]);
         let cs = d[0];
         match cs >> 5 {
@@ -389,7 +391,9 @@ impl SdoResponse {
                     4
                 };
                 let mut data = [0u8; 4];
-                data[..len as usize].copy_from_slice(&d[4..4 + len as usize]);
+                for (v, b) in data.iter_mut().zip(&d[4..]).take(len as usize) {
+                    *v = *b;
+                }
                 Ok(SdoResponse::Uploaded { at, len, data })
             }
             2 => Err(Error::new(
@@ -530,13 +534,14 @@ impl PdoMap {
                 "canopen: more than 8 objects in a PDO",
             ));
         }
-        for e in entries {
+        // `entries` has at most 8 entries, as `m.entries` slots
+        for (slot, e) in m.entries.iter_mut().zip(entries) {
             Mapped::decode(e.encode())?;
             m.bytes += e.bits as usize / 8;
             if m.bytes > 8 {
                 return Err(Error::new(ErrorKind::Config, "canopen: PDO over 64 bits"));
             }
-            m.entries[m.len] = Some(*e);
+            *slot = Some(*e);
             m.len += 1;
         }
         Ok(m)
@@ -544,7 +549,7 @@ impl PdoMap {
 
     /// The entries.
     pub fn entries(&self) -> impl Iterator<Item = Mapped> + '_ {
-        self.entries[..self.len].iter().flatten().copied()
+        self.entries.iter().take(self.len).flatten().copied()
     }
 
     /// Bytes in the PDO.
@@ -559,14 +564,14 @@ impl PdoMap {
             return Err(Error::new(ErrorKind::Length, "canopen: PDO values"));
         }
         let mut d = [0u8; 8];
-        let mut at = 0;
+        // the entries are 1, 2 or 4 bytes wide, 8 at most in all (`new`):
+        // the writer's error is never returned
+        let mut w = Writer::new(&mut d, "canopen: PDO over 64 bits");
         for (e, v) in self.entries().zip(values) {
             let n = e.bits as usize / 8;
-            d[at..at + n].copy_from_slice(&v.to_le_bytes()[..n]);
-            at += n;
+            w.put(v.to_le_bytes().get(..n).unwrap_or(&[]))?;
         }
-        Frame::new(cob_id, &d[..self.bytes])
-            .ok_or(Error::new(ErrorKind::Config, "canopen: PDO COB-ID"))
+        Frame::new(cob_id, w.written()).ok_or(Error::new(ErrorKind::Config, "canopen: PDO COB-ID"))
     }
 
     /// The values of a PDO frame (unsigned, zero-extended), into `out`.
@@ -574,14 +579,18 @@ impl PdoMap {
         if f.data().len() != self.bytes || out.len() < self.len {
             return Err(Error::new(ErrorKind::Length, "canopen: PDO length"));
         }
-        let d = f.data();
-        let mut at = 0;
+        let mut d = f.data();
         for (e, o) in self.entries().zip(out.iter_mut()) {
             let n = e.bits as usize / 8;
+            let (field, rest) = d
+                .split_at_checked(n)
+                .ok_or(Error::new(ErrorKind::Length, "canopen: PDO length"))?;
             let mut w = [0u8; 4];
-            w[..n].copy_from_slice(&d[at..at + n]);
+            for (b, v) in w.iter_mut().zip(field) {
+                *b = *v;
+            }
             *o = u32::from_le_bytes(w);
-            at += n;
+            d = rest;
         }
         Ok(())
     }
@@ -616,8 +625,14 @@ pub fn pdo_config(
     let cob = (base + 0x100 * n + node as u16) as u32;
     let mut out = [SdoRequest::Upload(addr(0, 0)); 14];
     let mut k = 0;
+    // 5 writes and one per entry (8 at most): 13 of the 14 slots at most
     let mut push = |r: Result<SdoRequest>| -> Result<()> {
-        out[k] = r?;
+        let r = r?;
+        let slot = out.get_mut(k).ok_or(Error::new(
+            ErrorKind::Config,
+            "canopen: PDO configuration over 14 writes",
+        ))?;
+        *slot = r;
         k += 1;
         Ok(())
     };

@@ -15,6 +15,7 @@
 
 use super::buffer::RxBuffer;
 use super::modbus::{self, Request};
+use super::wire::le16;
 use crate::error::{Error, ErrorKind, Result};
 
 /// The sensor's Modbus address.
@@ -92,8 +93,8 @@ impl Sample {
     pub fn encode_stream_frame(&self, out: &mut [u8]) -> Result<usize> {
         let mut b = [0u8; STREAM_FRAME_LEN];
         b[..2].copy_from_slice(&STREAM_HEADER);
-        for (i, r) in self.raw.iter().enumerate() {
-            b[2 + 2 * i..4 + 2 * i].copy_from_slice(&r.to_le_bytes());
+        for (dst, r) in b[2..14].chunks_exact_mut(2).zip(&self.raw) {
+            dst.copy_from_slice(&r.to_le_bytes());
         }
         let crc = modbus::crc16(&b[..14]);
         b[14..].copy_from_slice(&crc.to_le_bytes());
@@ -191,10 +192,7 @@ impl<const N: usize> StreamDecoder<N> {
                 self.rx.consume(at);
                 continue;
             }
-            if buf.len() < STREAM_FRAME_LEN {
-                return None;
-            }
-            let f = &buf[..STREAM_FRAME_LEN];
+            let f = buf.first_chunk::<STREAM_FRAME_LEN>()?;
             if !modbus::crc_ok(f) {
                 self.bad_crc += 1;
                 self.discarded += 1;
@@ -202,8 +200,8 @@ impl<const N: usize> StreamDecoder<N> {
                 return Some(Err(Error::new(ErrorKind::Checksum, "ft300: stream frame")));
             }
             let mut raw = [0i16; 6];
-            for (i, r) in raw.iter_mut().enumerate() {
-                *r = i16::from_le_bytes([f[2 + 2 * i], f[3 + 2 * i]]);
+            for (r, w) in raw.iter_mut().zip(f[2..14].chunks_exact(2)) {
+                *r = le16(w, 0).unwrap_or(0) as i16;
             }
             self.rx.consume(STREAM_FRAME_LEN);
             self.frames += 1;

@@ -15,6 +15,7 @@ pub mod modbus;
 pub mod netft;
 pub mod rtde;
 pub mod slcan;
+mod wire;
 
 use crate::error::{Error, ErrorKind, Result};
 

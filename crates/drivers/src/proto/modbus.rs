@@ -12,6 +12,7 @@
 //! polynomial 0xA001 reflected, initial value 0xFFFF, low byte first.
 
 use super::buffer::RxBuffer;
+use super::wire::{array, be16, be16s, Writer};
 use crate::error::{Error, ErrorKind, Result};
 
 /// Read holding registers.
@@ -47,8 +48,8 @@ pub fn crc16(data: &[u8]) -> u16 {
 
 /// `frame` ends in the CRC of the bytes before it (low byte first).
 pub fn crc_ok(frame: &[u8]) -> bool {
-    match frame.len().checked_sub(2) {
-        Some(n) if n > 0 => crc16(&frame[..n]).to_le_bytes() == [frame[n], frame[n + 1]],
+    match frame.split_last_chunk::<2>() {
+        Some((body, crc)) if !body.is_empty() => crc16(body).to_le_bytes() == *crc,
         _ => false,
     }
 }
@@ -56,11 +57,12 @@ pub fn crc_ok(frame: &[u8]) -> bool {
 /// Write `body` and its CRC to `out`.
 fn finish(body: &[u8], out: &mut [u8], context: &'static str) -> Result<usize> {
     let n = body.len() + 2;
-    let dst = out
+    let (dst, crc) = out
         .get_mut(..n)
+        .and_then(|dst| dst.split_at_mut_checked(body.len()))
         .ok_or(Error::new(ErrorKind::BufferTooSmall, context))?;
-    dst[..body.len()].copy_from_slice(body);
-    dst[body.len()..].copy_from_slice(&crc16(body).to_le_bytes());
+    dst.copy_from_slice(body);
+    crc.copy_from_slice(&crc16(body).to_le_bytes());
     Ok(n)
 }
 
@@ -126,7 +128,10 @@ impl Request {
         let count = u16::try_from(values.len()).unwrap_or(u16::MAX);
         check_count(count, MAX_WRITE, "modbus: write multiple count")?;
         let mut v = [0u16; MAX_WRITE];
-        v[..values.len()].copy_from_slice(values);
+        // `check_count` bounds `values` by MAX_WRITE
+        for (d, s) in v.iter_mut().zip(values) {
+            *d = *s;
+        }
         Ok(Request::WriteMultiple {
             slave,
             start,
@@ -183,13 +188,18 @@ impl Request {
                 body[2..4].copy_from_slice(&start.to_be_bytes());
                 body[4..6].copy_from_slice(&count.to_be_bytes());
                 body[6] = (*count * 2) as u8;
-                for (i, v) in values[..*count as usize].iter().enumerate() {
-                    body[7 + 2 * i..9 + 2 * i].copy_from_slice(&v.to_be_bytes());
+                let values = values.iter().take(*count as usize);
+                for (dst, v) in body[7..].chunks_exact_mut(2).zip(values) {
+                    dst.copy_from_slice(&v.to_be_bytes());
                 }
                 7 + 2 * *count as usize
             }
         };
-        finish(&body[..n], out, "modbus: request")
+        // n <= 7 + 2 * MAX_WRITE < MAX_FRAME: the error is never returned
+        let body = body
+            .get(..n)
+            .ok_or(Error::new(ErrorKind::BufferTooSmall, "modbus: request"))?;
+        finish(body, out, "modbus: request")
     }
 
     /// The length of the request frame that starts `b` (slave, function,
@@ -199,11 +209,11 @@ impl Request {
         match b.get(1) {
             None => Ok(None),
             Some(&(READ_HOLDING | READ_INPUT | WRITE_SINGLE)) => Ok(Some(8)),
-            Some(&WRITE_MULTIPLE) => match b.get(4..7) {
+            Some(&WRITE_MULTIPLE) => match array::<3>(b, 4) {
                 None => Ok(None),
-                Some(h) => {
-                    let count = u16::from_be_bytes([h[0], h[1]]) as usize;
-                    if count == 0 || count > MAX_WRITE || h[2] as usize != 2 * count {
+                Some([c0, c1, bytes]) => {
+                    let count = u16::from_be_bytes([c0, c1]) as usize;
+                    if count == 0 || count > MAX_WRITE || bytes as usize != 2 * count {
                         Err(())
                     } else {
                         Ok(Some(9 + 2 * count))
@@ -225,15 +235,18 @@ impl Request {
         if !crc_ok(frame) {
             return Err(Error::new(ErrorKind::Checksum, C));
         }
-        let word = |i: usize| u16::from_be_bytes([frame[i], frame[i + 1]]);
-        let slave = frame[0];
-        Ok(match frame[1] {
+        // `frame_len` checked the length: the fallbacks are never taken
+        let word = |i: usize| be16(frame, i).unwrap_or(0);
+        let &[slave, function, ..] = frame else {
+            return Err(Error::new(ErrorKind::Length, C));
+        };
+        Ok(match function {
             READ_HOLDING | READ_INPUT => {
                 let count = word(4);
                 check_count(count, MAX_READ, "modbus: read count")?;
                 Request::Read {
                     slave,
-                    input: frame[1] == READ_INPUT,
+                    input: function == READ_INPUT,
                     start: word(2),
                     count,
                 }
@@ -246,8 +259,9 @@ impl Request {
             _ => {
                 let count = word(4);
                 let mut values = [0u16; MAX_WRITE];
-                for (i, v) in values[..count as usize].iter_mut().enumerate() {
-                    *v = word(7 + 2 * i);
+                let data = be16s(frame.get(7..).unwrap_or(&[]));
+                for (v, w) in values.iter_mut().take(count as usize).zip(data) {
+                    *v = w;
                 }
                 Request::WriteMultiple {
                     slave,
@@ -302,13 +316,12 @@ pub fn encode_read_reply(slave: u8, function: u8, values: &[u16], out: &mut [u8]
     let count = u16::try_from(values.len()).unwrap_or(u16::MAX);
     check_count(count, MAX_READ, "modbus: read reply count")?;
     let mut body = [0u8; MAX_FRAME];
-    body[0] = slave;
-    body[1] = function;
-    body[2] = (2 * values.len()) as u8;
-    for (i, v) in values.iter().enumerate() {
-        body[3 + 2 * i..5 + 2 * i].copy_from_slice(&v.to_be_bytes());
+    let mut w = Writer::new(&mut body, "modbus: read reply");
+    w.put(&[slave, function, (2 * values.len()) as u8])?;
+    for v in values {
+        w.put(&v.to_be_bytes())?;
     }
-    finish(&body[..3 + 2 * values.len()], out, "modbus: read reply")
+    finish(w.written(), out, "modbus: read reply")
 }
 
 /// Write the reply to a function 6 or 16 request (`a`, `b`: register and
@@ -432,9 +445,9 @@ impl<const N: usize> ReplyDecoder<N> {
             };
             let buf = self.rx.as_slice();
             let mut start = None;
-            for i in 0..buf.len() {
+            for (i, &s) in buf.iter().enumerate() {
                 let f = buf.get(i + 1).copied();
-                if buf[i] == p.slave
+                if s == p.slave
                     && (f.is_none() || f == Some(p.function) || f == Some(p.function | 0x80))
                 {
                     start = Some(i);
@@ -464,22 +477,22 @@ impl<const N: usize> ReplyDecoder<N> {
             } else {
                 8
             };
-            if buf.len() < len {
-                return None;
-            }
-            let frame = &buf[..len];
+            let frame = buf.get(..len)?;
             if !crc_ok(frame) {
                 self.discard(1);
                 return Some(Err(Error::new(ErrorKind::Checksum, C)));
             }
-            let word = |i: usize| u16::from_be_bytes([frame[i], frame[i + 1]]);
+            // `frame` holds `len` bytes, `len` from the function: the
+            // fallbacks are never taken
+            let word = |i: usize| be16(frame, i).unwrap_or(0);
             let reply = if f & 0x80 != 0 {
                 Err(Error::new(ErrorKind::Device, "modbus: exception reply")
-                    .with_code(frame[2] as u32))
+                    .with_code(frame.get(2).copied().unwrap_or(0) as u32))
             } else if p.function == READ_HOLDING || p.function == READ_INPUT {
                 let mut values = [0u16; MAX_READ];
-                for (k, v) in values[..p.a as usize].iter_mut().enumerate() {
-                    *v = word(3 + 2 * k);
+                let data = be16s(frame.get(3..).unwrap_or(&[]));
+                for (v, w) in values.iter_mut().take(p.a as usize).zip(data) {
+                    *v = w;
                 }
                 Ok(Reply::Registers { count: p.a, values })
             } else if (word(2), word(4)) != (p.a, p.b) {
@@ -543,10 +556,8 @@ impl<const N: usize> RequestDecoder<N> {
     pub fn next_request(&mut self) -> Option<Result<Request>> {
         loop {
             let buf = self.rx.as_slice();
-            if buf.is_empty() {
-                return None;
-            }
-            if buf[0] != self.slave {
+            let &s = buf.first()?;
+            if s != self.slave {
                 self.discarded += 1;
                 self.rx.consume(1);
                 continue;
@@ -560,10 +571,7 @@ impl<const N: usize> RequestDecoder<N> {
                 }
                 Ok(Some(n)) => n,
             };
-            if buf.len() < len {
-                return None;
-            }
-            let r = Request::decode(&buf[..len]);
+            let r = Request::decode(buf.get(..len)?);
             if r.is_err() {
                 self.discarded += 1;
                 self.rx.consume(1);

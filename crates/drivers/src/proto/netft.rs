@@ -13,6 +13,7 @@
 //! layouts, commands 0x0000, 0x0002, 0x0003, 0x0042); the same layouts are
 //! used by ros-drivers/ati_netft_ros_driver and CameronDevine/NetFT.
 
+use super::wire::array;
 use crate::error::{Error, ErrorKind, Result};
 
 /// The UDP port the sensor listens on.
@@ -149,8 +150,8 @@ impl Record {
         b[0..4].copy_from_slice(&self.rdt_sequence.to_be_bytes());
         b[4..8].copy_from_slice(&self.ft_sequence.to_be_bytes());
         b[8..12].copy_from_slice(&self.status.to_be_bytes());
-        for (i, c) in self.counts.iter().enumerate() {
-            b[12 + 4 * i..16 + 4 * i].copy_from_slice(&c.to_be_bytes());
+        for (dst, c) in b[12..].chunks_exact_mut(4).zip(&self.counts) {
+            dst.copy_from_slice(&c.to_be_bytes());
         }
         super::put(out, &b, "netft: record")
     }
@@ -160,16 +161,13 @@ impl Record {
         let b: &[u8; RECORD_LEN] = bytes
             .try_into()
             .map_err(|_| Error::new(ErrorKind::Length, "netft: record"))?;
-        let word = |i: usize| [b[i], b[i + 1], b[i + 2], b[i + 3]];
-        let mut counts = [0i32; 6];
-        for (i, c) in counts.iter_mut().enumerate() {
-            *c = i32::from_be_bytes(word(12 + 4 * i));
-        }
+        // `b` holds 36 bytes: the fallback is never taken
+        let word = |at: usize| u32::from_be_bytes(array(b, at).unwrap_or([0; 4]));
         Ok(Self {
-            rdt_sequence: u32::from_be_bytes(word(0)),
-            ft_sequence: u32::from_be_bytes(word(4)),
-            status: u32::from_be_bytes(word(8)),
-            counts,
+            rdt_sequence: word(0),
+            ft_sequence: word(4),
+            status: word(8),
+            counts: core::array::from_fn(|i| word(12 + 4 * i) as i32),
         })
     }
 

@@ -21,6 +21,7 @@
 //! "Real-Time Data Exchange (RTDE) Guide" (variable names and types).
 
 use super::buffer::RxBuffer;
+use super::wire::{array, range, Writer};
 use crate::error::{Error, ErrorKind, Result};
 
 /// The controller's RTDE port.
@@ -244,40 +245,39 @@ impl Value {
         }
     }
 
-    fn write(&self, out: &mut [u8]) {
-        fn each<const K: usize, const M: usize>(out: &mut [u8], v: [[u8; M]; K]) {
-            for (i, b) in v.iter().enumerate() {
-                out[M * i..M * (i + 1)].copy_from_slice(b);
-            }
+    fn write(&self, w: &mut Writer<'_>) -> Result<()> {
+        fn each<const K: usize, const M: usize>(w: &mut Writer<'_>, v: [[u8; M]; K]) -> Result<()> {
+            v.iter().try_for_each(|b| w.put(b))
         }
         match self {
-            Value::Bool(b) => out[0] = *b as u8,
-            Value::U8(v) => out[0] = *v,
-            Value::U32(v) => out[..4].copy_from_slice(&v.to_be_bytes()),
-            Value::U64(v) => out[..8].copy_from_slice(&v.to_be_bytes()),
-            Value::I32(v) => out[..4].copy_from_slice(&v.to_be_bytes()),
-            Value::F64(v) => out[..8].copy_from_slice(&v.to_be_bytes()),
-            Value::Vector3(v) => each(out, v.map(f64::to_be_bytes)),
-            Value::Vector6(v) => each(out, v.map(f64::to_be_bytes)),
-            Value::Vector6I32(v) => each(out, v.map(i32::to_be_bytes)),
-            Value::Vector6U32(v) => each(out, v.map(u32::to_be_bytes)),
+            Value::Bool(b) => w.byte(*b as u8),
+            Value::U8(v) => w.byte(*v),
+            Value::U32(v) => w.put(&v.to_be_bytes()),
+            Value::U64(v) => w.put(&v.to_be_bytes()),
+            Value::I32(v) => w.put(&v.to_be_bytes()),
+            Value::F64(v) => w.put(&v.to_be_bytes()),
+            Value::Vector3(v) => each(w, v.map(f64::to_be_bytes)),
+            Value::Vector6(v) => each(w, v.map(f64::to_be_bytes)),
+            Value::Vector6I32(v) => each(w, v.map(i32::to_be_bytes)),
+            Value::Vector6U32(v) => each(w, v.map(u32::to_be_bytes)),
         }
     }
 
     fn read(t: FieldType, b: &[u8]) -> Result<Self> {
-        let w4 = |i: usize| [b[4 * i], b[4 * i + 1], b[4 * i + 2], b[4 * i + 3]];
-        let w8 = |i: usize| {
-            let mut a = [0u8; 8];
-            a.copy_from_slice(&b[8 * i..8 * i + 8]);
-            a
-        };
+        if b.len() < t.size() {
+            return Err(Error::new(ErrorKind::Length, "rtde: data package field"));
+        }
+        // `b` holds the whole field: the zero fallbacks are never taken
+        let w4 = |i: usize| array::<4>(b, 4 * i).unwrap_or([0; 4]);
+        let w8 = |i: usize| array::<8>(b, 8 * i).unwrap_or([0; 8]);
+        let first = b.first().copied().unwrap_or(0);
         Ok(match t {
-            FieldType::Bool => match b[0] {
+            FieldType::Bool => match first {
                 0 => Value::Bool(false),
                 1 => Value::Bool(true),
                 _ => return Err(Error::new(ErrorKind::Malformed, "rtde: BOOL not 0 or 1")),
             },
-            FieldType::U8 => Value::U8(b[0]),
+            FieldType::U8 => Value::U8(first),
             FieldType::U32 => Value::U32(u32::from_be_bytes(w4(0))),
             FieldType::U64 => Value::U64(u64::from_be_bytes(w8(0))),
             FieldType::I32 => Value::I32(i32::from_be_bytes(w4(0))),
@@ -317,7 +317,9 @@ impl Recipe {
             ));
         }
         let mut t = [FieldType::U8; MAX_FIELDS];
-        t[..types.len()].copy_from_slice(types);
+        for (d, s) in t.iter_mut().zip(types) {
+            *d = *s;
+        }
         Ok(Self {
             id,
             types: t,
@@ -361,12 +363,14 @@ impl Recipe {
                 "rtde: setup refused (recipe id 0)",
             ));
         }
-        Self::new(id, &t[..n])
+        // `n` <= MAX_FIELDS (checked above): the fallback is never taken
+        Self::new(id, t.get(..n).unwrap_or(&[]))
     }
 
     /// The fields' types.
     pub fn types(&self) -> &[FieldType] {
-        &self.types[..self.len]
+        // `len` <= MAX_FIELDS (`new`): the fallback is never taken
+        self.types.get(..self.len).unwrap_or(&[])
     }
 
     /// Bytes of a data package's fields.
@@ -386,10 +390,13 @@ impl Recipe {
                 "rtde: data package fields",
             ));
         }
-        let mut at = 0;
+        let mut rest = fields;
         for (t, o) in self.types().iter().zip(out.iter_mut()) {
-            *o = Value::read(*t, &fields[at..at + t.size()])?;
-            at += t.size();
+            let (field, tail) = rest
+                .split_at_checked(t.size())
+                .ok_or(Error::new(ErrorKind::Length, "rtde: data package length"))?;
+            *o = Value::read(*t, field)?;
+            rest = tail;
         }
         Ok(self.len)
     }
@@ -411,14 +418,12 @@ impl Recipe {
         let dst = out
             .get_mut(..size)
             .ok_or(Error::new(ErrorKind::BufferTooSmall, "rtde: data package"))?;
-        dst[..2].copy_from_slice(&(size as u16).to_be_bytes());
-        dst[2] = DATA_PACKAGE;
-        dst[3] = self.id;
-        let mut at = 4;
+        // the values match the recipe, so they fill `dst` exactly
+        let mut w = Writer::new(dst, "rtde: data package");
+        w.put(&(size as u16).to_be_bytes())?;
+        w.put(&[DATA_PACKAGE, self.id])?;
         for v in values {
-            let n = v.field_type().size();
-            v.write(&mut dst[at..at + n]);
-            at += n;
+            v.write(&mut w)?;
         }
         Ok(size)
     }
@@ -435,12 +440,12 @@ fn packet(kind: u8, parts: &[&[u8]], out: &mut [u8]) -> Result<usize> {
     let dst = out
         .get_mut(..size)
         .ok_or(Error::new(ErrorKind::BufferTooSmall, "rtde: packet"))?;
-    dst[..2].copy_from_slice(&(size as u16).to_be_bytes());
-    dst[2] = kind;
-    let mut at = HEADER_LEN;
+    // `size` is the header and the parts: they fill `dst` exactly
+    let mut w = Writer::new(dst, "rtde: packet");
+    w.put(&(size as u16).to_be_bytes())?;
+    w.byte(kind)?;
     for p in parts {
-        dst[at..at + p.len()].copy_from_slice(p);
-        at += p.len();
+        w.put(p)?;
     }
     Ok(size)
 }
@@ -559,14 +564,12 @@ impl Request<'_> {
             PAUSE if p.is_empty() => Request::Pause,
             GET_CONTROLLER_VERSION | START | PAUSE => return len("rtde: request with a payload"),
             SETUP_OUTPUTS => {
-                if p.len() < 8 {
+                let Some((f, names)) = p.split_first_chunk::<8>() else {
                     return len("rtde: setup outputs");
-                }
-                let mut f = [0u8; 8];
-                f.copy_from_slice(&p[..8]);
+                };
                 Request::SetupOutputs {
-                    frequency: f64::from_be_bytes(f),
-                    names: text(&p[8..])?,
+                    frequency: f64::from_be_bytes(*f),
+                    names: text(names)?,
                 }
             }
             SETUP_INPUTS => Request::SetupInputs(text(p)?),
@@ -617,8 +620,8 @@ impl Reply<'_> {
             Reply::ProtocolVersion(ok) => packet(REQUEST_PROTOCOL_VERSION, &[&[*ok as u8]], out),
             Reply::ControllerVersion(v) => {
                 let mut b = [0u8; 16];
-                for (i, x) in v.iter().enumerate() {
-                    b[4 * i..4 * i + 4].copy_from_slice(&x.to_be_bytes());
+                for (d, x) in b.chunks_exact_mut(4).zip(v) {
+                    d.copy_from_slice(&x.to_be_bytes());
                 }
                 packet(GET_CONTROLLER_VERSION, &[&b], out)
             }
@@ -648,11 +651,12 @@ impl Reply<'_> {
             START => Reply::Started(flag("rtde: start reply")?),
             PAUSE => Reply::Paused(flag("rtde: pause reply")?),
             GET_CONTROLLER_VERSION => {
-                if p.len() != 16 {
+                let Ok(p) = <&[u8; 16]>::try_from(p) else {
                     return Err(Error::new(ErrorKind::Length, "rtde: controller version"));
-                }
+                };
+                // `p` holds 16 bytes: the fallback is never taken
                 Reply::ControllerVersion(core::array::from_fn(|i| {
-                    u32::from_be_bytes([p[4 * i], p[4 * i + 1], p[4 * i + 2], p[4 * i + 3]])
+                    u32::from_be_bytes(array(p, 4 * i).unwrap_or([0; 4]))
                 }))
             }
             SETUP_OUTPUTS | SETUP_INPUTS => match p.split_first() {
@@ -723,7 +727,7 @@ impl<const N: usize> Decoder<N> {
         let s = self.skip.min(bytes.len());
         self.skip -= s;
         self.discarded += s as u64;
-        s + self.rx.extend(&bytes[s..])
+        s + self.rx.extend(bytes.get(s..).unwrap_or(&[]))
     }
 
     fn release(&mut self) {
@@ -740,12 +744,11 @@ impl<const N: usize> Decoder<N> {
         let mut resync = false;
         loop {
             let buf = self.rx.as_slice();
-            if buf.len() < HEADER_LEN {
+            let Some(&[s0, s1, kind]) = buf.first_chunk::<HEADER_LEN>() else {
                 return resync
                     .then_some(Err(Error::new(ErrorKind::Malformed, "rtde: packet header")));
-            }
-            let size = u16::from_be_bytes([buf[0], buf[1]]) as usize;
-            let kind = buf[2];
+            };
+            let size = u16::from_be_bytes([s0, s1]) as usize;
             if size < HEADER_LEN || !known_type(kind) {
                 self.discarded += 1;
                 self.rx.consume(1);
@@ -768,8 +771,9 @@ impl<const N: usize> Decoder<N> {
             if buf.len() < size {
                 return None;
             }
+            // `HEADER_LEN <= size <= buf.len()`: `?` never returns here
+            let p = range(self.rx.as_slice(), HEADER_LEN, size)?;
             self.done = size;
-            let p = &self.rx.as_slice()[HEADER_LEN..size];
             return Some(match self.side {
                 Side::Client => Reply::decode(kind, p).map(Packet::Reply),
                 Side::Controller => Request::decode(kind, p).map(Packet::Request),

@@ -17,6 +17,7 @@
 //! can/interfaces/slcan.py.
 
 use super::buffer::RxBuffer;
+use super::wire::Writer;
 use crate::error::{Error, ErrorKind, Result};
 
 /// Longest line: `T` + 8 + 1 + 16 + 4 timestamp digits.
@@ -68,7 +69,9 @@ impl Frame {
             return None;
         }
         let mut d = [0u8; 8];
-        d[..data.len()].copy_from_slice(data);
+        for (b, v) in d.iter_mut().zip(data) {
+            *b = *v;
+        }
         Some(Self {
             id: Id::Standard(id),
             remote: false,
@@ -80,7 +83,7 @@ impl Frame {
 
     /// The data bytes.
     pub fn data(&self) -> &[u8] {
-        &self.data[..(self.dlc as usize).min(8)]
+        self.data.get(..self.dlc as usize).unwrap_or(&self.data)
     }
 
     /// The 11-bit id, if it is one.
@@ -94,8 +97,6 @@ impl Frame {
     /// The slcan line, CR included.
     pub fn encode(&self, out: &mut [u8]) -> Result<usize> {
         const C: &str = "slcan: frame";
-        let mut b = [0u8; MAX_LINE + 1];
-        let mut n = 0;
         let (letter, digits, id) = match (self.id, self.remote) {
             (Id::Standard(id), false) if id <= 0x7FF => (b't', 3, id as u32),
             (Id::Standard(id), true) if id <= 0x7FF => (b'r', 3, id as u32),
@@ -114,34 +115,39 @@ impl Frame {
                 "slcan: frame length over 8",
             ));
         }
-        b[n] = letter;
-        n += 1;
+        // the longest line is MAX_LINE + 1 bytes: the writer's error is
+        // never returned
+        let mut b = [0u8; MAX_LINE + 1];
+        let mut w = Writer::new(&mut b, C);
+        w.byte(letter)?;
         for k in (0..digits).rev() {
-            b[n] = HEX[((id >> (4 * k)) & 0xF) as usize];
-            n += 1;
+            w.byte(hex_digit(id >> (4 * k)))?;
         }
-        b[n] = b'0' + self.dlc;
-        n += 1;
+        w.byte(b'0' + self.dlc)?;
         if !self.remote {
             for &byte in self.data() {
-                b[n] = HEX[(byte >> 4) as usize];
-                b[n + 1] = HEX[(byte & 0xF) as usize];
-                n += 2;
+                w.put(&[hex_digit(u32::from(byte >> 4)), hex_digit(u32::from(byte))])?;
             }
         }
         if let Some(t) = self.timestamp_ms {
             for k in (0..4).rev() {
-                b[n] = HEX[((t >> (4 * k)) & 0xF) as usize];
-                n += 1;
+                w.byte(hex_digit(u32::from(t >> (4 * k))))?;
             }
         }
-        b[n] = CR;
-        n += 1;
-        super::put(out, &b[..n], C)
+        w.byte(CR)?;
+        super::put(out, w.written(), C)
     }
 }
 
-const HEX: [u8; 16] = *b"0123456789ABCDEF";
+/// The upper-case hex digit of `v`'s low four bits.
+fn hex_digit(v: u32) -> u8 {
+    let v = (v & 0xF) as u8;
+    if v < 10 {
+        b'0' + v
+    } else {
+        b'A' + v - 10
+    }
+}
 
 fn hex(c: u8) -> Option<u32> {
     match c {
@@ -194,9 +200,17 @@ impl Bitrate {
 
     /// Bits per second.
     pub fn bits_per_second(self) -> u32 {
-        [
-            10_000, 20_000, 50_000, 100_000, 125_000, 250_000, 500_000, 800_000, 1_000_000,
-        ][self as usize]
+        match self {
+            Bitrate::K10 => 10_000,
+            Bitrate::K20 => 20_000,
+            Bitrate::K50 => 50_000,
+            Bitrate::K100 => 100_000,
+            Bitrate::K125 => 125_000,
+            Bitrate::K250 => 250_000,
+            Bitrate::K500 => 500_000,
+            Bitrate::K800 => 800_000,
+            Bitrate::M1 => 1_000_000,
+        }
     }
 
     /// The bit rate of `bps` bits per second, if slcan has it.
@@ -229,45 +243,18 @@ pub enum Command {
 impl Command {
     /// The command line, CR included.
     pub fn encode(&self, out: &mut [u8]) -> Result<usize> {
-        let mut b = [0u8; 3];
-        let n = match self {
-            Command::Bitrate(r) => {
-                b[0] = b'S';
-                b[1] = b'0' + *r as u8;
-                2
-            }
-            Command::Open => {
-                b[0] = b'O';
-                1
-            }
-            Command::ListenOnly => {
-                b[0] = b'L';
-                1
-            }
-            Command::Close => {
-                b[0] = b'C';
-                1
-            }
-            Command::Version => {
-                b[0] = b'V';
-                1
-            }
-            Command::SerialNumber => {
-                b[0] = b'N';
-                1
-            }
-            Command::Status => {
-                b[0] = b'F';
-                1
-            }
-            Command::Timestamps(on) => {
-                b[0] = b'Z';
-                b[1] = if *on { b'1' } else { b'0' };
-                2
-            }
+        let line: &[u8] = match self {
+            Command::Bitrate(r) => &[b'S', b'0' + *r as u8, CR],
+            Command::Open => &[b'O', CR],
+            Command::ListenOnly => &[b'L', CR],
+            Command::Close => &[b'C', CR],
+            Command::Version => &[b'V', CR],
+            Command::SerialNumber => &[b'N', CR],
+            Command::Status => &[b'F', CR],
+            Command::Timestamps(false) => &[b'Z', b'0', CR],
+            Command::Timestamps(true) => &[b'Z', b'1', CR],
         };
-        b[n] = CR;
-        super::put(out, &b[..n + 1], "slcan: command")
+        super::put(out, line, "slcan: command")
     }
 }
 
@@ -355,31 +342,28 @@ impl Decoder {
             let end = buf
                 .iter()
                 .position(|&b| b == CR || b == BEL || b == b'\n')?;
-            let term = buf[end];
-            let mut line = [0u8; MAX_LINE + 2];
-            line[..end].copy_from_slice(&buf[..end]);
-            self.rx.consume(end + 1);
-            let line = &line[..end];
-            if term == BEL {
+            // `end` is a position in `buf`: `?` never returns here
+            let (line, tail) = buf.split_at_checked(end)?;
+            let &term = tail.first()?;
+            let r = if term == BEL {
                 if line.is_empty() {
-                    return Some(Ok(Line::Refused));
+                    Ok(Line::Refused)
+                } else {
+                    Err(Error::new(ErrorKind::Malformed, "slcan: text before BEL"))
                 }
-                self.discarded += line.len() as u64;
-                return Some(Err(Error::new(
-                    ErrorKind::Malformed,
-                    "slcan: text before BEL",
-                )));
-            }
-            if line.is_empty() {
+            } else if line.is_empty() {
                 if term == b'\n' {
+                    self.rx.consume(end + 1);
                     continue; // LF after CR, or a bare LF
                 }
-                return Some(Ok(Line::Ok));
-            }
-            let r = parse(line);
+                Ok(Line::Ok)
+            } else {
+                parse(line)
+            };
             if r.is_err() {
-                self.discarded += line.len() as u64;
+                self.discarded += end as u64;
             }
+            self.rx.consume(end + 1);
             return Some(r);
         }
     }
@@ -387,11 +371,13 @@ impl Decoder {
 
 fn parse(line: &[u8]) -> Result<Line> {
     let bad = |what: &'static str| Err(Error::new(ErrorKind::Malformed, what));
-    let rest = &line[1..];
-    match line[0] {
+    let Some((&first, rest)) = line.split_first() else {
+        return bad("slcan: empty line");
+    };
+    match first {
         b't' | b'T' | b'r' | b'R' => {
-            let ext = line[0].is_ascii_uppercase();
-            let remote = line[0] == b'r' || line[0] == b'R';
+            let ext = first.is_ascii_uppercase();
+            let remote = first == b'r' || first == b'R';
             let digits = if ext { 8 } else { 3 };
             let Some(idf) = rest.get(..digits) else {
                 return bad("slcan: frame id truncated");
@@ -406,19 +392,21 @@ fn parse(line: &[u8]) -> Result<Line> {
                 b'0'..=b'8' => l - b'0',
                 _ => return bad("slcan: frame length not 0..8"),
             };
-            let body = &rest[digits + 1..];
+            let body = rest.get(digits + 1..).unwrap_or(&[]);
             let data_chars = if remote { 0 } else { 2 * dlc as usize };
-            let timestamp_ms = match body.len().checked_sub(data_chars) {
-                Some(0) => None,
-                Some(4) => match hex_field(&body[data_chars..]) {
+            let length = Error::new(ErrorKind::Length, "slcan: frame data length");
+            let (data_hex, timestamp) = body.split_at_checked(data_chars).ok_or(length)?;
+            let timestamp_ms = match timestamp.len() {
+                0 => None,
+                4 => match hex_field(timestamp) {
                     Some(t) => Some(t as u16),
                     None => return bad("slcan: timestamp not hex"),
                 },
-                _ => return Err(Error::new(ErrorKind::Length, "slcan: frame data length")),
+                _ => return Err(length),
             };
             let mut data = [0u8; 8];
-            for (i, d) in data[..data_chars / 2].iter_mut().enumerate() {
-                match hex_field(&body[2 * i..2 * i + 2]) {
+            for (d, pair) in data.iter_mut().zip(data_hex.chunks_exact(2)) {
+                match hex_field(pair) {
                     Some(v) => *d = v as u8,
                     None => return bad("slcan: frame data not hex"),
                 }
@@ -443,12 +431,13 @@ fn parse(line: &[u8]) -> Result<Line> {
             }))
         }
         b'S' => match rest {
-            [d @ b'0'..=b'8'] => Ok(Line::Command(Command::Bitrate(
-                Bitrate::ALL[(d - b'0') as usize],
-            ))),
+            [d] => match Bitrate::ALL.get(usize::from(d.wrapping_sub(b'0'))) {
+                Some(&r) => Ok(Line::Command(Command::Bitrate(r))),
+                None => bad("slcan: bit rate not S0..S8"),
+            },
             _ => bad("slcan: bit rate not S0..S8"),
         },
-        b'O' | b'L' | b'C' if rest.is_empty() => Ok(Line::Command(match line[0] {
+        b'O' | b'L' | b'C' if rest.is_empty() => Ok(Line::Command(match first {
             b'O' => Command::Open,
             b'L' => Command::ListenOnly,
             _ => Command::Close,
@@ -459,14 +448,16 @@ fn parse(line: &[u8]) -> Result<Line> {
             [b'1'] => Ok(Line::Command(Command::Timestamps(true))),
             _ => bad("slcan: Z not Z0 or Z1"),
         },
-        b'V' | b'N' | b'F' if rest.is_empty() => Ok(Line::Command(match line[0] {
+        b'V' | b'N' | b'F' if rest.is_empty() => Ok(Line::Command(match first {
             b'V' => Command::Version,
             b'N' => Command::SerialNumber,
             _ => Command::Status,
         })),
         k @ (b'V' | b'N' | b'F') if rest.len() <= 4 => {
             let mut text = [0u8; 4];
-            text[..rest.len()].copy_from_slice(rest);
+            for (t, c) in text.iter_mut().zip(rest) {
+                *t = *c;
+            }
             Ok(Line::Info { kind: k, text })
         }
         _ => bad("slcan: unknown line"),
