@@ -6,6 +6,22 @@
 //! [`slcan::Decoder`], [`rtde::Decoder`]) keep a fixed-size buffer, skip
 //! garbage until the next valid frame (resynchronisation) and count what
 //! they skipped; datagram codecs ([`netft`]) check each datagram whole.
+//!
+//! No index here can panic, whatever the input: outside the tests,
+//! `clippy::indexing_slicing`, `unwrap_used`, `expect_used` and `panic` are
+//! denied. A fixed field is read through `wire`'s bounds-checked readers
+//! or `first_chunk` / `split_first_chunk`, a frame written through its
+//! `Writer`, and a frame too short for what its header says is a codec
+//! error, never an index out of bounds.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::indexing_slicing,
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic
+    )
+)]
 
 pub mod buffer;
 pub mod canopen;
