@@ -264,8 +264,9 @@ impl SdoRequest {
                 at
             }
             SdoRequest::Download { at, len, data } => {
-                // ccs 1, expedited, size indicated, n = 4 - len
-                d[0] = 0x23 | ((4 - len) << 2);
+                // ccs 1, expedited, size indicated, n = 4 - len (a `len`
+                // over 4, which `download` refuses, is sent as 4 bytes)
+                d[0] = 0x23 | (4u8.saturating_sub(*len) << 2);
                 d[4..8].copy_from_slice(data);
                 for b in d[4..].iter_mut().skip(*len as usize) {
                     *b = 0;

@@ -488,6 +488,12 @@ impl<const N: usize> ReplyDecoder<N> {
             let reply = if f & 0x80 != 0 {
                 Err(Error::new(ErrorKind::Device, "modbus: exception reply")
                     .with_code(frame.get(2).copied().unwrap_or(0) as u32))
+            } else if (p.function == READ_HOLDING || p.function == READ_INPUT)
+                && p.a as usize > MAX_READ
+            {
+                // a request `encode` refuses, expected anyway: its reply
+                // does not fit a `Reply`
+                Err(Error::new(ErrorKind::Malformed, "modbus: read count").with_code(p.a as u32))
             } else if p.function == READ_HOLDING || p.function == READ_INPUT {
                 let mut values = [0u16; MAX_READ];
                 let data = be16s(frame.get(3..).unwrap_or(&[]));
