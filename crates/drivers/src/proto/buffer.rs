@@ -34,6 +34,20 @@ impl<const N: usize> RxBuffer<N> {
         n
     }
 
+    /// Append one byte if there is room; whether it was appended. (A
+    /// decoder that takes a byte at a time: `extend` with one byte costs a
+    /// call to `memcpy`.)
+    pub(crate) fn push(&mut self, byte: u8) -> bool {
+        match self.data.get_mut(self.len) {
+            Some(slot) => {
+                *slot = byte;
+                self.len += 1;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// The bytes held.
     pub fn as_slice(&self) -> &[u8] {
         // `len` <= N always: the fallback is never taken

@@ -91,11 +91,16 @@ impl Sample {
 
     /// The stream frame carrying this sample (the sensor's side).
     pub fn encode_stream_frame(&self, out: &mut [u8]) -> Result<usize> {
-        let mut b = [0u8; STREAM_FRAME_LEN];
-        b[..2].copy_from_slice(&STREAM_HEADER);
-        for (dst, r) in b[2..14].chunks_exact_mut(2).zip(&self.raw) {
-            dst.copy_from_slice(&r.to_le_bytes());
-        }
+        // fixed offsets (a loop over two-byte chunks costs a third more)
+        let [h0, h1] = STREAM_HEADER;
+        let r = self.raw.map(i16::to_le_bytes);
+        #[rustfmt::skip]
+        let mut b = [
+            h0, h1,
+            r[0][0], r[0][1], r[1][0], r[1][1], r[2][0], r[2][1],
+            r[3][0], r[3][1], r[4][0], r[4][1], r[5][0], r[5][1],
+            0, 0,
+        ];
         let crc = modbus::crc16(&b[..14]);
         b[14..].copy_from_slice(&crc.to_le_bytes());
         super::put(out, &b, "ft300: stream frame")

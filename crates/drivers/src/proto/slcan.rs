@@ -139,14 +139,13 @@ impl Frame {
     }
 }
 
+const HEX: [u8; 16] = *b"0123456789ABCDEF";
+
 /// The upper-case hex digit of `v`'s low four bits.
+#[inline]
 fn hex_digit(v: u32) -> u8 {
-    let v = (v & 0xF) as u8;
-    if v < 10 {
-        b'0' + v
-    } else {
-        b'A' + v - 10
-    }
+    // the index is under 16: the fallback is never taken
+    HEX.get((v & 0xF) as usize).copied().unwrap_or(b'0')
 }
 
 fn hex(c: u8) -> Option<u32> {
@@ -328,7 +327,7 @@ impl Decoder {
                 self.overlong = !(c == CR || c == BEL);
                 continue;
             }
-            self.rx.extend(&[c]);
+            self.rx.push(c);
             taken += 1;
         }
         taken

@@ -60,10 +60,11 @@ impl<'a> Writer<'a> {
     /// nothing).
     #[inline]
     pub(crate) fn put(&mut self, bytes: &[u8]) -> Result<()> {
+        // `len` <= the buffer's length, so `len + bytes.len()` cannot
+        // overflow
         let dst = self
             .buf
-            .get_mut(self.len..)
-            .and_then(|rest| rest.get_mut(..bytes.len()))
+            .get_mut(self.len..self.len + bytes.len())
             .ok_or(Error::new(ErrorKind::BufferTooSmall, self.context))?;
         dst.copy_from_slice(bytes);
         self.len += bytes.len();
@@ -73,7 +74,13 @@ impl<'a> Writer<'a> {
     /// Append one byte.
     #[inline]
     pub(crate) fn byte(&mut self, b: u8) -> Result<()> {
-        self.put(&[b])
+        let dst = self
+            .buf
+            .get_mut(self.len)
+            .ok_or(Error::new(ErrorKind::BufferTooSmall, self.context))?;
+        *dst = b;
+        self.len += 1;
+        Ok(())
     }
 
     /// The bytes written.
