@@ -490,3 +490,180 @@ fn bad_robot_settings_are_configuration_errors_naming_the_key() {
         "{e}"
     );
 }
+
+/// A 1.5 kg tool, its centre of mass 8 cm out along the sensor's x axis
+/// (along link 2 of the planar arm) and 2 cm along z.
+const TOOL: &str = "{ mass = 1.5, com = [0.08, 0.0, 0.02] }";
+
+#[test]
+fn a_tool_on_the_sensor_is_compensated_from_the_joint_angles() {
+    // The rehearsed Net F/T reports in its own frame, which turns with the
+    // arm's last link, and carries a tool whose weight it reports too, as
+    // a real sensor on a flange does. With the tool configured, the plant
+    // turns the reading into the base frame through the forward kinematics
+    // at the measured joint angles, removes the tool's weight there, and
+    // tares without it: the pure simulation's metrics within the Net F/T
+    // rounding, as without a tool (1e-5).
+    let sim = run_with("", 1.0, None).unwrap();
+    let compensated =
+        run_with(&format!("{SENSOR}tare = true\ntool = {TOOL}\n"), 1.0, None).unwrap();
+    assert!(
+        compensated.metrics.stopped.is_none(),
+        "{:?}",
+        compensated.metrics.stopped
+    );
+    for (name, a, b) in [
+        (
+            "force_error_norm",
+            compensated.metrics.force_error_norm,
+            sim.metrics.force_error_norm,
+        ),
+        (
+            "position_error_norm",
+            compensated.metrics.position_error_norm,
+            sim.metrics.position_error_norm,
+        ),
+    ] {
+        eprintln!("tool compensated: {name} rel {:e}", rel(a, b));
+    }
+    assert_close(&compensated.metrics, &sim.metrics, 1e-5);
+    // The same tool, not configured: the tare takes its weight at the start
+    // as an offset, and as the arm slides down the wall the last link turns
+    // and the weight turns with it in the sensor's frame: a phantom force
+    // the controller acts on.
+    let phantom = run_with(
+        &format!("{SENSOR}tare = true\nrehearse_tool = {TOOL}\n"),
+        1.0,
+        None,
+    )
+    .unwrap();
+    let f = rel(
+        phantom.metrics.force_error_norm,
+        sim.metrics.force_error_norm,
+    );
+    let p = rel(
+        phantom.metrics.position_error_norm,
+        sim.metrics.position_error_norm,
+    );
+    eprintln!("tool not compensated: force_error_norm rel {f:e}, position_error_norm rel {p:e}");
+    assert!(
+        f > 0.05,
+        "the phantom force should show: force_error_norm rel {f}"
+    );
+}
+
+#[test]
+fn a_calibrated_sensor_with_a_tool_on_a_six_joint_arm() {
+    // The rehearsed sensor reports gauge values (the inverse of the
+    // calibration below), mounted turned 90° about its z axis on the
+    // flange of the six-joint arm, a tool off its axis: calibration, mount,
+    // frame and tool gravity in 3-D give the simulation's metrics.
+    let sim = run_admittance("", 1.0, None).unwrap();
+    let rows: Vec<String> = (0..6)
+        .map(|i| {
+            let row: Vec<String> = (0..6)
+                .map(|j| {
+                    let v = if i == j {
+                        10.0 + i as f64
+                    } else {
+                        0.3 * (i as f64 - j as f64)
+                    };
+                    format!("{v}")
+                })
+                .collect();
+            format!("[{}]", row.join(", "))
+        })
+        .collect();
+    let hw = format!(
+        "{SENSOR}tare = true\ntool = {{ mass = 0.8, com = [0.01, -0.02, 0.06] }}\nmount = [0.0, 0.0, 1.5707963267948966]\ncalibration = {{ matrix = [{}], offset = [0.5, -0.2, 1.0, 0.01, 0.0, -0.02] }}\n",
+        rows.join(", ")
+    );
+    let hil = run_admittance(&hw, 1.0, None).unwrap();
+    assert!(hil.metrics.stopped.is_none(), "{:?}", hil.metrics.stopped);
+    for (name, a, b) in [
+        (
+            "force_error_norm",
+            hil.metrics.force_error_norm,
+            sim.metrics.force_error_norm,
+        ),
+        (
+            "position_error_norm",
+            hil.metrics.position_error_norm,
+            sim.metrics.position_error_norm,
+        ),
+    ] {
+        eprintln!("calibrated, tool, 6 joints: {name} rel {:e}", rel(a, b));
+    }
+    assert_close(&hil.metrics, &sim.metrics, 1e-5);
+}
+
+#[test]
+fn bad_calibration_and_tool_settings_name_their_key() {
+    let e = config_error(&format!(
+        "{SENSOR}calibration = {{ matrix = [[1, 0, 0, 0, 0, 0]] }}\n"
+    ));
+    assert!(
+        e.contains("`hardware.sensor.calibration.matrix`: needs 6 rows of 6 values, got 1 rows"),
+        "{e}"
+    );
+    let row = "[1, 0, 0, 0, 0, 0]";
+    let e = config_error(&format!(
+        "{SENSOR}calibration = {{ matrix = [{row}, {row}, {row}, {row}, {row}, [1, 0, 0]] }}\n"
+    ));
+    assert!(
+        e.contains("`hardware.sensor.calibration.matrix[5]`: needs 6 values"),
+        "{e}"
+    );
+    let e = config_error(&format!(
+        "{SENSOR}calibration = {{ matrix = [{row}, {row}, {row}, {row}, {row}, [1, 0, 0, 0, nan, 0]] }}\n"
+    ));
+    assert!(
+        e.contains("`hardware.sensor.calibration.matrix[5][4]`: must be a finite number"),
+        "{e}"
+    );
+    let e = config_error(&format!(
+        "{SENSOR}calibration = {{ matrix = [{row}, {row}, {row}, {row}, {row}, {row}] }}\n"
+    ));
+    assert!(
+        e.contains("`hardware.sensor.calibration.matrix`") && e.contains("not invertible"),
+        "{e}"
+    );
+    let e = config_error(&format!(
+        "{SENSOR}calibration = {{ matrix = [{row}, {row}, {row}, {row}, {row}, {row}], offset = [1, 2] }}\n"
+    ));
+    assert!(
+        e.contains("`hardware.sensor.calibration.offset`: needs 6 values"),
+        "{e}"
+    );
+    let e = config_error(&format!("{SENSOR}tool = {{ mass = -1.0 }}\n"));
+    assert!(
+        e.contains("`hardware.sensor.tool.mass`: must not be negative, got -1"),
+        "{e}"
+    );
+    let e = config_error(&format!(
+        "{SENSOR}tool = {{ mass = 1.0, com = [0, inf, 0] }}\n"
+    ));
+    assert!(
+        e.contains("`hardware.sensor.tool.com[1]`: must be a finite number"),
+        "{e}"
+    );
+    let e = config_error(&format!("{SENSOR}tool = {{ mass = 1.0, com = [0, 0] }}\n"));
+    assert!(
+        e.contains("`hardware.sensor.tool.com`: needs 3 values"),
+        "{e}"
+    );
+    let e = config_error(&format!("{SENSOR}mount = [0, 0]\n"));
+    assert!(e.contains("`hardware.sensor.mount`: needs 3 values"), "{e}");
+    let e = config_error(&format!("{SENSOR}gravity = [0, nan, 0]\n"));
+    assert!(e.contains("`hardware.sensor.gravity[1]`"), "{e}");
+    let e = config_error(&format!("{SENSOR}frame = \"tool\"\n"));
+    assert!(
+        e.contains("`hardware.sensor.frame`: unknown frame `tool`: one of sensor, base"),
+        "{e}"
+    );
+    let e = config_error("[hardware.sensor]\ndevice = \"ft300\"\naddress = \"/dev/forcectl-no-such-port\"\nrehearse_tool = { mass = 1.0 }\n");
+    assert!(
+        e.contains("`hardware.sensor.rehearse_tool`: only for address = \"rehearse\""),
+        "{e}"
+    );
+}

@@ -130,6 +130,7 @@ pub fn run(o: &Options) -> Result<(), forcectl::Error> {
                 })?,
                 http: o.http_port.map(|p| SocketAddr::new(o.bind, p)),
                 lockstep: false,
+                mount: Default::default(),
             };
             let (h, http) = sim::netft::spawn(cfg, cell)
                 .map_err(io_err(format!("netft: udp {}:{port}", o.bind)))?;
@@ -144,6 +145,7 @@ pub fn run(o: &Options) -> Result<(), forcectl::Error> {
                 rate: o.rate.unwrap_or(100.0),
                 streaming: o.streaming,
                 lockstep_every: None,
+                mount: Default::default(),
             };
             let h = sim::ft300::spawn(cfg, cell).map_err(io_err("ft300: pty".into()))?;
             linked = link(o, &h.address)?;

@@ -299,3 +299,48 @@ fn rtde_refuses_nothing_listening() {
     let e = Rtde::connect(SocketAddr::from(([127, 0, 0, 1], port)), 500.0, T).unwrap_err();
     assert_eq!(e.kind(), std::io::ErrorKind::ConnectionRefused);
 }
+
+#[test]
+fn sensor_simulators_report_in_their_frame_with_the_tools_weight() {
+    use forcectl_core::ft::ToolGravity;
+    use forcectl_core::nalgebra::{Matrix3, Vector3};
+    // the sensor turned 90° about the base x axis, a 2 kg tool 10 cm out
+    // along its x axis, gravity along base −z; the contact wrench (base
+    // frame) is [1, 2, 3] N. By hand: Rᵀ·F = [1, 3, −2]; the tool's weight
+    // in the sensor frame −m·Rᵀg = [0, 19.62, 0] N, its torque c × F =
+    // [0, 0, 1.962] N·m.
+    let r = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
+    let mount = sim::Mount {
+        tool: Some(ToolGravity {
+            mass: 2.0,
+            com: Vector3::new(0.1, 0.0, 0.0),
+        }),
+        ..Default::default()
+    };
+    let want = [1.0, 22.62, -2.0, 0.0, 0.0, 1.962];
+    let cell = WrenchCell::default();
+    cell.set_oriented([1.0, 2.0, 3.0, 0.0, 0.0, 0.0], r);
+    let cfg = sim::netft::Config {
+        mount,
+        ..Default::default()
+    };
+    let (h, _) = sim::netft::spawn(cfg, cell.clone()).unwrap();
+    let mut s = NetFt::connect(h.address.parse().unwrap(), Scale::si(1e6, 1e6).unwrap()).unwrap();
+    let got = s.read(T).unwrap().wrench;
+    assert!(close(&got, &want, 1e-6), "netft: {got:?}");
+    // in the base frame: the contact plus the tool's weight, turned back
+    let cfg = sim::ft300::Config {
+        streaming: true,
+        mount: sim::Mount {
+            base_frame: true,
+            ..mount
+        },
+        ..Default::default()
+    };
+    let h = sim::ft300::spawn(cfg, cell).unwrap();
+    let mut s = Ft300::open(serial::open(&h.address, 19200).unwrap(), T).unwrap();
+    let got = s.read(T).unwrap().wrench;
+    // R·[0, 19.62, 0] = [0, 0, 19.62]; R·[0, 0, 1.962] = [0, −1.962, 0]
+    let base = [1.0, 2.0, 22.62, 0.0, -1.962, 0.0];
+    assert!(close(&got, &base, 0.0051), "ft300: {got:?}");
+}

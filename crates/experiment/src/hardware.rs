@@ -11,7 +11,24 @@
 //! # http://HOST/netftapi2.xml
 //! counts_per_force = 1000000
 //! counts_per_torque = 1000000
+//! # the wrench from the device's six values, f = M·v + c ([LlamaPA10]
+//! # eq. (7.11)); default the identity (Net F/T and FT 300 report N, N·m)
+//! calibration = { matrix = [[...6 values...], ...6 rows...], offset = [0, 0, 0, 0, 0, 0] }
+//! tool = { mass = 0.5, com = [0.0, 0.0, 0.05] }  # kg; m, sensor frame
+//! mount = [0.0, 0.0, 0.0]       # rad: the sensor in the robot's last frame (roll, pitch, yaw)
+//! gravity = [0.0, 0.0, -9.81]   # m/s², base frame (default −y for planar arms, −z otherwise)
+//! frame = "sensor"              # the device reports in its own frame ("base": in the robot's)
 //! ```
+//!
+//! Each sample goes through core's [`forcectl_core::ft`]: the calibration,
+//! then (on the first sample, with `tare`) the tare, captured with the
+//! tool's weight at that moment left out (`Tare::capture(reading,
+//! tool_load)`), then the tool's weight removed (`ToolGravity::compensate`)
+//! at the sensor's orientation: the robot's forward kinematics (the
+//! tool's orientation, or a planar arm's last link) at the measured joint
+//! positions, times `mount`. The result is turned into the base frame,
+//! where the robot models take the wrench (torques about the sensor's
+//! origin). So a tool turned after the tare shows no phantom force.
 //!
 //! `address = "rehearse"` runs the device's simulator in-process and feeds
 //! it the simulated sensor's reading each period: the whole device path
@@ -19,6 +36,10 @@
 //! physics, to rehearse a run before the hardware is there.
 //! `rehearse_fault = { kind = "silent", at = 0.5 }` (kinds: silent,
 //! corrupt, device_fault) makes the rehearsed device fail at that time.
+//! A rehearsed sensor is mounted as described: it reports the simulated
+//! wrench in its own frame (at the orientation of the simulated robot),
+//! with the weight of `tool` (or of `rehearse_tool`, a tool the plant is
+//! not told of) and, with a `calibration`, as the values it came from.
 //!
 //! With hardware the loop is paced to the wall clock (as `run.realtime`).
 //! The sensor is sampled and held: each period takes the newest sample
@@ -30,8 +51,7 @@ use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::time::{Duration, Instant};
 
 use forcectl_config::ConfigError;
-use forcectl_core::ft::Tare;
-use forcectl_core::plant::{Command, Measurement, Truth, Wrench};
+use forcectl_core::plant::{Command, Measurement, Truth};
 use forcectl_drivers::device::ft300::Ft300;
 use forcectl_drivers::device::netft::{fetch_scale, NetFt};
 use forcectl_drivers::device::FtReading;
@@ -39,19 +59,23 @@ use forcectl_drivers::io::serial::{self, TTYPort};
 use forcectl_drivers::proto::netft::Scale;
 use forcectl_drivers::sim::{self, Fault, WrenchCell};
 use forcectl_drivers::ErrorKind;
+use nalgebra::SVector;
 use serde::Deserialize;
 
 use crate::context::Ctx;
 use crate::controllers::Interface;
-use crate::plant::{LoopPlant, PlantError};
+use crate::plant::{Kinematics, LoopPlant, PlantError};
 
 mod robot;
+mod wrench;
 
 /// The least wall-clock time a rehearsal's answers are awaited: its
 /// silences count in simulated time, and a loaded machine may leave a
 /// simulator thread unscheduled for longer than a device timeout.
 pub(crate) const REHEARSAL_WAIT: Duration = Duration::from_secs(2);
 pub use robot::{Addresses, HardwareRobotPlant, RobotDeviceSpec};
+pub use wrench::{CalibrationSpec, ToolSpec};
+use wrench::{PathSpec, SharedKinematics, WrenchPath};
 
 /// The `[hardware]` table.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -94,6 +118,28 @@ pub struct SensorDeviceSpec {
     /// A rehearsed device fails at this time.
     #[serde(default)]
     pub rehearse_fault: Option<RehearseFault>,
+    /// The map from the device's six values to the wrench (default: the
+    /// identity: Net F/T and FT 300 report N and N·m).
+    #[serde(default)]
+    pub calibration: Option<CalibrationSpec>,
+    /// The tool hanging on the sensor, whose weight is removed.
+    #[serde(default)]
+    pub tool: Option<ToolSpec>,
+    /// The sensor's orientation in the robot's last frame, roll, pitch,
+    /// yaw, rad (default: aligned).
+    #[serde(default)]
+    pub mount: Option<Vec<f64>>,
+    /// Gravity in the robot's base frame, m/s² (default: −9.81 along y for
+    /// a planar arm, along z for the others).
+    #[serde(default)]
+    pub gravity: Option<Vec<f64>>,
+    /// `sensor` (default: the device reports in its own frame, turning
+    /// with the tool) or `base` (in the robot's base frame).
+    #[serde(default)]
+    pub frame: Option<String>,
+    /// The tool a rehearsed sensor carries (default: `tool`).
+    #[serde(default)]
+    pub rehearse_tool: Option<ToolSpec>,
 }
 
 fn default_http_port() -> u16 {
@@ -147,8 +193,8 @@ pub struct HardwareSensorPlant<const N: usize> {
     /// Wall-clock wait for a sample: the timeout, or for a rehearsal at
     /// least [`REHEARSAL_WAIT`].
     wait: Duration,
-    tare: Option<Tare<f64>>,
-    want_tare: bool,
+    /// Calibration, tare, tool gravity, frame.
+    path: WrenchPath<N>,
     last: Option<(FtReading, Instant)>,
     /// The simulated time of the last sample.
     last_time: f64,
@@ -160,14 +206,16 @@ pub struct HardwareSensorPlant<const N: usize> {
 
 /// The plant `inner` with the devices of `spec` in place of its parts;
 /// devices are opened (and must answer) here, so a wrong address is a
-/// configuration error naming its key.
+/// configuration error naming its key. The robot's `kinematics` give the
+/// sensor's orientation; they come back shared with the plant.
 pub fn plant<const N: usize>(
     cx: &Ctx,
     spec: &HardwareSpec,
     inner: Box<dyn LoopPlant<N>>,
+    kinematics: Box<dyn Kinematics<N>>,
     dt: f64,
     interface: Interface,
-) -> Result<Box<dyn LoopPlant<N>>, ConfigError> {
+) -> Result<(Box<dyn LoopPlant<N>>, Box<dyn Kinematics<N>>), ConfigError> {
     let inner = match &spec.robot {
         Some(r) => {
             if interface != Interface::Position {
@@ -185,8 +233,32 @@ pub fn plant<const N: usize>(
         None => inner,
     };
     let Some(s) = &spec.sensor else {
-        return Ok(inner);
+        return Ok((inner, kinematics));
     };
+    let kinematics = SharedKinematics::new(kinematics);
+    let shared = kinematics.clone_box();
+    let path = WrenchPath::new(
+        cx,
+        &PathSpec {
+            calibration: s.calibration.as_ref(),
+            tool: s.tool.as_ref(),
+            rehearse_tool: s.rehearse_tool.as_ref(),
+            mount: s.mount.as_deref(),
+            gravity: s.gravity.as_deref(),
+            frame: s.frame.as_deref(),
+            tare: s.tare,
+        },
+        kinematics,
+        &SVector::zeros(),
+    )?;
+    let rehearse = s.address == "rehearse";
+    if !rehearse && s.rehearse_tool.is_some() {
+        return Err(cx.err(
+            "hardware.sensor.rehearse_tool",
+            "only for address = \"rehearse\" (a real sensor carries the real tool)",
+        ));
+    }
+    let mount = path.rehearsal_mount();
     let timeout = match s.timeout {
         Some(t) => cx.positive("hardware.sensor.timeout", t)?,
         None => (20.0 * dt).max(0.05),
@@ -215,7 +287,6 @@ pub fn plant<const N: usize>(
             ))
         }
     };
-    let rehearse = s.address == "rehearse";
     let cell = WrenchCell::default();
     // a rehearsed FT 300 streams at its ~100 Hz in simulated time
     let every = (rehearse && s.device == "ft300").then(|| {
@@ -230,6 +301,7 @@ pub fn plant<const N: usize>(
                     rate: 1.0 / dt,
                     scale,
                     lockstep: true,
+                    mount,
                     ..Default::default()
                 };
                 let (h, _) = sim::netft::spawn(cfg, cell.clone()).map_err(|e| {
@@ -265,6 +337,7 @@ pub fn plant<const N: usize>(
             let (path, handle) = if rehearse {
                 let cfg = sim::ft300::Config {
                     lockstep_every: every,
+                    mount,
                     ..Default::default()
                 };
                 let h = sim::ft300::spawn(cfg, cell.clone()).map_err(|e| {
@@ -294,8 +367,7 @@ pub fn plant<const N: usize>(
         name,
         timeout,
         wait,
-        tare: None,
-        want_tare: s.tare,
+        path,
         last: None,
         last_time: 0.0,
         last_error: None,
@@ -313,7 +385,9 @@ pub fn plant<const N: usize>(
     let mut want = None;
     if let Some(r) = &p.rehearsal {
         let m = p.inner.measure().map_err(|e| cx.err("hardware", e))?;
-        let v = r.cell.set(m.wrench.to_array());
+        let v = r
+            .cell
+            .set_oriented(m.wrench.to_array(), p.path.rotation(&m.q));
         want = r.lockstep.then_some(v);
     }
     let first = p.read_sample(open_timeout, want).map_err(|e| {
@@ -323,7 +397,7 @@ pub fn plant<const N: usize>(
         )
     })?;
     p.last = Some((first, Instant::now()));
-    Ok(Box::new(p))
+    Ok((Box::new(p), shared))
 }
 
 /// The fault of a rehearsal named `kind` (at `key`); `close` for TCP devices.
@@ -432,6 +506,8 @@ impl<const N: usize> HardwareSensorPlant<N> {
 impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
     fn measure(&mut self) -> Result<Measurement<f64, N>, PlantError> {
         let mut m = self.inner.measure()?;
+        // the sensor's orientation, from the robot's joints
+        let rot = self.path.rotation(&m.q);
         let mut want = None;
         // a lock-step rehearsal: this period's sample is due
         let mut due = false;
@@ -441,7 +517,7 @@ impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
                     r.handle.inject(Some(f));
                 }
             }
-            let v = r.cell.set(m.wrench.to_array());
+            let v = r.cell.set_oriented(m.wrench.to_array(), rot);
             want = r.lockstep.then_some(v);
             due = r.lockstep || r.every.is_some_and(|n| v.wrapping_sub(1) % n == 0);
         }
@@ -501,14 +577,7 @@ impl<const N: usize> LoopPlant<N> for HardwareSensorPlant<N> {
             };
             return Err(self.fault(why));
         }
-        let w = Wrench::from_array(sample.wrench);
-        if self.want_tare && self.tare.is_none() {
-            self.tare = Some(Tare::capture(&w, &Wrench::zero()));
-        }
-        m.wrench = match &self.tare {
-            Some(t) => t.apply(&w),
-            None => w,
-        };
+        m.wrench = self.path.wrench(sample.wrench, &rot);
         Ok(m)
     }
 

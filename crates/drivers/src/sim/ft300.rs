@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use serialport::SerialPort;
 
-use super::{Fault, Handle, Shared, Ticker, WrenchCell};
+use super::{Fault, Handle, Mount, Shared, Ticker, WrenchCell};
 use crate::io::serial::{self, TTYPort};
 use crate::proto::ft300::{self, Sample};
 use crate::proto::modbus::{self, Request, RequestDecoder};
@@ -29,6 +29,8 @@ pub struct Config {
     /// with a version `v` where `(v - 1) % n == 0` (versions 1, 1 + n, ...),
     /// carrying that wrench, instead of frames at `rate`.
     pub lockstep_every: Option<u32>,
+    /// The sensor's mount: its frame and the tool hanging on it.
+    pub mount: Mount,
 }
 
 impl Default for Config {
@@ -37,6 +39,7 @@ impl Default for Config {
             rate: 100.0,
             streaming: false,
             lockstep_every: None,
+            mount: Mount::default(),
         }
     }
 }
@@ -112,7 +115,7 @@ fn run(mut port: TTYPort, _client: TTYPort, config: Config, wrench: WrenchCell, 
                 0
             }
         };
-        let (w, v) = wrench.versioned();
+        let (w, v) = wrench.reading(&config.mount);
         let mut sample = Sample::from_si(&w);
         if streaming {
             for &b in &buf[..n] {

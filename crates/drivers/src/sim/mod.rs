@@ -23,6 +23,10 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use forcectl_core::ft::{FtCalibration, ToolGravity};
+use forcectl_core::plant::Wrench;
+use nalgebra::{Matrix3, Vector3};
+
 /// A fault to inject into a simulator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fault {
@@ -36,34 +40,138 @@ pub enum Fault {
     Close,
 }
 
-/// The wrench a simulated sensor reports, `[Fx, Fy, Fz, Tx, Ty, Tz]` in N
-/// and N·m, shared with whoever drives the simulation; each setting has a
-/// version (a lock-step sensor reports each version once, numbered).
+/// The wrench a simulated sensor measures, `[Fx, Fy, Fz, Tx, Ty, Tz]` in N
+/// and N·m, and the sensor's orientation in the base frame (identity
+/// unless set), shared with whoever drives the simulation; each setting
+/// has a version (a lock-step sensor reports each version once, numbered).
+/// What the sensor reports of them is its [`Mount`]'s business.
 #[derive(Debug, Clone, Default)]
-pub struct WrenchCell(Arc<Mutex<([f64; 6], u32)>>);
+pub struct WrenchCell(Arc<Mutex<CellState>>);
+
+#[derive(Debug, Clone, Copy)]
+struct CellState {
+    wrench: [f64; 6],
+    version: u32,
+    orientation: Matrix3<f64>,
+}
+
+impl Default for CellState {
+    fn default() -> Self {
+        Self {
+            wrench: [0.0; 6],
+            version: 0,
+            orientation: Matrix3::identity(),
+        }
+    }
+}
 
 impl WrenchCell {
     /// Starting at `w`.
     pub fn new(w: [f64; 6]) -> Self {
-        Self(Arc::new(Mutex::new((w, 0))))
+        Self(Arc::new(Mutex::new(CellState {
+            wrench: w,
+            ..Default::default()
+        })))
     }
 
-    /// Set the wrench; its version.
+    /// Set the wrench (the orientation kept); its version.
     pub fn set(&self, w: [f64; 6]) -> u32 {
         let mut c = lock(&self.0);
-        c.1 = c.1.wrapping_add(1);
-        c.0 = w;
-        c.1
+        c.version = c.version.wrapping_add(1);
+        c.wrench = w;
+        c.version
+    }
+
+    /// Set the wrench (base frame) and the sensor's orientation in the base
+    /// frame `r` (a rotation matrix) at once; its version.
+    pub fn set_oriented(&self, w: [f64; 6], r: Matrix3<f64>) -> u32 {
+        let mut c = lock(&self.0);
+        c.version = c.version.wrapping_add(1);
+        c.wrench = w;
+        c.orientation = r;
+        c.version
     }
 
     /// The wrench.
     pub fn get(&self) -> [f64; 6] {
-        lock(&self.0).0
+        lock(&self.0).wrench
     }
 
     /// The wrench and its version.
     pub fn versioned(&self) -> ([f64; 6], u32) {
-        *lock(&self.0)
+        let c = lock(&self.0);
+        (c.wrench, c.version)
+    }
+
+    /// The wrench, the orientation and their version.
+    pub fn oriented(&self) -> ([f64; 6], Matrix3<f64>, u32) {
+        let c = lock(&self.0);
+        (c.wrench, c.orientation, c.version)
+    }
+
+    /// What a sensor on `mount` reports now, and its version.
+    pub fn reading(&self, mount: &Mount) -> ([f64; 6], u32) {
+        let (w, r, v) = self.oriented();
+        (mount.reading(&w, &r), v)
+    }
+}
+
+/// How a simulated force/torque sensor is mounted and what hangs on it:
+/// it reports the measured wrench (a [`WrenchCell`]'s, base frame) in its
+/// own frame, turned by its orientation `R` (`Rᵀ·F`, `Rᵀ·T`), or in the
+/// base frame with `base_frame`, plus the weight of its `tool` (core's
+/// [`ToolGravity::load`] under `gravity`): what a real sensor on a robot's
+/// flange reads; with a `calibration`, as the gauge values it came from. The default (no tool, sensor frame) with the cell's
+/// default orientation (identity) reports the cell's wrench unchanged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mount {
+    /// The tool hanging on the sensor (mass, kg; centre of mass in the
+    /// sensor frame, m).
+    pub tool: Option<ToolGravity<f64>>,
+    /// Gravity in the base frame, m/s².
+    pub gravity: Vector3<f64>,
+    /// Report in the base frame (as a UR's TCP wrench) instead of the
+    /// sensor's.
+    pub base_frame: bool,
+    /// Report gauge values, `M⁻¹·(f − c)` of this calibration, instead of
+    /// the wrench `f` (a sensor without its calibration applied).
+    pub calibration: Option<FtCalibration<f64>>,
+}
+
+impl Default for Mount {
+    fn default() -> Self {
+        Self {
+            tool: None,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            base_frame: false,
+            calibration: None,
+        }
+    }
+}
+
+impl Mount {
+    /// What the sensor reports when it measures `w` (base frame) at
+    /// orientation `r`.
+    pub fn reading(&self, w: &[f64; 6], r: &Matrix3<f64>) -> [f64; 6] {
+        let f = Vector3::new(w[0], w[1], w[2]);
+        let t = Vector3::new(w[3], w[4], w[5]);
+        let (mut f, mut t) = (r.transpose() * f, r.transpose() * t);
+        if let Some(tool) = &self.tool {
+            let l = tool.load(r, &self.gravity);
+            f += l.force;
+            t += l.torque;
+        }
+        if self.base_frame {
+            (f, t) = (r * f, r * t);
+        }
+        let w = [f.x, f.y, f.z, t.x, t.y, t.z];
+        match &self.calibration {
+            Some(c) => {
+                let v = c.voltages(&Wrench::from_array(w));
+                [v[0], v[1], v[2], v[3], v[4], v[5]]
+            }
+            None => w,
+        }
     }
 }
 

@@ -8,7 +8,7 @@ use std::net::{SocketAddr, TcpListener, UdpSocket};
 use std::sync::Arc;
 use std::time::Duration;
 
-use super::{Fault, Handle, Shared, Ticker, WrenchCell};
+use super::{Fault, Handle, Mount, Shared, Ticker, WrenchCell};
 use crate::proto::netft::{self, Command, Record, Request, Scale};
 
 /// How the virtual sensor is set up.
@@ -25,6 +25,8 @@ pub struct Config {
     /// Lock step (a rehearsal): a record each time the wrench is set, its
     /// `ft_sequence` the wrench's version, instead of records at `rate`.
     pub lockstep: bool,
+    /// The sensor's mount: its frame and the tool hanging on it.
+    pub mount: Mount,
 }
 
 impl Default for Config {
@@ -40,6 +42,7 @@ impl Default for Config {
             },
             http: None,
             lockstep: false,
+            mount: Mount::default(),
         }
     }
 }
@@ -127,7 +130,9 @@ fn run(
                         client = Some(from);
                         remaining = (r.sample_count > 0).then_some(r.sample_count);
                     }
-                    Command::SetSoftwareBias => bias = config.scale.to_counts(&wrench.get()),
+                    Command::SetSoftwareBias => {
+                        bias = config.scale.to_counts(&wrench.reading(&config.mount).0)
+                    }
                     Command::ResetThresholdLatch => {}
                 }
             }
@@ -167,7 +172,7 @@ fn run(
             continue;
         }
         rdt = rdt.wrapping_add(1);
-        let mut counts = config.scale.to_counts(&wrench.get());
+        let mut counts = config.scale.to_counts(&wrench.reading(&config.mount).0);
         for (c, b) in counts.iter_mut().zip(bias) {
             *c = c.saturating_sub(b);
         }

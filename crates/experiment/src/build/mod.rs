@@ -242,8 +242,14 @@ impl Assembler for Assembly<'_> {
                     "a replay drives no devices: remove [replay] or [hardware]",
                 ));
             }
-            robot.plant =
-                crate::hardware::plant(cx, h, robot.plant, common.dt, controller.interface())?;
+            (robot.plant, robot.kinematics) = crate::hardware::plant(
+                cx,
+                h,
+                robot.plant,
+                robot.kinematics,
+                common.dt,
+                controller.interface(),
+            )?;
         }
         if let Some(p) = exp.run.priority {
             // the thread that builds the run is the one that runs it
