@@ -297,8 +297,10 @@ fn robot_and_sensor_in_the_loop_give_the_simulation_metrics() {
     // state and set-point cross the protocol once, whatever the machine's
     // load), so what differs from the pure simulation is only what the
     // protocols cannot carry exactly: the force in Net F/T counts
-    // (1e-6 N) and, for CiA 402, the joint positions in increments and the
-    // velocities as differences of them.
+    // (1e-6 N) and, for CiA 402, the joint positions and velocities in
+    // increments (0x6064, 0x606C; the metrics are the same to every digit
+    // with velocities as differences of positions: the admittance law and
+    // the metrics read positions).
     let sim = run_admittance("", 1.0, None).unwrap();
     for (robot, force_tol, position_tol) in [
         // RTDE carries doubles: only the force's 5e-7 N rounding, against
@@ -328,6 +330,25 @@ fn robot_and_sensor_in_the_loop_give_the_simulation_metrics() {
             hil.metrics.stopped
         );
         assert_eq!(hil.metrics.steps, sim.metrics.steps);
+        for (name, a, b) in [
+            (
+                "force_error_norm",
+                hil.metrics.force_error_norm,
+                sim.metrics.force_error_norm,
+            ),
+            (
+                "force_error_max",
+                hil.metrics.force_error_max,
+                sim.metrics.force_error_max,
+            ),
+            (
+                "position_error_norm",
+                hil.metrics.position_error_norm,
+                sim.metrics.position_error_norm,
+            ),
+        ] {
+            eprintln!("{robot}: {name} rel {:e}", rel(a, b));
+        }
         for (name, a, b, tol) in [
             (
                 "force_error_norm",
@@ -438,10 +459,13 @@ fn bad_robot_settings_are_configuration_errors_naming_the_key() {
         .local_addr()
         .unwrap()
         .port();
-    let ports = ["\"/dev/forcectl-no-such-port\""; 6].join(", ");
+    let ports: Vec<String> = (0..6)
+        .map(|j| format!("\"/dev/forcectl-no-such-port{j}\""))
+        .collect();
+    let ports = ports.join(", ");
     let e = bad(&format!("[hardware.sensor]\ndevice = \"netft\"\naddress = \"127.0.0.1:{port}\"\ncounts_per_force = 1e6\ncounts_per_torque = 1e6\n[hardware.robot]\ndevice = \"cia402\"\naddress = [{ports}]\n"));
     assert!(
-        e.contains("cia402 node 1 on /dev/forcectl-no-such-port:"),
+        e.contains("cia402 node 1 on /dev/forcectl-no-such-port0:"),
         "{e}"
     );
     // a UR controller that does not answer (nothing listens on the port)

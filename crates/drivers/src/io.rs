@@ -1,5 +1,5 @@
 //! Thin std transports: a connected UDP socket, a TCP stream, a serial port
-//! or pty. Each moves bytes and nothing else; the protocols are in
+//! or pty, a SocketCAN interface ([`socketcan`], feature `socketcan`, Linux). Each moves bytes and nothing else; the protocols are in
 //! [`crate::proto`]. Reads wait at most a timeout, so a silent device is
 //! noticed.
 
@@ -21,6 +21,31 @@ pub trait Transport {
     /// `n > 0` bytes, or an error of kind `TimedOut` (nothing came),
     /// `UnexpectedEof` (the peer closed) or another.
     fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize>;
+}
+
+/// A CAN bus: frames out and in, and a clock for heartbeat monitoring.
+/// Behind it an slcan adapter ([`crate::device::canopen::Slcan`]) or the
+/// kernel's SocketCAN ([`socketcan::SocketCan`], feature `socketcan`).
+pub trait CanBus {
+    /// Send a frame.
+    fn send(&mut self, f: &crate::proto::slcan::Frame) -> crate::error::Result<()>;
+    /// The next frame, waiting at most `timeout` (an error of kind
+    /// `Timeout` if none came).
+    fn recv(&mut self, timeout: Duration) -> crate::error::Result<crate::proto::slcan::Frame>;
+    /// Seconds since the bus was opened.
+    fn now(&self) -> f64;
+}
+
+impl<B: CanBus + ?Sized> CanBus for Box<B> {
+    fn send(&mut self, f: &crate::proto::slcan::Frame) -> crate::error::Result<()> {
+        (**self).send(f)
+    }
+    fn recv(&mut self, timeout: Duration) -> crate::error::Result<crate::proto::slcan::Frame> {
+        (**self).recv(timeout)
+    }
+    fn now(&self) -> f64 {
+        (**self).now()
+    }
 }
 
 /// The [`ErrorKind`] of an I/O error.

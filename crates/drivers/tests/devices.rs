@@ -179,11 +179,21 @@ fn cia402_drive_is_configured_enabled_and_follows_csp_targets() {
     assert_eq!(fb.state, Some(State::OperationEnabled));
     // a ramp to 0.2 rad over 100 cycles, then hold
     let mut last = fb;
+    let mut ramp = None;
     for k in 0..300 {
         let target = 0.2 * (k as f64 / 100.0).min(1.0);
         last = d.cycle(target).unwrap();
+        if k == 90 {
+            ramp = last.velocity;
+        }
     }
     assert!((last.position - 0.2).abs() < 1e-3, "{}", last.position);
+    // the velocity actual value (0x606C, TPDO2): 0.002 rad per 2 ms cycle
+    // on the ramp, 1 rad/s; at rest at the end
+    let ramp = ramp.expect("the drive maps its velocity to TPDO2");
+    assert!((ramp - 1.0).abs() < 0.2, "on the ramp: {ramp} rad/s");
+    let rest = last.velocity.unwrap();
+    assert!(rest.abs() < 1e-2, "held: {rest} rad/s");
     assert!((joint.get() - 0.2).abs() < 1e-3);
 
     h.inject(Some(Fault::DeviceFault));
@@ -193,6 +203,28 @@ fn cia402_drive_is_configured_enabled_and_follows_csp_targets() {
         }
     };
     assert_eq!(e.kind(), ErrorKind::Device, "{e}");
+}
+
+#[test]
+fn cia402_drive_without_a_second_tpdo_reports_positions_only() {
+    // TPDO2 does not exist: its set-up is aborted by the drive, the master
+    // goes on without the velocity
+    let cfg = sim::cia402::Config {
+        velocity_pdo: false,
+        ..Default::default()
+    };
+    let (h, _) = sim::cia402::spawn(cfg).unwrap();
+    let port = serial::open(&h.address, 115_200).unwrap();
+    let bus = Slcan::open(port, Bitrate::K500).unwrap();
+    let mut d = Cia402::connect(bus, drive_config()).unwrap();
+    d.enable(10).unwrap();
+    let mut last = None;
+    for k in 0..100 {
+        last = Some(d.cycle(0.1 * (k as f64 / 50.0).min(1.0)).unwrap());
+    }
+    let last = last.unwrap();
+    assert!((last.position - 0.1).abs() < 1e-3, "{}", last.position);
+    assert_eq!(last.velocity, None);
 }
 
 #[test]

@@ -1,12 +1,14 @@
-//! A CANopen master over slcan, driving one CiA 402 drive in cyclic
+//! A CANopen master on a CAN bus (slcan, or SocketCAN with the `socketcan`
+//! feature: [`crate::io::CanBus`]), driving one CiA 402 drive in cyclic
 //! synchronous position mode.
 //!
 //! Set-up (in pre-operational, by expedited SDO): modes of operation 8
 //! (CSP), the interpolation period, RPDO1 = controlword + target position,
-//! TPDO1 = statusword + position actual value on every SYNC, the drive's
-//! heartbeat period; then NMT start. Each cycle: RPDO1 with the
-//! controlword the CiA 402 state machine asks for and the target, SYNC,
-//! and TPDO1 back within the timeout. A heartbeat that stops, an
+//! TPDO1 = statusword + position actual value and TPDO2 = velocity actual
+//! value (0x606C) on every SYNC (a drive that refuses TPDO2 reports
+//! positions only), the drive's heartbeat period; then NMT start. Each
+//! cycle: RPDO1 with the controlword the CiA 402 state machine asks for
+//! and the target, SYNC, and the TPDOs back within the timeout. A heartbeat that stops, an
 //! emergency message, a fault state or an SDO abort is an error.
 
 #[allow(unused_imports)]
@@ -18,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use super::left;
 use crate::error::{Error, ErrorKind, Result};
-use crate::io::{kind_of, Transport};
+use crate::io::{kind_of, CanBus, Transport};
 use crate::proto::canopen::{
     self, addr, HeartbeatMonitor, Liveness, Mapped, NmtCommand, NmtState, PdoMap, SdoClient,
     SdoRequest,
@@ -101,6 +103,10 @@ impl<T: Transport> Slcan<T> {
     }
 }
 
+/// Velocity actual value (0x6064's companion, 0x606C), increments per
+/// second, i32.
+pub const VELOCITY_ACTUAL: canopen::Address = addr(0x606C, 0);
+
 /// How the drive is set up.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DriveConfig {
@@ -127,18 +133,36 @@ pub struct DriveFeedback {
     pub state: Option<State>,
     /// Position actual value, in units (rad or m).
     pub position: f64,
+    /// Velocity actual value, units per second (`None`: the drive has no
+    /// TPDO2 for it).
+    pub velocity: Option<f64>,
 }
 
-/// A CiA 402 drive in CSP mode behind a CANopen master.
+impl<T: Transport> CanBus for Slcan<T> {
+    fn send(&mut self, f: &Frame) -> Result<()> {
+        Slcan::send(self, f)
+    }
+    fn recv(&mut self, timeout: Duration) -> Result<Frame> {
+        Slcan::recv(self, timeout)
+    }
+    fn now(&self) -> f64 {
+        Slcan::now(self)
+    }
+}
+
+/// A CiA 402 drive in CSP mode behind a CANopen master, on a CAN bus `B`
+/// ([`Slcan`] or SocketCAN).
 #[derive(Debug)]
-pub struct Cia402<T: Transport> {
-    bus: Slcan<T>,
+pub struct Cia402<B: CanBus> {
+    bus: B,
     config: DriveConfig,
     sdo: SdoClient,
     heartbeat: HeartbeatMonitor,
     master: Master,
     rpdo: PdoMap,
     tpdo: PdoMap,
+    /// TPDO2, the velocity, when the drive took its set-up.
+    tpdo2: Option<PdoMap>,
     last: Option<DriveFeedback>,
     enable: bool,
     started: bool,
@@ -157,6 +181,13 @@ fn rpdo_map() -> Result<PdoMap> {
     ])
 }
 
+fn velocity_map() -> Result<PdoMap> {
+    PdoMap::new(&[Mapped {
+        at: VELOCITY_ACTUAL,
+        bits: 32,
+    }])
+}
+
 fn tpdo_map() -> Result<PdoMap> {
     PdoMap::new(&[
         Mapped {
@@ -170,10 +201,10 @@ fn tpdo_map() -> Result<PdoMap> {
     ])
 }
 
-impl<T: Transport> Cia402<T> {
+impl<B: CanBus> Cia402<B> {
     /// Set the drive up and start it (NMT operational); the power stage is
     /// still off: [`Cia402::enable`] switches it on.
-    pub fn connect(mut bus: Slcan<T>, config: DriveConfig) -> Result<Self> {
+    pub fn connect(mut bus: B, config: DriveConfig) -> Result<Self> {
         let node = canopen::node_id(config.node)?;
         if !(config.increments_per_unit.is_finite() && config.increments_per_unit > 0.0) {
             return Err(Error::new(
@@ -201,6 +232,7 @@ impl<T: Transport> Cia402<T> {
             master: Master::new(),
             rpdo,
             tpdo,
+            tpdo2: None,
             last: None,
             enable: false,
             started: false,
@@ -218,6 +250,21 @@ impl<T: Transport> Cia402<T> {
         for w in writes {
             d.sdo_transfer(w)?;
         }
+        // the velocity, if the drive maps it (an SDO abort: it does not)
+        let velocity = velocity_map()?;
+        let (v, n) = canopen::pdo_config(node, 2, false, &velocity, 1)?;
+        let mut mapped = true;
+        for w in &v[..n] {
+            match d.sdo_transfer(*w) {
+                Ok(_) => {}
+                Err(e) if e.kind() == ErrorKind::Device => {
+                    mapped = false;
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        d.tpdo2 = mapped.then_some(velocity);
         let mode = d.sdo_transfer(SdoRequest::Upload(cia402::MODES_DISPLAY))? as u8 as i8;
         if mode != cia402::MODE_CSP {
             return Err(
@@ -233,7 +280,7 @@ impl<T: Transport> Cia402<T> {
     /// A master for the node at `config.node` that sets nothing up: for
     /// SDO access alone (a drive configured by other means, a node that is
     /// not a drive).
-    pub fn connect_without_setup(bus: Slcan<T>, config: DriveConfig) -> Result<Self> {
+    pub fn connect_without_setup(bus: B, config: DriveConfig) -> Result<Self> {
         let node = canopen::node_id(config.node)?;
         Ok(Self {
             heartbeat: HeartbeatMonitor::new(node, config.heartbeat_timeout.as_secs_f64())?,
@@ -243,6 +290,7 @@ impl<T: Transport> Cia402<T> {
             master: Master::new(),
             rpdo: rpdo_map()?,
             tpdo: tpdo_map()?,
+            tpdo2: None,
             last: None,
             enable: false,
             started: false,
@@ -316,13 +364,22 @@ impl<T: Transport> Cia402<T> {
         self.bus.send(&canopen::sync())
     }
 
-    /// The second half of a cycle: wait for TPDO1 (the timeout), watching
-    /// heartbeat and emergencies; a drive in fault while enabled is an
-    /// error.
+    /// The second half of a cycle: wait for TPDO1 (and TPDO2, the
+    /// velocity, when configured) within the timeout, watching heartbeat
+    /// and emergencies; a drive in fault while enabled is an error.
     pub fn finish_cycle(&mut self) -> Result<DriveFeedback> {
         let node = self.config.node as u16;
         let deadline = Instant::now() + self.config.timeout;
+        let mut fb: Option<DriveFeedback> = None;
+        let mut velocity: Option<f64> = None;
         loop {
+            if let Some(mut f) = fb {
+                if self.tpdo2.is_none() || velocity.is_some() {
+                    f.velocity = velocity;
+                    self.last = Some(f);
+                    return Ok(f);
+                }
+            }
             if self.heartbeat.check(self.bus.now()) == Liveness::Lost {
                 return Err(Error::new(ErrorKind::Timeout, "cia402: heartbeat lost"));
             }
@@ -339,17 +396,24 @@ impl<T: Transport> Cia402<T> {
                 self.tpdo.unpack(&f, &mut v)?;
                 let statusword = v[0] as u16;
                 let state = State::from_statusword(statusword);
-                let fb = DriveFeedback {
+                let got = DriveFeedback {
                     statusword,
                     state,
                     position: v[1] as i32 as f64 / self.config.increments_per_unit,
+                    velocity: None,
                 };
-                self.last = Some(fb);
                 if matches!(state, Some(State::Fault | State::FaultReactionActive)) && self.enable {
+                    self.last = Some(got);
                     return Err(Error::new(ErrorKind::Device, "cia402: drive fault")
                         .with_code(statusword as u32));
                 }
-                return Ok(fb);
+                fb = Some(got);
+            } else if let (Some(map), Some(0x280)) =
+                (&self.tpdo2, f.standard_id().map(|id| id.wrapping_sub(node)))
+            {
+                let mut v = [0u32; 1];
+                map.unpack(&f, &mut v)?;
+                velocity = Some(v[0] as i32 as f64 / self.config.increments_per_unit);
             }
         }
     }

@@ -1,6 +1,7 @@
 //! A virtual CiA 402 drive on an slcan pty: a CANopen node with an object
 //! dictionary, SDO server, NMT, heartbeat producer, PDOs mapped through
-//! 0x1600/0x1A00, and the CiA 402 state machine; in CSP mode its joint
+//! 0x1600/0x1A00/0x1A01 (position and velocity actual values, 0x6064 and
+//! 0x606C), and the CiA 402 state machine; in CSP mode its joint
 //! follows the target through forcectl-sim's position servo.
 
 #[allow(unused_imports)]
@@ -16,6 +17,7 @@ use nalgebra::SVector;
 use serialport::SerialPort;
 
 use super::{lock, Coupling, Fault, Handle, Shared};
+use crate::device::canopen::VELOCITY_ACTUAL;
 use crate::io::serial::{self, TTYPort};
 use crate::proto::canopen::{
     self, addr, Address, Emergency, Mapped, NmtCommand, NmtState, SdoRequest, SdoResponse,
@@ -36,6 +38,10 @@ pub struct Config {
     pub bandwidth: f64,
     /// Fastest set-point speed, rad/s.
     pub max_velocity: f64,
+    /// A second TPDO (0x1801/0x1A01) to map the velocity actual value to;
+    /// without it the drive has one TPDO, as some small drives do, and a
+    /// master configuring TPDO2 gets an SDO abort.
+    pub velocity_pdo: bool,
 }
 
 impl Default for Config {
@@ -46,6 +52,7 @@ impl Default for Config {
             inertia: 0.01,
             bandwidth: 30.0,
             max_velocity: 10.0,
+            velocity_pdo: true,
         }
     }
 }
@@ -113,7 +120,11 @@ impl Node {
         for (comm, mapping, cob) in [
             (0x1400, 0x1600, 0x200 + node),
             (0x1800, 0x1A00, 0x180 + node),
-        ] {
+            (0x1801, 0x1A01, 0x280 + node),
+        ]
+        .into_iter()
+        .take(if config.velocity_pdo { 3 } else { 2 })
+        {
             put(addr(comm, 0), 2, 1, false);
             put(addr(comm, 1), cob | 0x8000_0000, 4, true);
             put(addr(comm, 2), 0xFF, 1, true);
@@ -127,6 +138,7 @@ impl Node {
         put(cia402::MODES_OF_OPERATION, 0, 1, true);
         put(cia402::MODES_DISPLAY, 0, 1, false);
         put(cia402::POSITION_ACTUAL, 0, 4, false);
+        put(VELOCITY_ACTUAL, 0, 4, false);
         put(cia402::TARGET_POSITION, 0, 4, true);
         put(addr(0x60C2, 0), 2, 1, false);
         put(cia402::INTERPOLATION_PERIOD, 1, 1, true);
@@ -162,6 +174,8 @@ impl Node {
         self.set(cia402::STATUSWORD, self.drive.statusword() as u32);
         let inc = (self.q * self.config.increments_per_unit).round() as i32;
         self.set(cia402::POSITION_ACTUAL, inc as u32);
+        let vel = (self.qd * self.config.increments_per_unit).round() as i32;
+        self.set(VELOCITY_ACTUAL, vel as u32);
         let mode = self.get(cia402::MODES_OF_OPERATION);
         self.set(cia402::MODES_DISPLAY, mode);
     }
@@ -194,7 +208,7 @@ impl Node {
                 },
                 Some(_) => {
                     let v = u32::from_le_bytes(data);
-                    if (at.index == 0x1600 || at.index == 0x1A00)
+                    if matches!(at.index, 0x1600 | 0x1A00 | 0x1A01)
                         && at.sub > 0
                         && Mapped::decode(v).is_err()
                     {
@@ -251,8 +265,8 @@ impl Node {
     }
 
     /// SYNC: take the target, move for one interpolation period, answer
-    /// with TPDO1.
-    fn sync(&mut self, shared: &Shared) -> Option<Frame> {
+    /// with TPDO1 and TPDO2 (those configured).
+    fn sync(&mut self, shared: &Shared) -> Vec<Frame> {
         let period = self.get(cia402::INTERPOLATION_PERIOD) as f64
             * 10f64.powi(self.get(cia402::INTERPOLATION_INDEX) as u8 as i8 as i32);
         let target =
@@ -271,7 +285,7 @@ impl Node {
                 self.q = s.q[*j];
                 self.qd = s.qd[*j];
             }
-            return self.tpdo();
+            return self.tpdos();
         }
         let h = 1.0e-4;
         let steps = ((period / h).round() as usize).clamp(1, 1000);
@@ -291,17 +305,23 @@ impl Node {
             self.qd += tau / self.config.inertia * h;
             self.q += self.qd * h;
         }
-        self.tpdo()
+        self.tpdos()
     }
 
-    /// TPDO1 of the present state, if it is configured and the node runs.
-    fn tpdo(&mut self) -> Option<Frame> {
+    /// TPDO1 and TPDO2 of the present state, those configured.
+    fn tpdos(&mut self) -> Vec<Frame> {
         self.refresh();
-        let comm = self.get(addr(0x1800, 1));
+        (0..2).filter_map(|n| self.tpdo(n)).collect()
+    }
+
+    /// TPDO `n + 1` of the present state, if it is configured and the
+    /// node runs.
+    fn tpdo(&self, n: u16) -> Option<Frame> {
+        let comm = self.get(addr(0x1800 + n, 1));
         if comm & 0x8000_0000 != 0 || self.nmt != NmtState::Operational {
             return None;
         }
-        let map = self.mapping(0x1A00);
+        let map = self.mapping(0x1A00 + n);
         let pdo = canopen::PdoMap::new(&map).ok()?;
         let values: Vec<u32> = map.iter().map(|m| self.get(m.at)).collect();
         pdo.pack((comm & 0x7FF) as u16, &values).ok()
@@ -450,7 +470,7 @@ fn handle(node: &mut Node, f: &Frame, shared: &Shared) -> Vec<Frame> {
         return vec![];
     }
     if cob == canopen::SYNC_ID {
-        return node.sync(shared).into_iter().collect();
+        return node.sync(shared);
     }
     if cob == 0x600 + id as u16 {
         return match SdoRequest::decode(f, id) {

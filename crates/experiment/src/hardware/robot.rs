@@ -582,7 +582,12 @@ impl<const N: usize> LoopPlant<N> for HardwareRobotPlant<N> {
             let mut err = None;
             for (j, d) in drives.iter_mut().enumerate() {
                 match d.finish_cycle() {
-                    Ok(fb) => self.q[j] = fb.position,
+                    Ok(fb) => {
+                        self.q[j] = fb.position;
+                        // the drive's velocity actual value (0x606C), or
+                        // for a drive without it the difference of positions
+                        self.qd[j] = fb.velocity.unwrap_or((fb.position - before[j]) / dt);
+                    }
                     Err(e) => {
                         err = Some(format!("node {}: {e}", nodes[j]));
                         break;
@@ -592,8 +597,6 @@ impl<const N: usize> LoopPlant<N> for HardwareRobotPlant<N> {
             if let Some(e) = err {
                 return Err(self.fault(e));
             }
-            // the drives report positions: velocities by difference
-            self.qd = (self.q - before) / dt;
             self.fresh = Some(self.k);
             self.last_state = Some(Instant::now());
         }
