@@ -204,6 +204,9 @@ pub struct HardwareSensorPlant<const N: usize> {
     started: bool,
 }
 
+/// A plant with devices in it, and the robot's kinematics shared with it.
+pub type WithDevices<const N: usize> = (Box<dyn LoopPlant<N>>, Box<dyn Kinematics<N>>);
+
 /// The plant `inner` with the devices of `spec` in place of its parts;
 /// devices are opened (and must answer) here, so a wrong address is a
 /// configuration error naming its key. The robot's `kinematics` give the
@@ -215,7 +218,7 @@ pub fn plant<const N: usize>(
     kinematics: Box<dyn Kinematics<N>>,
     dt: f64,
     interface: Interface,
-) -> Result<(Box<dyn LoopPlant<N>>, Box<dyn Kinematics<N>>), ConfigError> {
+) -> Result<WithDevices<N>, ConfigError> {
     let inner = match &spec.robot {
         Some(r) => {
             if interface != Interface::Position {
