@@ -691,3 +691,47 @@ fn bad_calibration_and_tool_settings_name_their_key() {
         "{e}"
     );
 }
+
+#[test]
+fn a_socketcan_interface_that_does_not_exist_is_named() {
+    let bad = |hw: &str| match run_admittance(hw, 0.2, None) {
+        Err(e) => {
+            assert_eq!(e.exit_code(), 2, "{e}");
+            e.to_string()
+        }
+        Ok(r) => panic!("ran: {:?}", r.metrics.stopped),
+    };
+    // a real sensor is needed for a real robot: one that does not answer
+    // would be opened after the robot, which fails first
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let sensor = format!("[hardware.sensor]\ndevice = \"netft\"\naddress = \"127.0.0.1:{port}\"\ncounts_per_force = 1e6\ncounts_per_torque = 1e6\n");
+    let ifaces: Vec<String> = (0..6).map(|j| format!("\"socketcan:fcnone{j}\"")).collect();
+    let e = bad(&format!(
+        "{sensor}[hardware.robot]\ndevice = \"cia402\"\naddress = [{}]\n",
+        ifaces.join(", ")
+    ));
+    assert!(
+        e.contains("`hardware.robot.address`")
+            && e.contains("cia402 node 1 on socketcan:fcnone0: socketcan `fcnone0`:"),
+        "{e}"
+    );
+    // one bus per drive
+    let same = ["\"socketcan:can0\""; 6].join(", ");
+    let e = bad(&format!(
+        "{sensor}[hardware.robot]\ndevice = \"cia402\"\naddress = [{same}]\n"
+    ));
+    assert!(
+        e.contains("named for joints 0 and 1: one bus per drive"),
+        "{e}"
+    );
+    // the kernel sets a SocketCAN interface's bit rate
+    let e = bad(&format!(
+        "{sensor}[hardware.robot]\ndevice = \"cia402\"\naddress = [{}]\nbitrate = 500000\n",
+        ifaces.join(", ")
+    ));
+    assert!(e.contains("`hardware.robot.bitrate`: slcan only"), "{e}");
+}

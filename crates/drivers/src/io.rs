@@ -1,5 +1,6 @@
 //! Thin std transports: a connected UDP socket, a TCP stream, a serial port
-//! or pty, a SocketCAN interface ([`socketcan`], feature `socketcan`, Linux). Each moves bytes and nothing else; the protocols are in
+//! or pty, a SocketCAN interface (`socketcan`, feature `socketcan`, Linux).
+//! Each moves bytes (or CAN frames) and nothing else; the protocols are in
 //! [`crate::proto`]. Reads wait at most a timeout, so a silent device is
 //! noticed.
 
@@ -47,6 +48,9 @@ impl<B: CanBus + ?Sized> CanBus for Box<B> {
         (**self).now()
     }
 }
+
+#[cfg(all(feature = "socketcan", target_os = "linux"))]
+pub mod socketcan;
 
 /// The [`ErrorKind`] of an I/O error.
 pub fn kind_of(e: &io::Error) -> ErrorKind {

@@ -376,3 +376,100 @@ fn sensor_simulators_report_in_their_frame_with_the_tools_weight() {
     let base = [1.0, 2.0, 22.62, 0.0, -1.962, 0.0];
     assert!(close(&got, &base, 0.0051), "ft300: {got:?}");
 }
+
+/// The kernel's `struct can_frame` (linux/can.h), written out by hand:
+/// `can_id` (u32, native order, flags EFF 1<<31, RTR 1<<30), `can_dlc`,
+/// three bytes of padding, eight of data.
+#[cfg(all(target_os = "linux", feature = "socketcan"))]
+fn can_frame_bytes(f: &forcectl_drivers::proto::slcan::Frame) -> [u8; 16] {
+    use forcectl_drivers::proto::slcan::Id;
+    let id = match f.id {
+        Id::Standard(id) => u32::from(id),
+        Id::Extended(id) => id | (1 << 31),
+    } | if f.remote { 1 << 30 } else { 0 };
+    let mut b = [0u8; 16];
+    b[..4].copy_from_slice(&id.to_ne_bytes());
+    b[4] = f.dlc;
+    b[8..].copy_from_slice(&f.data);
+    b
+}
+
+#[cfg(all(target_os = "linux", feature = "socketcan"))]
+fn can_frame_of(b: &[u8; 16]) -> forcectl_drivers::proto::slcan::Frame {
+    use forcectl_drivers::proto::slcan::{Frame, Id};
+    let raw = u32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
+    let id = if raw & (1 << 31) != 0 {
+        Id::Extended(raw & 0x1FFF_FFFF)
+    } else {
+        Id::Standard((raw & 0x7FF) as u16)
+    };
+    let mut data = [0u8; 8];
+    data.copy_from_slice(&b[8..]);
+    Frame {
+        id,
+        remote: raw & (1 << 30) != 0,
+        dlc: b[4],
+        data,
+        timestamp_ms: None,
+    }
+}
+
+#[cfg(all(target_os = "linux", feature = "socketcan"))]
+#[test]
+fn cia402_over_the_socketcan_transport() {
+    // This kernel may have no CAN sockets (no vcan): the SocketCAN
+    // transport's socket here is one end of a datagram socket pair, its
+    // peer a bridge that speaks the kernel's `struct can_frame` (written
+    // out by hand above) and passes the frames to the simulated drive on
+    // its slcan pty. All of the transport but the kernel's CAN_RAW.
+    use forcectl_drivers::io::socketcan::SocketCan;
+    use forcectl_drivers::io::CanBus;
+    use forcectl_drivers::proto::slcan::Frame;
+    use std::os::unix::net::UnixDatagram;
+    let (ours, theirs) = UnixDatagram::pair().unwrap();
+    let (h, joint) = sim::cia402::spawn(sim::cia402::Config::default()).unwrap();
+    let port = serial::open(&h.address, 115_200).unwrap();
+    let mut drive = Slcan::open(port, Bitrate::K500).unwrap();
+    theirs
+        .set_read_timeout(Some(Duration::from_millis(1)))
+        .unwrap();
+    let bridge = std::thread::spawn(move || loop {
+        let mut b = [0u8; 16];
+        match theirs.recv(&mut b) {
+            Ok(16) => drive.send(&can_frame_of(&b)).unwrap(),
+            Ok(0) => return,
+            Ok(n) => panic!("a datagram of {n} bytes"),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) => {}
+            Err(_) => return,
+        }
+        while let Ok(f) = drive.recv(Duration::from_micros(200)) {
+            if theirs.send(&can_frame_bytes(&f)).is_err() {
+                return;
+            }
+        }
+    });
+    let mut bus = SocketCan::from_fd(ours.into(), "pair0");
+    assert_eq!(bus.interface(), "pair0");
+    // the drive's boot-up message (0x700 + node, state 0), then nothing
+    // until the master speaks (no heartbeat yet): a timeout
+    let boot = bus.recv(T).unwrap();
+    assert_eq!(boot, Frame::new(0x705, &[0]).unwrap());
+    let e = bus.recv(Duration::from_millis(20)).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Timeout);
+    let mut d = Cia402::connect(bus, drive_config()).unwrap();
+    let fb = d.enable(10).unwrap();
+    assert_eq!(fb.state, Some(State::OperationEnabled));
+    let mut last = fb;
+    for k in 0..200 {
+        last = d.cycle(0.1 * (k as f64 / 50.0).min(1.0)).unwrap();
+    }
+    assert!((last.position - 0.1).abs() < 1e-3, "{}", last.position);
+    assert!(last.velocity.unwrap().abs() < 1e-2);
+    assert!((joint.get() - 0.1).abs() < 1e-3);
+    drop(d);
+    bridge.join().unwrap();
+}

@@ -11,9 +11,11 @@
 //! [hardware.robot]
 //! device = "cia402"             # CANopen CiA 402 drives in CSP mode over slcan
 //! address = ["/dev/ttyACM0", "/dev/ttyACM1"]  # one slcan adapter per joint
+//! # or SocketCAN interfaces (Linux; bit rate set with `ip link`):
+//! # address = ["socketcan:can0", "socketcan:can1"]
 //! nodes = [1, 2]                # node ids, one per joint (default: all 1)
 //! increments_per_unit = 10000   # position increments per rad (or m)
-//! bitrate = 1000000             # bit/s
+//! bitrate = 1000000             # bit/s (slcan only)
 //! heartbeat = 0.1               # s, asked of each drive (lost after 3 of them)
 //! ```
 //!
@@ -32,7 +34,8 @@ use forcectl_config::ConfigError;
 use forcectl_core::plant::{Command, Measurement, Truth};
 use forcectl_drivers::device::canopen::{Cia402, DriveConfig, Slcan};
 use forcectl_drivers::device::rtde::{self, RobotState, Rtde};
-use forcectl_drivers::io::serial::{self, TTYPort};
+use forcectl_drivers::io::serial;
+use forcectl_drivers::io::CanBus;
 use forcectl_drivers::proto::slcan::Bitrate;
 use forcectl_drivers::sim::{self, Coupling, Fault, WrenchCell};
 use nalgebra::SVector;
@@ -105,7 +108,7 @@ enum Device {
         hold: [f64; 6],
     },
     Cia402 {
-        drives: Vec<Cia402<TTYPort>>,
+        drives: Vec<Cia402<Box<dyn CanBus + Send>>>,
         nodes: Vec<u8>,
     },
 }
@@ -343,18 +346,37 @@ pub fn plant<const N: usize>(
                 _ => {
                     return Err(cx.err(
                         "hardware.robot.address",
-                        format!("cia402: one serial port (slcan adapter) per joint: a list of {N}"),
+                        format!("cia402: one bus per joint, a serial port (slcan adapter) or `socketcan:IFACE`: a list of {N}"),
                     ))
                 }
             };
+            for (j, p) in ports.iter().enumerate() {
+                if ports[..j].contains(p) {
+                    return Err(cx.err(
+                        "hardware.robot.address",
+                        format!("cia402: `{p}` named for joints {} and {j}: one bus per drive (a shared bus is not done yet)", ports.iter().position(|q| q == p).unwrap_or(0)),
+                    ));
+                }
+            }
+            if s.bitrate.is_some() && ports.iter().any(|p| can_interface(p).is_some()) {
+                return Err(cx.err(
+                    "hardware.robot.bitrate",
+                    "slcan only: a SocketCAN interface's bit rate is the kernel's (ip link set IFACE type can bitrate N)",
+                ));
+            }
             let mut drives = Vec::new();
             for (j, (port, &node)) in ports.iter().zip(&nodes).enumerate() {
                 let what = format!("cia402 node {node} on {port}");
                 let err = |e: &dyn std::fmt::Display| {
                     cx.err("hardware.robot.address", format!("{what}: {e}"))
                 };
-                let t = serial::open(port, 115_200).map_err(|e| err(&e))?;
-                let bus = Slcan::open(t, bitrate).map_err(|e| err(&e))?;
+                let bus: Box<dyn CanBus + Send> = match can_interface(port) {
+                    Some(iface) => open_socketcan(iface).map_err(|e| err(&e))?,
+                    None => {
+                        let t = serial::open(port, 115_200).map_err(|e| err(&e))?;
+                        Box::new(Slcan::open(t, bitrate).map_err(|e| err(&e))?)
+                    }
+                };
                 let cfg = DriveConfig {
                     node,
                     period: Duration::from_millis(ms.round() as u64),
@@ -632,4 +654,23 @@ impl<const N: usize> Drop for HardwareRobotPlant<N> {
             }
         }
     }
+}
+
+/// The SocketCAN interface an address names (`socketcan:can0`).
+fn can_interface(address: &str) -> Option<&str> {
+    address.strip_prefix("socketcan:")
+}
+
+#[cfg(target_os = "linux")]
+fn open_socketcan(interface: &str) -> std::io::Result<Box<dyn CanBus + Send>> {
+    let bus = forcectl_drivers::io::socketcan::SocketCan::open(interface)?;
+    Ok(Box::new(bus))
+}
+
+#[cfg(not(target_os = "linux"))]
+fn open_socketcan(interface: &str) -> std::io::Result<Box<dyn CanBus + Send>> {
+    Err(std::io::Error::new(
+        std::io::ErrorKind::Unsupported,
+        format!("socketcan `{interface}`: SocketCAN is Linux's"),
+    ))
 }
