@@ -179,11 +179,21 @@ fn cia402_drive_is_configured_enabled_and_follows_csp_targets() {
     assert_eq!(fb.state, Some(State::OperationEnabled));
     // a ramp to 0.2 rad over 100 cycles, then hold
     let mut last = fb;
+    let mut ramp = None;
     for k in 0..300 {
         let target = 0.2 * (k as f64 / 100.0).min(1.0);
         last = d.cycle(target).unwrap();
+        if k == 90 {
+            ramp = last.velocity;
+        }
     }
     assert!((last.position - 0.2).abs() < 1e-3, "{}", last.position);
+    // the velocity actual value (0x606C, TPDO2): 0.002 rad per 2 ms cycle
+    // on the ramp, 1 rad/s; at rest at the end
+    let ramp = ramp.expect("the drive maps its velocity to TPDO2");
+    assert!((ramp - 1.0).abs() < 0.2, "on the ramp: {ramp} rad/s");
+    let rest = last.velocity.unwrap();
+    assert!(rest.abs() < 1e-2, "held: {rest} rad/s");
     assert!((joint.get() - 0.2).abs() < 1e-3);
 
     h.inject(Some(Fault::DeviceFault));
@@ -193,6 +203,28 @@ fn cia402_drive_is_configured_enabled_and_follows_csp_targets() {
         }
     };
     assert_eq!(e.kind(), ErrorKind::Device, "{e}");
+}
+
+#[test]
+fn cia402_drive_without_a_second_tpdo_reports_positions_only() {
+    // TPDO2 does not exist: its set-up is aborted by the drive, the master
+    // goes on without the velocity
+    let cfg = sim::cia402::Config {
+        velocity_pdo: false,
+        ..Default::default()
+    };
+    let (h, _) = sim::cia402::spawn(cfg).unwrap();
+    let port = serial::open(&h.address, 115_200).unwrap();
+    let bus = Slcan::open(port, Bitrate::K500).unwrap();
+    let mut d = Cia402::connect(bus, drive_config()).unwrap();
+    d.enable(10).unwrap();
+    let mut last = None;
+    for k in 0..100 {
+        last = Some(d.cycle(0.1 * (k as f64 / 50.0).min(1.0)).unwrap());
+    }
+    let last = last.unwrap();
+    assert!((last.position - 0.1).abs() < 1e-3, "{}", last.position);
+    assert_eq!(last.velocity, None);
 }
 
 #[test]
@@ -298,4 +330,146 @@ fn rtde_refuses_nothing_listening() {
         .port();
     let e = Rtde::connect(SocketAddr::from(([127, 0, 0, 1], port)), 500.0, T).unwrap_err();
     assert_eq!(e.kind(), std::io::ErrorKind::ConnectionRefused);
+}
+
+#[test]
+fn sensor_simulators_report_in_their_frame_with_the_tools_weight() {
+    use forcectl_core::ft::ToolGravity;
+    use forcectl_core::nalgebra::{Matrix3, Vector3};
+    // the sensor turned 90° about the base x axis, a 2 kg tool 10 cm out
+    // along its x axis, gravity along base −z; the contact wrench (base
+    // frame) is [1, 2, 3] N. By hand: Rᵀ·F = [1, 3, −2]; the tool's weight
+    // in the sensor frame −m·Rᵀg = [0, 19.62, 0] N, its torque c × F =
+    // [0, 0, 1.962] N·m.
+    let r = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
+    let mount = sim::Mount {
+        tool: Some(ToolGravity {
+            mass: 2.0,
+            com: Vector3::new(0.1, 0.0, 0.0),
+        }),
+        ..Default::default()
+    };
+    let want = [1.0, 22.62, -2.0, 0.0, 0.0, 1.962];
+    let cell = WrenchCell::default();
+    cell.set_oriented([1.0, 2.0, 3.0, 0.0, 0.0, 0.0], r);
+    let cfg = sim::netft::Config {
+        mount,
+        ..Default::default()
+    };
+    let (h, _) = sim::netft::spawn(cfg, cell.clone()).unwrap();
+    let mut s = NetFt::connect(h.address.parse().unwrap(), Scale::si(1e6, 1e6).unwrap()).unwrap();
+    let got = s.read(T).unwrap().wrench;
+    assert!(close(&got, &want, 1e-6), "netft: {got:?}");
+    // in the base frame: the contact plus the tool's weight, turned back
+    let cfg = sim::ft300::Config {
+        streaming: true,
+        mount: sim::Mount {
+            base_frame: true,
+            ..mount
+        },
+        ..Default::default()
+    };
+    let h = sim::ft300::spawn(cfg, cell).unwrap();
+    let mut s = Ft300::open(serial::open(&h.address, 19200).unwrap(), T).unwrap();
+    let got = s.read(T).unwrap().wrench;
+    // R·[0, 19.62, 0] = [0, 0, 19.62]; R·[0, 0, 1.962] = [0, −1.962, 0]
+    let base = [1.0, 2.0, 22.62, 0.0, -1.962, 0.0];
+    assert!(close(&got, &base, 0.0051), "ft300: {got:?}");
+}
+
+/// The kernel's `struct can_frame` (linux/can.h), written out by hand:
+/// `can_id` (u32, native order, flags EFF 1<<31, RTR 1<<30), `can_dlc`,
+/// three bytes of padding, eight of data.
+#[cfg(all(target_os = "linux", feature = "socketcan"))]
+fn can_frame_bytes(f: &forcectl_drivers::proto::slcan::Frame) -> [u8; 16] {
+    use forcectl_drivers::proto::slcan::Id;
+    let id = match f.id {
+        Id::Standard(id) => u32::from(id),
+        Id::Extended(id) => id | (1 << 31),
+    } | if f.remote { 1 << 30 } else { 0 };
+    let mut b = [0u8; 16];
+    b[..4].copy_from_slice(&id.to_ne_bytes());
+    b[4] = f.dlc;
+    b[8..].copy_from_slice(&f.data);
+    b
+}
+
+#[cfg(all(target_os = "linux", feature = "socketcan"))]
+fn can_frame_of(b: &[u8; 16]) -> forcectl_drivers::proto::slcan::Frame {
+    use forcectl_drivers::proto::slcan::{Frame, Id};
+    let raw = u32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
+    let id = if raw & (1 << 31) != 0 {
+        Id::Extended(raw & 0x1FFF_FFFF)
+    } else {
+        Id::Standard((raw & 0x7FF) as u16)
+    };
+    let mut data = [0u8; 8];
+    data.copy_from_slice(&b[8..]);
+    Frame {
+        id,
+        remote: raw & (1 << 30) != 0,
+        dlc: b[4],
+        data,
+        timestamp_ms: None,
+    }
+}
+
+#[cfg(all(target_os = "linux", feature = "socketcan"))]
+#[test]
+fn cia402_over_the_socketcan_transport() {
+    // This kernel may have no CAN sockets (no vcan): the SocketCAN
+    // transport's socket here is one end of a datagram socket pair, its
+    // peer a bridge that speaks the kernel's `struct can_frame` (written
+    // out by hand above) and passes the frames to the simulated drive on
+    // its slcan pty. All of the transport but the kernel's CAN_RAW.
+    use forcectl_drivers::io::socketcan::SocketCan;
+    use forcectl_drivers::io::CanBus;
+    use forcectl_drivers::proto::slcan::Frame;
+    use std::os::unix::net::UnixDatagram;
+    let (ours, theirs) = UnixDatagram::pair().unwrap();
+    let (h, joint) = sim::cia402::spawn(sim::cia402::Config::default()).unwrap();
+    let port = serial::open(&h.address, 115_200).unwrap();
+    let mut drive = Slcan::open(port, Bitrate::K500).unwrap();
+    theirs
+        .set_read_timeout(Some(Duration::from_millis(1)))
+        .unwrap();
+    let bridge = std::thread::spawn(move || loop {
+        let mut b = [0u8; 16];
+        match theirs.recv(&mut b) {
+            Ok(16) => drive.send(&can_frame_of(&b)).unwrap(),
+            Ok(0) => return,
+            Ok(n) => panic!("a datagram of {n} bytes"),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) => {}
+            Err(_) => return,
+        }
+        while let Ok(f) = drive.recv(Duration::from_micros(200)) {
+            if theirs.send(&can_frame_bytes(&f)).is_err() {
+                return;
+            }
+        }
+    });
+    let mut bus = SocketCan::from_fd(ours.into(), "pair0");
+    assert_eq!(bus.interface(), "pair0");
+    // the drive's boot-up message (0x700 + node, state 0), then nothing
+    // until the master speaks (no heartbeat yet): a timeout
+    let boot = bus.recv(T).unwrap();
+    assert_eq!(boot, Frame::new(0x705, &[0]).unwrap());
+    let e = bus.recv(Duration::from_millis(20)).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Timeout);
+    let mut d = Cia402::connect(bus, drive_config()).unwrap();
+    let fb = d.enable(10).unwrap();
+    assert_eq!(fb.state, Some(State::OperationEnabled));
+    let mut last = fb;
+    for k in 0..200 {
+        last = d.cycle(0.1 * (k as f64 / 50.0).min(1.0)).unwrap();
+    }
+    assert!((last.position - 0.1).abs() < 1e-3, "{}", last.position);
+    assert!(last.velocity.unwrap().abs() < 1e-2);
+    assert!((joint.get() - 0.1).abs() < 1e-3);
+    drop(d);
+    bridge.join().unwrap();
 }
