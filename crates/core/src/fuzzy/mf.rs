@@ -258,6 +258,18 @@ impl<T: Real> Mf<T> {
         Self { shape }
     }
 
+    /// A closed interval outside which μ is exactly 0 (the triangle's
+    /// `[a, c]`, the trapezoid's `[a, d]`), or `None` when μ is positive
+    /// everywhere (Gaussians, sigmoid, bell) or the set is a `constant`.
+    /// The Mamdani grid loop skips the points outside it.
+    pub fn support(&self) -> Option<(T, T)> {
+        match self.shape {
+            Shape::Triangle(a, _, c) => Some((a, c)),
+            Shape::Trapezoid(a, _, _, d) => Some((a, d)),
+            _ => None,
+        }
+    }
+
     /// μ(x). Exact at the edges, as MATLAB: a triangle is 0 at and outside
     /// `a` and `c` and 1 at `b`, so `a = b` gives a vertical left edge with
     /// μ(a) = 1 (a left shoulder over a range that starts at `a`); a trapezoid

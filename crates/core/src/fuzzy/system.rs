@@ -838,11 +838,63 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             Aggregation::Max => max(y, v),
             Aggregation::Sum => y + v,
         };
-        let mu_at = |x: T| -> T {
+        let n = self.ops.resolution;
+        let last = n.saturating_sub(1);
+        let step = (var.hi - var.lo) / c::<T>(last as f64);
+        // numpy.linspace: i·step + lo, the last point exactly hi.
+        let x_at = |i: usize| {
+            if i == last {
+                var.hi
+            } else {
+                c::<T>(i as f64) * step + var.lo
+            }
+        };
+        // The first grid index whose point is not `below` (x_at is
+        // non-decreasing: i·step and + lo round monotonically, and the last
+        // point is hi).
+        let first_not = |below: &dyn Fn(T) -> bool| {
+            let (mut l, mut h) = (0usize, n);
+            while l < h {
+                let mid = l + (h - l) / 2;
+                if below(x_at(mid)) {
+                    l = mid + 1;
+                } else {
+                    h = mid;
+                }
+            }
+            l
+        };
+        // The sets that take part, in set order, each with the grid indices
+        // `i0..i1` outside which its μ is exactly 0 (its support): skipping
+        // those points changes no sum, max or min (every term there is 0).
+        let mut active = [(0usize, zero, 0usize, 0usize); NS];
+        let mut n_active = 0usize;
+        let (mut lo_i, mut hi_i) = (n, 0usize);
+        for (s, (mf, &w)) in var.sets().iter().zip(by_set.iter()).enumerate() {
+            if w > zero {
+                let (i0, i1) = match mf.support() {
+                    Some((a, b)) => (first_not(&|x| x < a), first_not(&|x| !(x > b))),
+                    None => (0, n),
+                };
+                if let Some(slot) = active.get_mut(n_active) {
+                    *slot = (s, w, i0, i1);
+                    n_active += 1;
+                }
+                lo_i = lo_i.min(i0);
+                hi_i = hi_i.max(i1);
+            }
+        }
+        if singles {
+            (lo_i, hi_i) = (0, n);
+        }
+        let active = active.get(..n_active).unwrap_or(&[]);
+        let mu_at = |i: usize, x: T| -> T {
             let mut y = zero;
-            for (mf, &w) in var.sets().iter().zip(by_set.iter()) {
-                if w > zero {
-                    y = fold(y, apply(w, mf.membership(x)));
+            for &(s, w, i0, i1) in active {
+                if i0 <= i && i < i1 {
+                    if let Some(mf) = var.set(s) {
+                        y = fold(y, apply(w, mf.membership(x)));
+                    }
                 }
             }
             if singles {
@@ -864,25 +916,13 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             }
         };
 
-        let n = self.ops.resolution;
-        let last = n.saturating_sub(1);
-        let step = (var.hi - var.lo) / c::<T>(last as f64);
-        // numpy.linspace: i·step + lo, the last point exactly hi.
-        let x_at = |i: usize| {
-            if i == last {
-                var.hi
-            } else {
-                c::<T>(i as f64) * step + var.lo
-            }
-        };
-
         match self.ops.defuzzifier {
             Defuzzifier::Centroid | Defuzzifier::WeightedAverage => {
                 let mut num = zero;
                 let mut den = zero;
-                for i in 0..n {
+                for i in lo_i..hi_i {
                     let x = x_at(i);
-                    let m = mu_at(x);
+                    let m = mu_at(i, x);
                     num += x * m;
                     den += m;
                 }
@@ -890,17 +930,17 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             }
             Defuzzifier::Bisector => {
                 let mut total = zero;
-                for i in 0..n {
-                    total += mu_at(x_at(i));
+                for i in lo_i..hi_i {
+                    total += mu_at(i, x_at(i));
                 }
                 if total <= zero {
                     return None;
                 }
                 let half = total * c::<T>(0.5);
                 let mut run = zero;
-                for i in 0..n {
+                for i in lo_i..hi_i {
                     let x = x_at(i);
-                    run += mu_at(x);
+                    run += mu_at(i, x);
                     if run >= half {
                         return Some(x);
                     }
@@ -910,9 +950,9 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             Defuzzifier::Mom | Defuzzifier::Som | Defuzzifier::Lom => {
                 let mut best = zero;
                 let (mut first, mut lastx, mut sum, mut count) = (zero, zero, zero, 0usize);
-                for i in 0..n {
+                for i in lo_i..hi_i {
                     let x = x_at(i);
-                    let m = mu_at(x);
+                    let m = mu_at(i, x);
                     if m > best {
                         best = m;
                         first = x;

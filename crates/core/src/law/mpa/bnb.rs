@@ -33,7 +33,7 @@
 //! bounds the work; its exhaustion is a [`Status`], with the best sequence
 //! found so far.
 
-use super::model::{ForceModel, Interval};
+use super::model::{ForceModel, Interval, IntervalLanes};
 use crate::error::{check, ParamError};
 use crate::real::{c, is_finite, Real};
 
@@ -208,25 +208,60 @@ pub struct Solution<T, const H: usize> {
     pub stats: Stats,
 }
 
+/// A node's state: the virtual position it set, the predicted state after
+/// its step, and the cumulative cost `J^(j)`.
 #[derive(Debug, Clone, Copy)]
 struct Node<T> {
-    delta: T,
     xv: T,
     x: T,
     v: T,
     cost: T,
-    bound: T,
 }
 
-impl<T: Real> Node<T> {
-    fn zero() -> Self {
+/// One level of the search tree: the children of one node, one lane per
+/// alternative (structure of arrays, so the model step runs over all the
+/// alternatives at once), and the visiting order of the children kept.
+#[derive(Debug, Clone, Copy)]
+struct Level<T, const M: usize> {
+    lanes: Lanes<T, M>,
+    /// `J^(j) + J_L`, the ordering and pruning key (kept children only).
+    key: [T; M],
+    /// Lanes of the kept children, in visiting order.
+    order: [u8; M],
+    count: usize,
+    cursor: usize,
+}
+
+impl<T: Real, const M: usize> Lanes<T, M> {
+    fn new() -> Self {
         Self {
-            delta: T::zero(),
-            xv: T::zero(),
-            x: T::zero(),
-            v: T::zero(),
-            cost: T::zero(),
-            bound: T::zero(),
+            xv: [T::zero(); M],
+            x: [T::zero(); M],
+            v: [T::zero(); M],
+            cost: [T::zero(); M],
+        }
+    }
+
+    /// The state of lane `i`.
+    #[inline(always)]
+    fn node(&self, i: usize) -> Option<Node<T>> {
+        Some(Node {
+            xv: *self.xv.get(i)?,
+            x: *self.x.get(i)?,
+            v: *self.v.get(i)?,
+            cost: *self.cost.get(i)?,
+        })
+    }
+}
+
+impl<T: Real, const M: usize> Level<T, M> {
+    fn new() -> Self {
+        Self {
+            lanes: Lanes::new(),
+            key: [T::zero(); M],
+            order: [0; M],
+            count: 0,
+            cursor: 0,
         }
     }
 }
@@ -235,10 +270,9 @@ impl<T: Real> Node<T> {
 /// alternatives, reused from solve to solve (no allocation).
 #[derive(Debug, Clone)]
 pub struct BranchAndBound<T: Real, const H: usize, const M: usize> {
-    children: [[Node<T>; M]; H],
-    order: [[u8; M]; H],
-    count: [usize; H],
-    cursor: [usize; H],
+    levels: [Level<T, M>; H],
+    /// The distinct, rate-feasible alternatives, smallest moves first; the
+    /// lanes past `n_alts` hold 0.
     alts: [T; M],
     n_alts: usize,
     path: [T; H],
@@ -258,8 +292,9 @@ fn within<T: Real>(p: &Problem<T>, xv: T) -> bool {
 
 /// Child of `parent` at level `j` (1-based) with increment `delta`: the model
 /// stepped once (or, at `j == H_c`, through the rest of the horizon) and the
-/// cost accumulated. One function for every solver, so equal sequences get
-/// bit-identical costs.
+/// cost accumulated. [`children`] computes the same, lane by lane, with the
+/// same operations in the same order: equal sequences get bit-identical
+/// costs in every solver.
 #[inline(always)]
 fn expand<T: Real>(p: &Problem<T>, f_ref: &[T], parent: &Node<T>, j: usize, delta: T) -> Node<T> {
     let xv = parent.xv + delta;
@@ -273,13 +308,74 @@ fn expand<T: Real>(p: &Problem<T>, f_ref: &[T], parent: &Node<T>, j: usize, delt
         let e = f_ref.get(i - 1).copied().unwrap_or_else(T::zero) - p.model.force(x, v);
         cost += e * e;
     }
-    Node {
-        delta,
-        xv,
-        x,
-        v,
-        cost,
-        bound: T::zero(),
+    Node { xv, x, v, cost }
+}
+
+/// [`expand`] for a model of mode `K` (the same operations).
+#[inline(always)]
+fn expand_k<T: Real, const K: u8>(
+    p: &Problem<T>,
+    f_ref: &[T],
+    parent: &Node<T>,
+    j: usize,
+    delta: T,
+) -> Node<T> {
+    let xv = parent.xv + delta;
+    let (mut x, mut v, mut cost) = (parent.x, parent.v, parent.cost);
+    let last = if j == p.h_c { p.h_p } else { j };
+    for i in j..=last {
+        let (x1, v1) = p.model.step_k::<K>(x, v, xv);
+        x = x1;
+        v = v1;
+        let e = f_ref.get(i - 1).copied().unwrap_or_else(T::zero) - p.model.force_k::<K>(x, v);
+        cost += e * e;
+    }
+    Node { xv, x, v, cost }
+}
+
+/// The lanes of a set of children: one per alternative.
+#[derive(Debug, Clone, Copy)]
+struct Lanes<T, const M: usize> {
+    xv: [T; M],
+    x: [T; M],
+    v: [T; M],
+    cost: [T; M],
+}
+
+/// [`expand`] for every alternative at once, lane by lane (mode `K`).
+#[inline(always)]
+fn children<T: Real, const K: u8, const M: usize>(
+    p: &Problem<T>,
+    f_ref: &[T],
+    alts: &[T; M],
+    parent: &Node<T>,
+    j: usize,
+    out: &mut Lanes<T, M>,
+) {
+    for (o, &a) in out.xv.iter_mut().zip(alts.iter()) {
+        *o = parent.xv + a;
+    }
+    let mut f = [T::zero(); M];
+    p.model
+        .step_lanes::<K, M>(parent.x, parent.v, &out.xv, &mut out.x, &mut out.v);
+    p.model.force_lanes::<K, M>(&out.x, &out.v, &mut f);
+    // [BaptistaPredictive], eq. (20)/(21): (f_dc(k+i) − f_m(k+i))²
+    let r = f_ref.get(j - 1).copied().unwrap_or_else(T::zero);
+    for (c, &f) in out.cost.iter_mut().zip(f.iter()) {
+        let e = r - f;
+        *c = parent.cost + e * e;
+    }
+    if j == p.h_c {
+        // a leaf: x_v held through the rest of the horizon
+        for i in (j + 1)..=p.h_p {
+            p.model.hold_lanes::<K, M>(&mut out.x, &mut out.v, &out.xv);
+            p.model.force_lanes::<K, M>(&out.x, &out.v, &mut f);
+            let r = f_ref.get(i - 1).copied().unwrap_or_else(T::zero);
+            for (c, &f) in out.cost.iter_mut().zip(f.iter()) {
+                let e = r - f;
+                *c += e * e;
+            }
+        }
     }
 }
 
@@ -301,8 +397,9 @@ fn bound_pays<T: Real>(p: &Problem<T>, j: usize, m: usize) -> bool {
     subtree > 3 * (p.h_p - j)
 }
 
-/// The interval lower bound on the cost of steps `j+1..=H_p` below `node`.
-#[inline]
+/// The interval lower bound on the cost of steps `j+1..=H_p` below `node`:
+/// the reference of [`interval_bound_lanes`], which the search uses.
+#[cfg(test)]
 fn interval_bound<T: Real>(
     p: &Problem<T>,
     f_ref: &[T],
@@ -335,14 +432,93 @@ fn interval_bound<T: Real>(
     (sum * (T::one() - eps) - eps * eps).max(T::zero())
 }
 
+/// [`interval_bound`] for the first `n` lanes of `lanes` at once (mode
+/// `K`), into `out`: lane by lane the same operations in the same order
+/// (the force interval that ends one sub-step is the one the next starts
+/// from, as in [`ForceModel::step_interval`]), so each lane is
+/// bit-identical to `interval_bound` of that child.
+#[inline(always)]
+fn interval_bound_lanes<T: Real, const K: u8, const M: usize>(
+    p: &Problem<T>,
+    f_ref: &[T],
+    lanes: &Lanes<T, M>,
+    j: usize,
+    (dmin, dmax): (T, T),
+    n: usize,
+    out: &mut [T; M],
+) {
+    if j >= p.h_c {
+        return;
+    }
+    let mut x = IntervalLanes {
+        lo: lanes.x,
+        hi: lanes.x,
+    };
+    let mut v = IntervalLanes {
+        lo: lanes.v,
+        hi: lanes.v,
+    };
+    let mut xv = IntervalLanes {
+        lo: [T::zero(); M],
+        hi: [T::zero(); M],
+    };
+    let mut f = xv;
+    let mut sum = [T::zero(); M];
+    p.model.force_interval_lanes::<K, M>(&x, &v, &mut f, n);
+    for i in (j + 1)..=p.h_p {
+        let m = c::<T>((i.min(p.h_c) - j) as f64);
+        let (lo_d, hi_d) = (m * dmin, m * dmax);
+        for ((lo, hi), &u) in xv
+            .lo
+            .iter_mut()
+            .zip(xv.hi.iter_mut())
+            .zip(lanes.xv.iter())
+            .take(n)
+        {
+            *lo = (u + lo_d).max(p.xv_min);
+            *hi = (u + hi_d).min(p.xv_max);
+        }
+        for _ in 0..p.model.substeps_of::<K>() {
+            p.model.substep_interval_lanes(&mut x, &mut v, &xv, &f, n);
+            p.model.force_interval_lanes::<K, M>(&x, &v, &mut f, n);
+        }
+        let r = f_ref.get(i - 1).copied().unwrap_or_else(T::zero);
+        for ((s, &lo), &hi) in sum.iter_mut().zip(f.lo.iter()).zip(f.hi.iter()).take(n) {
+            *s += Interval { lo, hi }.dist2(r);
+        }
+    }
+    // deflate for rounding, as `interval_bound`
+    let eps = c::<T>(1e-9);
+    for (o, &s) in out.iter_mut().zip(sum.iter()).take(n) {
+        *o = (s * (T::one() - eps) - eps * eps).max(T::zero());
+    }
+}
+
+/// The running state of one search.
+struct Search<T, const H: usize> {
+    bnb: bool,
+    use_bound: bool,
+    dmin: T,
+    dmax: T,
+    j_u: T,
+    have: bool,
+    best_seq: [T; H],
+    stats: Stats,
+    budget: u32,
+}
+
+impl<T: Real, const H: usize> Search<T, H> {
+    #[inline(always)]
+    fn over_budget(&self) -> bool {
+        self.budget > 0 && self.stats.nodes >= self.budget
+    }
+}
+
 impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
     /// An empty workspace.
     pub fn new() -> Self {
         Self {
-            children: [[Node::zero(); M]; H],
-            order: [[0; M]; H],
-            count: [0; H],
-            cursor: [0; H],
+            levels: [Level::new(); H],
             alts: [T::zero(); M],
             n_alts: 0,
             path: [T::zero(); H],
@@ -375,6 +551,7 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
             return Err(Status::InvalidInput);
         }
         self.n_alts = 0;
+        self.alts = [T::zero(); M];
         let (mut dmin, mut dmax) = (T::zero(), T::zero());
         let mut first = true;
         for &a in inp.alternatives {
@@ -420,10 +597,11 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
     }
 
     /// The warm start projected onto the alternatives, and its cost (if feasible).
-    fn warm(
+    fn warm<const K: u8>(
         &self,
         p: &Problem<T>,
         inp: &Input<T>,
+        f_ref: &[T],
         root: &Node<T>,
         stats: &mut Stats,
     ) -> Option<([T; H], T)> {
@@ -442,7 +620,7 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
                     best = a;
                 }
             }
-            node = expand(p, inp.f_ref, &node, j, best);
+            node = expand_k::<T, K>(p, f_ref, &node, j, best);
             stats.nodes += 1;
             if !within(p, node.xv) {
                 return None;
@@ -465,184 +643,303 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
         self.search(p, inp, false)
     }
 
+    /// One search, compiled once per model mode (contact law, one sub-step
+    /// or more): the arithmetic is the same in every mode.
     fn search(&mut self, p: &Problem<T>, inp: &Input<T>, bnb: bool) -> Solution<T, H> {
+        match p.model.mode() {
+            0 => self.search_k::<0>(p, inp, bnb),
+            1 => self.search_k::<1>(p, inp, bnb),
+            2 => self.search_k::<2>(p, inp, bnb),
+            _ => self.search_k::<3>(p, inp, bnb),
+        }
+    }
+
+    fn search_k<const K: u8>(
+        &mut self,
+        p: &Problem<T>,
+        inp: &Input<T>,
+        bnb: bool,
+    ) -> Solution<T, H> {
         let (dmin, dmax) = match self.prepare(p, inp) {
             Ok(d) => d,
             Err(s) => return Self::invalid(s),
         };
+        let f_ref = inp.f_ref.get(..p.h_p).unwrap_or(inp.f_ref);
         let root = Node {
-            delta: T::zero(),
             xv: inp.xv_prev,
             x: inp.x,
             v: inp.xdot,
             cost: T::zero(),
-            bound: T::zero(),
         };
-        let mut stats = Stats::default();
-        let mut best_seq = [T::zero(); H];
-        let mut j_u = T::max_value().unwrap_or_else(T::one);
-        let mut have = false;
+        let mut s = Search {
+            bnb,
+            use_bound: bnb && p.bound == LowerBound::Interval,
+            dmin,
+            dmax,
+            j_u: T::max_value().unwrap_or_else(T::one),
+            have: false,
+            best_seq: [T::zero(); H],
+            stats: Stats::default(),
+            budget: p.node_budget,
+        };
         if bnb {
-            if let Some((seq, cost)) = self.warm(p, inp, &root, &mut stats) {
-                best_seq = seq;
-                j_u = cost;
-                have = true;
+            if let Some((seq, cost)) = self.warm::<K>(p, inp, f_ref, &root, &mut s.stats) {
+                s.best_seq = seq;
+                s.j_u = cost;
+                s.have = true;
             }
         }
-        let use_bound = bnb && p.bound == LowerBound::Interval;
-        let budget = p.node_budget;
         let mut exhausted = false;
 
-        // depth-first search with an explicit stack of levels (level index
-        // `l` holds the children of decision `l + 1`)
-        let mut level = 0usize;
-        self.fill(
-            p, inp, &root, 0, bnb, use_bound, dmin, dmax, j_u, &mut stats,
-        );
-        'search: loop {
-            // next child at this level
-            let Some(node) = self.next_child(level, bnb, j_u, &mut stats) else {
-                if level == 0 {
-                    break;
-                }
-                level -= 1;
-                continue;
-            };
-            if let Some(s) = self.path.get_mut(level) {
-                *s = node.delta;
-            }
-            if level + 1 == p.h_c {
-                stats.leaves += 1;
-                if node.cost < j_u || !have {
-                    j_u = node.cost;
-                    have = true;
-                    best_seq = [T::zero(); H];
-                    for (b, &s) in best_seq.iter_mut().zip(self.path.iter()).take(p.h_c) {
-                        *b = s;
+        // Depth-first search with an explicit stack of levels (level index
+        // `l` holds the children of decision `l + 1`). The last decision's
+        // children, the leaves, are made and settled together by `leaves`.
+        if p.h_c == 1 {
+            exhausted = self.leaves::<K>(p, f_ref, &root, &mut s, false);
+        } else {
+            self.fill::<K>(p, f_ref, &root, 0, &mut s);
+            let mut level = 0usize;
+            loop {
+                // next child at this level
+                let Some(node) = self.next_child(level, &mut s) else {
+                    if level == 0 {
+                        break;
+                    }
+                    level -= 1;
+                    continue;
+                };
+                if level + 2 == p.h_c {
+                    if self.leaves::<K>(p, f_ref, &node, &mut s, true) {
+                        exhausted = true;
+                        break;
+                    }
+                } else {
+                    level += 1;
+                    self.fill::<K>(p, f_ref, &node, level, &mut s);
+                    if s.over_budget() {
+                        exhausted = true;
+                        break;
                     }
                 }
-            } else {
-                level += 1;
-                self.fill(
-                    p, inp, &node, level, bnb, use_bound, dmin, dmax, j_u, &mut stats,
-                );
-            }
-            if budget > 0 && stats.nodes >= budget {
-                exhausted = true;
-                break 'search;
             }
         }
-        if !have {
+        if !s.have {
             return Solution {
-                stats,
+                stats: s.stats,
                 ..Self::invalid(Status::Infeasible)
             };
         }
         Solution {
-            sequence: best_seq,
-            cost: j_u,
+            sequence: s.best_seq,
+            cost: s.j_u,
             status: if exhausted {
                 Status::BudgetExhausted
             } else {
                 Status::Optimal
             },
-            stats,
+            stats: s.stats,
         }
     }
 
-    /// Expands `parent` into the children of level `l` (decision `l + 1`).
-    #[allow(clippy::too_many_arguments)]
+    /// Expands `parent` into the children of level `l` (decision `l + 1`,
+    /// not the last), keeping those feasible and not pruned (eq. 22), in
+    /// increasing order of `J^(j) + J_L` (stable: ties stay in the order of
+    /// the alternatives) for branch-and-bound, in the alternatives' order
+    /// for enumeration.
     #[inline]
-    fn fill(
+    fn fill<const K: u8>(
         &mut self,
         p: &Problem<T>,
-        inp: &Input<T>,
+        f_ref: &[T],
         parent: &Node<T>,
         l: usize,
-        bnb: bool,
-        use_bound: bool,
-        dmin: T,
-        dmax: T,
-        j_u: T,
-        stats: &mut Stats,
+        s: &mut Search<T, H>,
     ) {
         let j = l + 1;
-        let mut n = 0usize;
-        let (Some(children), Some(order)) = (self.children.get_mut(l), self.order.get_mut(l))
-        else {
+        let Some(lv) = self.levels.get_mut(l) else {
             return;
         };
-        for &a in self.alts.iter().take(self.n_alts) {
-            if !within(p, parent.xv + a) {
-                stats.infeasible += 1;
-                continue;
-            }
-            let mut child = expand(p, inp.f_ref, parent, j, a);
-            stats.nodes += 1;
-            if !is_finite(child.cost) {
-                stats.infeasible += 1;
-                continue;
-            }
-            if use_bound && bound_pays(p, j, self.n_alts) {
-                child.bound = interval_bound(p, inp.f_ref, &child, j, dmin, dmax);
-            }
-            if bnb && child.cost + child.bound >= j_u {
-                stats.pruned += 1;
-                continue;
-            }
-            if let (Some(slot), Some(o)) = (children.get_mut(n), order.get_mut(n)) {
-                *slot = child;
-                *o = n as u8;
-                n += 1;
-            }
+        children::<T, K, M>(p, f_ref, &self.alts, parent, j, &mut lv.lanes);
+        // J_L of every lane (0 where the bound does not pay)
+        let mut bounds = [T::zero(); M];
+        if s.use_bound && bound_pays(p, j, self.n_alts) {
+            interval_bound_lanes::<T, K, M>(
+                p,
+                f_ref,
+                &lv.lanes,
+                j,
+                (s.dmin, s.dmax),
+                self.n_alts,
+                &mut bounds,
+            );
         }
-        if bnb {
-            // insertion sort of the order by J^(j) + J_L
-            for i in 1..n {
-                let mut k = i;
+        let mut n = 0usize;
+        for (i, &bound) in bounds.iter().enumerate().take(self.n_alts) {
+            let Some(node) = lv.lanes.node(i) else { break };
+            if !within(p, node.xv) {
+                s.stats.infeasible += 1;
+                continue;
+            }
+            s.stats.nodes += 1;
+            if !is_finite(node.cost) {
+                s.stats.infeasible += 1;
+                continue;
+            }
+            let key = node.cost + bound;
+            if s.bnb && key >= s.j_u {
+                s.stats.pruned += 1;
+                continue;
+            }
+            if let Some(k) = lv.key.get_mut(i) {
+                *k = key;
+            }
+            // insertion into the visiting order, after every key <= this one
+            let mut k = n;
+            if s.bnb {
                 while k > 0 {
-                    // k < n <= the length of both; a defined stop otherwise
-                    let (Some(a), Some(b)) = (
-                        order.get(k - 1).and_then(|&a| children.get(usize::from(a))),
-                        order.get(k).and_then(|&b| children.get(usize::from(b))),
-                    ) else {
+                    let Some(&prev) = lv.order.get(k - 1) else {
                         break;
                     };
-                    let ka = a.cost + a.bound;
-                    let kb = b.cost + b.bound;
-                    if kb < ka {
-                        order.swap(k - 1, k);
+                    let Some(&kp) = lv.key.get(usize::from(prev)) else {
+                        break;
+                    };
+                    if key < kp {
+                        if let Some(o) = lv.order.get_mut(k) {
+                            *o = prev;
+                        }
                         k -= 1;
                     } else {
                         break;
                     }
                 }
             }
+            if let Some(o) = lv.order.get_mut(k) {
+                *o = i as u8;
+            }
+            n += 1;
         }
-        if let (Some(cn), Some(cu)) = (self.count.get_mut(l), self.cursor.get_mut(l)) {
-            *cn = n;
-            *cu = 0;
+        lv.count = n;
+        lv.cursor = 0;
+    }
+
+    /// Makes the leaves below `parent` (the last decision) and settles them:
+    /// branch-and-bound visits the cheapest (the first in the alternatives'
+    /// order on ties) and prunes the rest, which cost at least as much as
+    /// the new incumbent; enumeration visits every one. The same visits and
+    /// counts as making them a level and popping them one by one.
+    /// `budget_after_fill`: check the node budget once the leaves are made,
+    /// before visiting any. Returns whether the node budget ran out.
+    #[inline]
+    fn leaves<const K: u8>(
+        &mut self,
+        p: &Problem<T>,
+        f_ref: &[T],
+        parent: &Node<T>,
+        s: &mut Search<T, H>,
+        budget_after_fill: bool,
+    ) -> bool {
+        let mut lanes = Lanes::new();
+        children::<T, K, M>(p, f_ref, &self.alts, parent, p.h_c, &mut lanes);
+        // the lanes kept (feasible, finite, not pruned) and the cheapest
+        let mut kept = [false; M];
+        let mut n = 0u32;
+        let mut best = None;
+        let mut best_cost = T::zero();
+        for (i, ((&xv, &cost), k)) in lanes
+            .xv
+            .iter()
+            .zip(lanes.cost.iter())
+            .zip(kept.iter_mut())
+            .enumerate()
+            .take(self.n_alts)
+        {
+            if !within(p, xv) {
+                s.stats.infeasible += 1;
+                continue;
+            }
+            s.stats.nodes += 1;
+            if !is_finite(cost) {
+                s.stats.infeasible += 1;
+                continue;
+            }
+            let key = cost + T::zero();
+            if s.bnb && key >= s.j_u {
+                s.stats.pruned += 1;
+                continue;
+            }
+            *k = true;
+            n += 1;
+            if best.is_none() || key < best_cost {
+                best = Some(i);
+                best_cost = key;
+            }
+        }
+        if budget_after_fill && s.over_budget() {
+            return true;
+        }
+        if s.bnb {
+            let Some(i) = best else {
+                return false;
+            };
+            self.visit_leaf(p, &lanes, i, s);
+            if s.over_budget() {
+                return true;
+            }
+            s.stats.pruned += n - 1;
+            return false;
+        }
+        for (i, &k) in kept.iter().enumerate().take(self.n_alts) {
+            if !k {
+                continue;
+            }
+            self.visit_leaf(p, &lanes, i, s);
+            if s.over_budget() {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// A complete sequence: the path so far and alternative `i` last.
+    #[inline(always)]
+    fn visit_leaf(&mut self, p: &Problem<T>, lanes: &Lanes<T, M>, i: usize, s: &mut Search<T, H>) {
+        let (Some(&cost), Some(&delta)) = (lanes.cost.get(i), self.alts.get(i)) else {
+            return;
+        };
+        if let Some(d) = self.path.get_mut(p.h_c - 1) {
+            *d = delta;
+        }
+        s.stats.leaves += 1;
+        if cost < s.j_u || !s.have {
+            s.j_u = cost;
+            s.have = true;
+            s.best_seq = [T::zero(); H];
+            for (b, &d) in s.best_seq.iter_mut().zip(self.path.iter()).take(p.h_c) {
+                *b = d;
+            }
         }
     }
 
-    /// The next child of level `l` still worth visiting.
+    /// The next child of level `l` still worth visiting; records its
+    /// increment on the path.
     #[inline]
-    fn next_child(&mut self, l: usize, bnb: bool, j_u: T, stats: &mut Stats) -> Option<Node<T>> {
-        let n = *self.count.get(l)?;
+    fn next_child(&mut self, l: usize, s: &mut Search<T, H>) -> Option<Node<T>> {
+        let lv = self.levels.get_mut(l)?;
         loop {
-            let cu = self.cursor.get_mut(l)?;
-            if *cu >= n {
+            if lv.cursor >= lv.count {
                 return None;
             }
-            let idx = *self.order.get(l)?.get(*cu)? as usize;
-            *cu += 1;
-            let node = *self.children.get(l)?.get(idx)?;
-            if bnb && node.cost + node.bound >= j_u {
+            let idx = usize::from(*lv.order.get(lv.cursor)?);
+            lv.cursor += 1;
+            if s.bnb && *lv.key.get(idx)? >= s.j_u {
                 // the incumbent improved since this child was made (eq. 22)
-                stats.pruned += 1;
+                s.stats.pruned += 1;
                 continue;
             }
-            return Some(node);
+            if let Some(d) = self.path.get_mut(l) {
+                *d = *self.alts.get(idx)?;
+            }
+            return lv.lanes.node(idx);
         }
     }
 }
@@ -655,12 +952,10 @@ pub fn cost<T: Real>(p: &Problem<T>, inp: &Input<T>, sequence: &[T]) -> T {
         return inf;
     }
     let mut node = Node {
-        delta: T::zero(),
         xv: inp.xv_prev,
         x: inp.x,
         v: inp.xdot,
         cost: T::zero(),
-        bound: T::zero(),
     };
     for (j, &d) in sequence.iter().take(p.h_c).enumerate() {
         node = expand(p, inp.f_ref, &node, j + 1, d);
@@ -707,4 +1002,93 @@ pub(crate) fn check_alternatives<T: Real>(alts: &[T]) -> Result<(), ParamError> 
         check::finite(a, "alternatives")?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod lane_tests {
+    use super::super::model::ModelContact;
+    use super::*;
+
+    /// SplitMix64.
+    struct Rng(u64);
+    impl Rng {
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+        }
+    }
+
+    fn lanes_match<const K: u8>(p: &Problem<f64>, rng: &mut Rng) {
+        let f_ref: [f64; 5] = core::array::from_fn(|_| rng.uniform(0.0, 40.0));
+        let mut alts: [f64; 7] = core::array::from_fn(|_| rng.uniform(-0.05, 0.05));
+        alts[6] = 0.0;
+        let parent = Node {
+            xv: rng.uniform(0.45, 0.6),
+            x: rng.uniform(0.49, 0.53),
+            v: rng.uniform(-0.3, 0.3),
+            cost: rng.uniform(0.0, 5.0),
+        };
+        let (dmin, dmax) = (-0.05, 0.05);
+        for j in 1..=p.h_c {
+            let mut lanes = Lanes::new();
+            children::<f64, K, 7>(p, &f_ref, &alts, &parent, j, &mut lanes);
+            let mut bounds = [0.0; 7];
+            interval_bound_lanes::<f64, K, 7>(p, &f_ref, &lanes, j, (dmin, dmax), 7, &mut bounds);
+            for (i, &a) in alts.iter().enumerate() {
+                let want = expand(p, &f_ref, &parent, j, a);
+                let got = lanes.node(i).unwrap();
+                assert_eq!(got.x.to_bits(), want.x.to_bits());
+                assert_eq!(got.v.to_bits(), want.v.to_bits());
+                assert_eq!(got.xv.to_bits(), want.xv.to_bits());
+                assert_eq!(got.cost.to_bits(), want.cost.to_bits());
+                let b = interval_bound(p, &f_ref, &want, j, dmin, dmax);
+                assert_eq!(bounds[i].to_bits(), b.to_bits(), "j {j} lane {i}");
+            }
+        }
+    }
+
+    /// The lanes compute, bit for bit, what the one-child reference
+    /// functions compute, in every mode.
+    #[test]
+    fn lanes_are_bit_identical_to_the_reference() {
+        let mut rng = Rng(7);
+        for k in 0..400 {
+            let substeps = 1 + (k % 3) as u32;
+            let contact = if k % 2 == 0 {
+                ModelContact::Unilateral
+            } else {
+                ModelContact::Bilateral
+            };
+            let model = ForceModel::new(
+                rng.uniform(0.5, 5.0),
+                rng.uniform(0.0, 100.0),
+                rng.uniform(50.0, 2000.0),
+                rng.uniform(100.0, 5000.0),
+                rng.uniform(0.0, 100.0),
+                0.5,
+                rng.uniform(1e-3, 2e-2),
+                substeps,
+            )
+            .unwrap()
+            .with_contact(contact);
+            let h_p = 1 + k % 5;
+            let h_c = 1 + (k / 5) % h_p;
+            let (lo, hi) = if k % 4 < 2 {
+                (0.4, 0.7)
+            } else {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            };
+            let p = Problem::new(model, h_p, h_c, lo, hi, 1.0, 0, LowerBound::Interval).unwrap();
+            match model.mode() {
+                0 => lanes_match::<0>(&p, &mut rng),
+                1 => lanes_match::<1>(&p, &mut rng),
+                2 => lanes_match::<2>(&p, &mut rng),
+                _ => lanes_match::<3>(&p, &mut rng),
+            }
+        }
+    }
 }

@@ -39,6 +39,11 @@
 use crate::error::{check, ParamError};
 use crate::real::Real;
 
+/// [`ForceModel::mode`] bit: the bilateral contact law.
+pub(crate) const MODE_BILATERAL: u8 = 1;
+/// [`ForceModel::mode`] bit: one sub-step per period.
+pub(crate) const MODE_ONE_SUBSTEP: u8 = 2;
+
 /// How the prediction model treats the tool off the surface.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ModelContact {
@@ -140,6 +145,13 @@ impl<T: Real> Interval<T> {
     }
 }
 
+/// Closed intervals lane by lane (structure of arrays): `[lo[i], hi[i]]`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct IntervalLanes<T, const M: usize> {
+    pub(crate) lo: [T; M],
+    pub(crate) hi: [T; M],
+}
+
 impl<T: Real> ForceModel<T> {
     /// Target inertia `m_d` (> 0, kg), damping `b_d` (>= 0, N·s/m), stiffness
     /// `k_d` (>= 0, N/m) of the constrained axis; the environment model's
@@ -200,19 +212,12 @@ impl<T: Real> ForceModel<T> {
     /// [BaptistaPredictive] eq. (3), the model's contact force at position `x`, velocity `v`.
     #[inline(always)]
     pub fn force(&self, x: T, v: T) -> T {
-        let d = x - self.x_e;
         match self.contact {
-            ModelContact::Unilateral => {
-                if d > T::zero() {
-                    (self.k_e * d + self.rho_e * d * v).max(T::zero())
-                } else {
-                    T::zero()
-                }
-            }
+            ModelContact::Unilateral => self.unilateral(x, v),
             // the spring extends below the surface; the damping, which
             // needs contact, does not (ρ·δx·ẋ with δx < 0 would push while
             // the tool leaves)
-            ModelContact::Bilateral => self.k_e * d + self.rho_e * d.max(T::zero()) * v,
+            ModelContact::Bilateral => self.bilateral(x, v),
         }
     }
 
@@ -226,6 +231,233 @@ impl<T: Real> ForceModel<T> {
             x += self.h * v;
         }
         (x, v)
+    }
+
+    /// The search's specialisation of this model: [`MODE_BILATERAL`] and
+    /// [`MODE_ONE_SUBSTEP`] bits, so that the solver's inner loops are
+    /// compiled once per contact law and without a sub-step loop in the
+    /// common single-sub-step case.
+    #[inline(always)]
+    pub(crate) fn mode(&self) -> u8 {
+        let mut k = 0;
+        if self.contact == ModelContact::Bilateral {
+            k |= MODE_BILATERAL;
+        }
+        if self.substeps == 1 {
+            k |= MODE_ONE_SUBSTEP;
+        }
+        k
+    }
+
+    #[inline(always)]
+    fn substeps_k<const K: u8>(&self) -> u32 {
+        if K & MODE_ONE_SUBSTEP != 0 {
+            1
+        } else {
+            self.substeps
+        }
+    }
+
+    /// [`force`](Self::force) for a model of mode `K` (the same value).
+    #[inline(always)]
+    pub(crate) fn force_k<const K: u8>(&self, x: T, v: T) -> T {
+        if K & MODE_BILATERAL != 0 {
+            self.bilateral(x, v)
+        } else {
+            self.unilateral(x, v)
+        }
+    }
+
+    /// [`step`](Self::step) for a model of mode `K` (the same operations).
+    #[inline(always)]
+    pub(crate) fn step_k<const K: u8>(&self, mut x: T, mut v: T, x_v: T) -> (T, T) {
+        for _ in 0..self.substeps_k::<K>() {
+            // [BaptistaPredictive], eq. (17): m_d ẍ = k_d (x_v − x) − b_d ẋ − f_m
+            let a = (self.k_d * (x_v - x) - self.b_d * v - self.force_k::<K>(x, v)) * self.inv_m;
+            v += self.h * a;
+            x += self.h * v;
+        }
+        (x, v)
+    }
+
+    /// [`step`](Self::step) for `M` children of one node at once (structure
+    /// of arrays, one lane per alternative): every lane starts from the
+    /// common `(x0, v0)` with its own `x_v`. The first sub-step's damping
+    /// and contact force do not depend on `x_v` and are computed once; the
+    /// lanes then run the same operations in the same order as `step`, so
+    /// each lane is bit-identical to `step(x0, v0, xv[i])`.
+    #[inline(always)]
+    pub(crate) fn step_lanes<const K: u8, const M: usize>(
+        &self,
+        x0: T,
+        v0: T,
+        xv: &[T; M],
+        x: &mut [T; M],
+        v: &mut [T; M],
+    ) {
+        let n = self.substeps_k::<K>();
+        if n == 0 {
+            *x = [x0; M];
+            *v = [v0; M];
+            return;
+        }
+        let bv = self.b_d * v0;
+        let f0 = self.force_k::<K>(x0, v0);
+        for ((xo, vo), &u) in x.iter_mut().zip(v.iter_mut()).zip(xv.iter()) {
+            // [BaptistaPredictive], eq. (17), as in `step`
+            let a = (self.k_d * (u - x0) - bv - f0) * self.inv_m;
+            let v1 = v0 + self.h * a;
+            *vo = v1;
+            *xo = x0 + self.h * v1;
+        }
+        for _ in 1..n {
+            self.substep_lanes::<K, M>(x, v, xv);
+        }
+    }
+
+    /// [`step`](Self::step) lane by lane, each lane from its own state.
+    #[inline(always)]
+    pub(crate) fn hold_lanes<const K: u8, const M: usize>(
+        &self,
+        x: &mut [T; M],
+        v: &mut [T; M],
+        xv: &[T; M],
+    ) {
+        for _ in 0..self.substeps_k::<K>() {
+            self.substep_lanes::<K, M>(x, v, xv);
+        }
+    }
+
+    #[inline(always)]
+    fn substep_lanes<const K: u8, const M: usize>(
+        &self,
+        x: &mut [T; M],
+        v: &mut [T; M],
+        xv: &[T; M],
+    ) {
+        for ((x, v), &u) in x.iter_mut().zip(v.iter_mut()).zip(xv.iter()) {
+            let f = self.force_k::<K>(*x, *v);
+            let a = (self.k_d * (u - *x) - self.b_d * *v - f) * self.inv_m;
+            *v += self.h * a;
+            *x += self.h * *v;
+        }
+    }
+
+    /// [`force`](Self::force) lane by lane.
+    #[inline(always)]
+    pub(crate) fn force_lanes<const K: u8, const M: usize>(
+        &self,
+        x: &[T; M],
+        v: &[T; M],
+        f: &mut [T; M],
+    ) {
+        for ((f, &x), &v) in f.iter_mut().zip(x.iter()).zip(v.iter()) {
+            *f = self.force_k::<K>(x, v);
+        }
+    }
+
+    /// The unilateral force of [`force`](Self::force), without a branch (the
+    /// same value: the clamped spring-damper where `δx > 0`, else 0).
+    #[inline(always)]
+    fn unilateral(&self, x: T, v: T) -> T {
+        let d = x - self.x_e;
+        let f = (self.k_e * d + self.rho_e * d * v).max(T::zero());
+        if d > T::zero() {
+            f
+        } else {
+            T::zero()
+        }
+    }
+
+    /// The bilateral force of [`force`](Self::force).
+    #[inline(always)]
+    fn bilateral(&self, x: T, v: T) -> T {
+        let d = x - self.x_e;
+        self.k_e * d + self.rho_e * d.max(T::zero()) * v
+    }
+
+    /// [`force_interval`](Self::force_interval) for a model of mode `K`
+    /// (the same operations).
+    #[inline(always)]
+    fn force_interval_k<const K: u8>(&self, x: Interval<T>, v: Interval<T>) -> Interval<T> {
+        let d = x.sub(Interval::point(self.x_e));
+        if K & MODE_BILATERAL != 0 {
+            d.scale(self.k_e).add(d.max0().mul(v).scale(self.rho_e))
+        } else {
+            let d = d.max0();
+            d.scale(self.k_e).add(d.mul(v).scale(self.rho_e)).max0()
+        }
+    }
+
+    /// [`force_interval`](Self::force_interval) lane by lane (the first `n`).
+    #[inline(always)]
+    pub(crate) fn force_interval_lanes<const K: u8, const M: usize>(
+        &self,
+        x: &IntervalLanes<T, M>,
+        v: &IntervalLanes<T, M>,
+        f: &mut IntervalLanes<T, M>,
+        n: usize,
+    ) {
+        let lanes = f
+            .lo
+            .iter_mut()
+            .zip(f.hi.iter_mut())
+            .zip(x.lo.iter().zip(x.hi.iter()))
+            .zip(v.lo.iter().zip(v.hi.iter()))
+            .take(n);
+        for (((flo, fhi), (&xlo, &xhi)), (&vlo, &vhi)) in lanes {
+            let r = self.force_interval_k::<K>(
+                Interval { lo: xlo, hi: xhi },
+                Interval { lo: vlo, hi: vhi },
+            );
+            *flo = r.lo;
+            *fhi = r.hi;
+        }
+    }
+
+    /// One sub-step of [`step_interval`](Self::step_interval) lane by lane
+    /// (the first `n`), given the force interval `f` at its start (what
+    /// `step_interval` computes first): the same operations in the same order.
+    #[inline(always)]
+    pub(crate) fn substep_interval_lanes<const M: usize>(
+        &self,
+        x: &mut IntervalLanes<T, M>,
+        v: &mut IntervalLanes<T, M>,
+        xv: &IntervalLanes<T, M>,
+        f: &IntervalLanes<T, M>,
+        n: usize,
+    ) {
+        let lanes = x
+            .lo
+            .iter_mut()
+            .zip(x.hi.iter_mut())
+            .zip(v.lo.iter_mut().zip(v.hi.iter_mut()))
+            .zip(xv.lo.iter().zip(xv.hi.iter()))
+            .zip(f.lo.iter().zip(f.hi.iter()))
+            .take(n);
+        for ((((xlo, xhi), (vlo, vhi)), (&ulo, &uhi)), (&flo, &fhi)) in lanes {
+            let xi = Interval { lo: *xlo, hi: *xhi };
+            let vi = Interval { lo: *vlo, hi: *vhi };
+            // [BaptistaPredictive], eq. (17), as in `step_interval`
+            let a = Interval { lo: ulo, hi: uhi }
+                .sub(xi)
+                .scale(self.k_d)
+                .sub(vi.scale(self.b_d))
+                .sub(Interval { lo: flo, hi: fhi })
+                .scale(self.inv_m);
+            let v1 = vi.add(a.scale(self.h));
+            let x1 = xi.add(v1.scale(self.h));
+            *vlo = v1.lo;
+            *vhi = v1.hi;
+            *xlo = x1.lo;
+            *xhi = x1.hi;
+        }
+    }
+
+    /// Sub-steps per period for a model of mode `K`.
+    #[inline(always)]
+    pub(crate) fn substeps_of<const K: u8>(&self) -> u32 {
+        self.substeps_k::<K>()
     }
 
     /// The model force as an interval, for `x`, `v` in intervals.
