@@ -432,8 +432,8 @@ fn interval_bound<T: Real>(
     (sum * (T::one() - eps) - eps * eps).max(T::zero())
 }
 
-/// [`interval_bound`] for the first `n` lanes of `lanes` at once (mode
-/// `K`), into `out`: lane by lane the same operations in the same order
+/// [`interval_bound`] for every lane of `lanes` at once (mode `K`; the
+/// lanes past the alternatives hold harmless values), into `out`: lane by lane the same operations in the same order
 /// (the force interval that ends one sub-step is the one the next starts
 /// from, as in [`ForceModel::step_interval`]), so each lane is
 /// bit-identical to `interval_bound` of that child.
@@ -444,7 +444,6 @@ fn interval_bound_lanes<T: Real, const K: u8, const M: usize>(
     lanes: &Lanes<T, M>,
     j: usize,
     (dmin, dmax): (T, T),
-    n: usize,
     out: &mut [T; M],
 ) {
     if j >= p.h_c {
@@ -464,32 +463,26 @@ fn interval_bound_lanes<T: Real, const K: u8, const M: usize>(
     };
     let mut f = xv;
     let mut sum = [T::zero(); M];
-    p.model.force_interval_lanes::<K, M>(&x, &v, &mut f, n);
+    p.model.force_interval_lanes::<K, M>(&x, &v, &mut f);
     for i in (j + 1)..=p.h_p {
         let m = c::<T>((i.min(p.h_c) - j) as f64);
         let (lo_d, hi_d) = (m * dmin, m * dmax);
-        for ((lo, hi), &u) in xv
-            .lo
-            .iter_mut()
-            .zip(xv.hi.iter_mut())
-            .zip(lanes.xv.iter())
-            .take(n)
-        {
+        for ((lo, hi), &u) in xv.lo.iter_mut().zip(xv.hi.iter_mut()).zip(lanes.xv.iter()) {
             *lo = (u + lo_d).max(p.xv_min);
             *hi = (u + hi_d).min(p.xv_max);
         }
         for _ in 0..p.model.substeps_of::<K>() {
-            p.model.substep_interval_lanes(&mut x, &mut v, &xv, &f, n);
-            p.model.force_interval_lanes::<K, M>(&x, &v, &mut f, n);
+            p.model.substep_interval_lanes(&mut x, &mut v, &xv, &f);
+            p.model.force_interval_lanes::<K, M>(&x, &v, &mut f);
         }
         let r = f_ref.get(i - 1).copied().unwrap_or_else(T::zero);
-        for ((s, &lo), &hi) in sum.iter_mut().zip(f.lo.iter()).zip(f.hi.iter()).take(n) {
+        for ((s, &lo), &hi) in sum.iter_mut().zip(f.lo.iter()).zip(f.hi.iter()) {
             *s += Interval { lo, hi }.dist2(r);
         }
     }
     // deflate for rounding, as `interval_bound`
     let eps = c::<T>(1e-9);
-    for (o, &s) in out.iter_mut().zip(sum.iter()).take(n) {
+    for (o, &s) in out.iter_mut().zip(sum.iter()) {
         *o = (s * (T::one() - eps) - eps * eps).max(T::zero());
     }
 }
@@ -763,15 +756,7 @@ impl<T: Real, const H: usize, const M: usize> BranchAndBound<T, H, M> {
         // J_L of every lane (0 where the bound does not pay)
         let mut bounds = [T::zero(); M];
         if s.use_bound && bound_pays(p, j, self.n_alts) {
-            interval_bound_lanes::<T, K, M>(
-                p,
-                f_ref,
-                &lv.lanes,
-                j,
-                (s.dmin, s.dmax),
-                self.n_alts,
-                &mut bounds,
-            );
+            interval_bound_lanes::<T, K, M>(p, f_ref, &lv.lanes, j, (s.dmin, s.dmax), &mut bounds);
         }
         let mut n = 0usize;
         for (i, &bound) in bounds.iter().enumerate().take(self.n_alts) {
@@ -1037,7 +1022,7 @@ mod lane_tests {
             let mut lanes = Lanes::new();
             children::<f64, K, 7>(p, &f_ref, &alts, &parent, j, &mut lanes);
             let mut bounds = [0.0; 7];
-            interval_bound_lanes::<f64, K, 7>(p, &f_ref, &lanes, j, (dmin, dmax), 7, &mut bounds);
+            interval_bound_lanes::<f64, K, 7>(p, &f_ref, &lanes, j, (dmin, dmax), &mut bounds);
             for (i, &a) in alts.iter().enumerate() {
                 let want = expand(p, &f_ref, &parent, j, a);
                 let got = lanes.node(i).unwrap();

@@ -113,6 +113,16 @@ impl<T: Real> Interval<T> {
             }
         }
     }
+    /// Times a scalar known to be `>= 0` (every gain of a [`ForceModel`]
+    /// is, by construction): [`scale`](Self::scale)'s first branch, without
+    /// the test, so lane loops over it vectorise.
+    #[inline(always)]
+    fn scale_nonneg(self, s: T) -> Self {
+        Self {
+            lo: self.lo * s,
+            hi: self.hi * s,
+        }
+    }
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
         let a = self.lo * o.lo;
@@ -382,29 +392,29 @@ impl<T: Real> ForceModel<T> {
     fn force_interval_k<const K: u8>(&self, x: Interval<T>, v: Interval<T>) -> Interval<T> {
         let d = x.sub(Interval::point(self.x_e));
         if K & MODE_BILATERAL != 0 {
-            d.scale(self.k_e).add(d.max0().mul(v).scale(self.rho_e))
+            d.scale_nonneg(self.k_e)
+                .add(d.max0().mul(v).scale_nonneg(self.rho_e))
         } else {
             let d = d.max0();
-            d.scale(self.k_e).add(d.mul(v).scale(self.rho_e)).max0()
+            d.scale_nonneg(self.k_e)
+                .add(d.mul(v).scale_nonneg(self.rho_e))
+                .max0()
         }
     }
 
-    /// [`force_interval`](Self::force_interval) lane by lane (the first `n`).
+    /// [`force_interval`](Self::force_interval) lane by lane.
     #[inline(always)]
     pub(crate) fn force_interval_lanes<const K: u8, const M: usize>(
         &self,
         x: &IntervalLanes<T, M>,
         v: &IntervalLanes<T, M>,
         f: &mut IntervalLanes<T, M>,
-        n: usize,
     ) {
-        let lanes = f
-            .lo
-            .iter_mut()
-            .zip(f.hi.iter_mut())
-            .zip(x.lo.iter().zip(x.hi.iter()))
-            .zip(v.lo.iter().zip(v.hi.iter()))
-            .take(n);
+        let lanes =
+            f.lo.iter_mut()
+                .zip(f.hi.iter_mut())
+                .zip(x.lo.iter().zip(x.hi.iter()))
+                .zip(v.lo.iter().zip(v.hi.iter()));
         for (((flo, fhi), (&xlo, &xhi)), (&vlo, &vhi)) in lanes {
             let r = self.force_interval_k::<K>(
                 Interval { lo: xlo, hi: xhi },
@@ -415,8 +425,8 @@ impl<T: Real> ForceModel<T> {
         }
     }
 
-    /// One sub-step of [`step_interval`](Self::step_interval) lane by lane
-    /// (the first `n`), given the force interval `f` at its start (what
+    /// One sub-step of [`step_interval`](Self::step_interval) lane by lane,
+    /// given the force interval `f` at its start (what
     /// `step_interval` computes first): the same operations in the same order.
     #[inline(always)]
     pub(crate) fn substep_interval_lanes<const M: usize>(
@@ -425,28 +435,25 @@ impl<T: Real> ForceModel<T> {
         v: &mut IntervalLanes<T, M>,
         xv: &IntervalLanes<T, M>,
         f: &IntervalLanes<T, M>,
-        n: usize,
     ) {
-        let lanes = x
-            .lo
-            .iter_mut()
-            .zip(x.hi.iter_mut())
-            .zip(v.lo.iter_mut().zip(v.hi.iter_mut()))
-            .zip(xv.lo.iter().zip(xv.hi.iter()))
-            .zip(f.lo.iter().zip(f.hi.iter()))
-            .take(n);
+        let lanes =
+            x.lo.iter_mut()
+                .zip(x.hi.iter_mut())
+                .zip(v.lo.iter_mut().zip(v.hi.iter_mut()))
+                .zip(xv.lo.iter().zip(xv.hi.iter()))
+                .zip(f.lo.iter().zip(f.hi.iter()));
         for ((((xlo, xhi), (vlo, vhi)), (&ulo, &uhi)), (&flo, &fhi)) in lanes {
             let xi = Interval { lo: *xlo, hi: *xhi };
             let vi = Interval { lo: *vlo, hi: *vhi };
             // [BaptistaPredictive], eq. (17), as in `step_interval`
             let a = Interval { lo: ulo, hi: uhi }
                 .sub(xi)
-                .scale(self.k_d)
-                .sub(vi.scale(self.b_d))
+                .scale_nonneg(self.k_d)
+                .sub(vi.scale_nonneg(self.b_d))
                 .sub(Interval { lo: flo, hi: fhi })
-                .scale(self.inv_m);
-            let v1 = vi.add(a.scale(self.h));
-            let x1 = xi.add(v1.scale(self.h));
+                .scale_nonneg(self.inv_m);
+            let v1 = vi.add(a.scale_nonneg(self.h));
+            let x1 = xi.add(v1.scale_nonneg(self.h));
             *vlo = v1.lo;
             *vhi = v1.hi;
             *xlo = x1.lo;
