@@ -1326,6 +1326,75 @@ mod tests {
         );
     }
 
+    /// The grid loop skips the points outside the active sets' supports:
+    /// bit for bit the full-grid sum (every skipped term is an exact 0).
+    #[test]
+    fn support_skipping_is_bit_identical_to_the_full_grid() {
+        let tri = |a, b, c| Mf::triangle(a, b, c).unwrap();
+        let third = 1.0 / 3.0;
+        let sets = [
+            tri(-1.0, -1.0, -2.0 * third),
+            tri(-1.0, -2.0 * third, -third),
+            tri(-2.0 * third, -third, 0.0),
+            tri(-third, 0.0, third),
+            Mf::trapezoid(0.0, third, 0.4, 2.0 * third).unwrap(),
+            tri(third, 2.0 * third, 1.0),
+            tri(2.0 * third, 1.0, 1.0),
+        ];
+        for (imp, agg) in [
+            (Implication::Min, Aggregation::Max),
+            (Implication::Product, Aggregation::Max),
+            (Implication::Product, Aggregation::Sum),
+        ] {
+            let o = Operators {
+                implication: imp,
+                aggregation: agg,
+                resolution: 101,
+                ..Operators::mamdani()
+            };
+            let mut f = Fis::new(Kind::Mamdani, o).unwrap();
+            let e = f.add_input(-1.0, 1.0, 1.0).unwrap();
+            let u = f.add_output(-1.0, 1.0, 1.0, 0.0).unwrap();
+            for &mf in &sets {
+                let s = f.add_input_set(e, mf).unwrap();
+                let t = f.add_output_set(u, mf).unwrap();
+                let r = Rule::new(Connective::And, 1.0).unwrap();
+                f.add_rule(r.when(e, s).unwrap().then(u, t).unwrap())
+                    .unwrap();
+            }
+            let mut firing = FisFiring::new();
+            for k in 0..=200 {
+                let x = -1.0 + k as f64 / 100.0;
+                let got = f.evaluate(&[x], &mut firing).first();
+                // the full grid, as before the skipping
+                let (mut num, mut den) = (0.0f64, 0.0f64);
+                let step = 2.0 / 100.0;
+                for i in 0..101 {
+                    let xi = if i == 100 { 1.0 } else { i as f64 * step - 1.0 };
+                    let mut y = 0.0f64;
+                    for &(r, w) in firing.as_slice() {
+                        let m = sets[r].membership(xi);
+                        let v = match imp {
+                            Implication::Min => min(w, m),
+                            Implication::Product => w * m,
+                        };
+                        y = match agg {
+                            Aggregation::Max => max(y, v),
+                            Aggregation::Sum => y + v,
+                        };
+                    }
+                    if agg == Aggregation::Sum {
+                        y = min(y, 1.0);
+                    }
+                    num += xi * y;
+                    den += y;
+                }
+                let want = if den > 0.0 { num / den } else { 0.0 };
+                assert_eq!(got.to_bits(), want.to_bits(), "{imp:?} {agg:?} x = {x}");
+            }
+        }
+    }
+
     #[test]
     fn works_in_f32() {
         let mut f = FuzzySystem::<f32, 1, 1, 3, 3>::new(Kind::Sugeno, Operators::sugeno()).unwrap();
