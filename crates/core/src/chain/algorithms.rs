@@ -2,12 +2,169 @@
 //! `dof <= N` (an invariant of [`Chain::new`]); scratch space is `[_; N]`
 //! arrays on the stack, nothing is allocated.
 
-use nalgebra::{SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
 
 use super::spatial::{Force, Motion, Pose, SpatialInertia};
-use super::{Chain, JointKind};
-use crate::linalg::{at, put, Elem};
+use super::{Chain, Joint, JointKind};
+use crate::linalg::{at, put};
 use crate::real::{c, Real};
+
+/// A joint and its body as the dynamics use them, made once by
+/// [`Chain::new`]: each body's frame turned about its origin so that its
+/// joint's axis is the z axis (frame `i'` = frame `i` turned by `A_i`,
+/// `A_i·z = axis_i`; an exact signed permutation for an axis along a
+/// coordinate axis, the identity for z). The joint's motion is then `Rz(q)`
+/// or `Tz(q)`: its transform turns two columns of the placement, and its
+/// motion subspace picks one coordinate (Pinocchio's `JointModelRZ` and
+/// `JointModelPZ`; Featherstone 2008, §4.4, places joint frames the same way).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Link<T: Real> {
+    /// The frame `i'` at `q = 0` in the frame `(i − 1)'` (the base frame for the first joint).
+    placement: Pose<T>,
+    /// Translation along z instead of rotation about it.
+    prismatic: bool,
+    /// The body's spatial inertia in the frame `i'`.
+    body: SpatialInertia<T>,
+}
+
+impl<T: Real> Default for Link<T> {
+    fn default() -> Self {
+        Self {
+            placement: Pose::identity(),
+            prismatic: false,
+            body: SpatialInertia::zero(),
+        }
+    }
+}
+
+/// A rotation whose third column is the unit vector `a`.
+fn align<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
+    let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+    let cols = |c0: Vector3<T>, c1: Vector3<T>| Matrix3::from_columns(&[c0, c1, *a]);
+    if *a == z {
+        Matrix3::identity()
+    } else if *a == -z {
+        cols(x, -y)
+    } else if *a == x {
+        cols(y, z)
+    } else if *a == -x {
+        cols(z, y)
+    } else if *a == y {
+        cols(z, x)
+    } else if *a == -y {
+        cols(x, z)
+    } else {
+        // the coordinate axis least along `a`, made orthogonal to it
+        let (ax, ay, az) = (a.x.abs(), a.y.abs(), a.z.abs());
+        let e = if ax <= ay && ax <= az {
+            x
+        } else if ay <= az {
+            y
+        } else {
+            z
+        };
+        let c0 = e.cross(a).normalize();
+        let c1 = a.cross(&c0);
+        cols(c0, c1)
+    }
+}
+
+/// The [`Link`]s of the first `dof` joints.
+pub(super) fn links<T: Real, const N: usize>(joints: &[Joint<T>; N], dof: usize) -> [Link<T>; N] {
+    let mut out = [Link::default(); N];
+    // A_{i−1}ᵀ
+    let mut back = Matrix3::identity();
+    for (l, j) in out.iter_mut().zip(joints.iter().take(dof)) {
+        let a = align(&j.axis);
+        *l = Link {
+            placement: Pose {
+                rot: back * j.placement.rot * a,
+                pos: back * j.placement.pos,
+            },
+            prismatic: j.kind == JointKind::Prismatic,
+            body: j.inertia.to_parent(&Pose::rotation(a.transpose())),
+        };
+        back = a.transpose();
+    }
+    out
+}
+
+impl<T: Real> Link<T> {
+    /// The frame `i'` in the frame `(i − 1)'` at joint position `q`:
+    /// `placement · Rz(q)` (two columns turned) or `placement · Tz(q)`.
+    #[inline(always)]
+    fn pose(&self, q: T) -> Pose<T> {
+        let r = &self.placement.rot;
+        let (c0, c1, c2) = (
+            r.column(0).into_owned(),
+            r.column(1).into_owned(),
+            r.column(2).into_owned(),
+        );
+        if self.prismatic {
+            Pose {
+                rot: *r,
+                pos: self.placement.pos + c2 * q,
+            }
+        } else {
+            let (s, co) = q.sin_cos();
+            Pose {
+                rot: Matrix3::from_columns(&[c0 * co + c1 * s, c1 * co - c0 * s, c2]),
+                pos: self.placement.pos,
+            }
+        }
+    }
+
+    /// `Sᵀ·f`: the z component of the moment or of the force.
+    #[inline(always)]
+    fn project(&self, f: &Force<T>) -> T {
+        if self.prismatic {
+            f.lin.z
+        } else {
+            f.ang.z
+        }
+    }
+
+    /// `I·S` for the inertia `ic` in this link's frame: the momentum of a
+    /// unit joint velocity.
+    #[inline(always)]
+    fn times_axis(&self, ic: &SpatialInertia<T>) -> Force<T> {
+        let (o, h) = (T::zero(), &ic.h);
+        if self.prismatic {
+            // n = h × z, f = m z
+            Force {
+                ang: Vector3::new(h.y, -h.x, o),
+                lin: Vector3::new(o, o, ic.mass),
+            }
+        } else {
+            // n = I_o z, f = −h × z
+            Force {
+                ang: ic.inertia.column(2).into_owned(),
+                lin: Vector3::new(-h.y, h.x, o),
+            }
+        }
+    }
+}
+
+/// `inertia` given in the child frame of `x`, in the parent frame (as
+/// [`SpatialInertia::to_parent`], with the parallel-axis terms as outer
+/// products instead of skew-matrix products): `h' = R h + m p`,
+/// `I' = R I Rᵀ − p h'ᵀ − (R h) pᵀ + (2 (R h)·p + m p·p) E`.
+#[inline(always)]
+fn inertia_to_parent<T: Real>(inertia: &SpatialInertia<T>, x: &Pose<T>) -> SpatialInertia<T> {
+    let (r, p, m) = (&x.rot, &x.pos, inertia.mass);
+    let hr = r * inertia.h;
+    let h = hr + p * m;
+    let d = (hr.dot(p) + hr.dot(p)) + m * p.dot(p);
+    let mut i = r * inertia.inertia * r.transpose() - p * h.transpose() - hr * p.transpose();
+    i.m11 += d;
+    i.m22 += d;
+    i.m33 += d;
+    SpatialInertia {
+        mass: m,
+        h,
+        inertia: i,
+    }
+}
 
 /// Motion subspace of joint `kind` with `axis`: `(s_ω, s_v)`.
 #[inline]
@@ -21,15 +178,6 @@ fn subspace<T: Real>(kind: JointKind, axis: &Vector3<T>) -> Motion<T> {
             ang: Vector3::zeros(),
             lin: *axis,
         },
-    }
-}
-
-/// `Sᵀ·f` for a joint's subspace.
-#[inline]
-fn project<T: Real>(kind: JointKind, axis: &Vector3<T>, f: &Force<T>) -> T {
-    match kind {
-        JointKind::Revolute => axis.dot(&f.ang),
-        JointKind::Prismatic => axis.dot(&f.lin),
     }
 }
 
@@ -180,38 +328,85 @@ impl<T: Real, const N: usize> Chain<T, N> {
         qdd: &SVector<T, N>,
         g: Vector3<T>,
     ) -> SVector<T, N> {
-        self.rnea_from(self.local_poses(q), qd, qdd, g)
+        self.rnea_from(&self.link_poses(q), qd, qdd, g)
     }
 
-    /// RNEA from the local poses.
+    /// The pose of each link frame `i'` in frame `(i − 1)'`.
+    #[inline]
+    fn link_poses(&self, q: &SVector<T, N>) -> [Pose<T>; N] {
+        let mut x = [Pose::identity(); N];
+        for ((xi, l), &qi) in x.iter_mut().zip(self.links()).zip(q.iter()) {
+            *xi = l.pose(qi);
+        }
+        x
+    }
+
+    /// The links of the `dof` joints.
+    #[inline(always)]
+    fn links(&self) -> &[Link<T>] {
+        self.links.get(..self.dof).unwrap_or(&[])
+    }
+
+    /// RNEA from the link poses ([`link_poses`](Self::link_poses)), in the
+    /// links' frames: forward, each body's velocity, acceleration and the
+    /// force it needs, `f_i = I_i a_i + v_i ×* I_i v_i`; backward, the sum
+    /// over its subtree projected on the joint axis.
     fn rnea_from(
         &self,
-        x: [Pose<T>; N],
+        x: &[Pose<T>; N],
         qd: &SVector<T, N>,
         qdd: &SVector<T, N>,
         g: Vector3<T>,
     ) -> SVector<T, N> {
-        let (x, v, a) = self.forward_pass_from(x, qd, qdd, -g);
-        let joints = self.joints();
+        let links = self.links();
+        let n = links.len();
+        let mut f = [Force::zero(); N];
+        let mut v = Motion::zero();
+        let mut a = Motion {
+            ang: Vector3::zeros(),
+            lin: -g,
+        };
+        for ((((l, xi), fi), &qdi), &qddi) in links
+            .iter()
+            .zip(x.iter())
+            .zip(f.iter_mut())
+            .zip(qd.iter())
+            .zip(qdd.iter())
+        {
+            // v_i = X_i v_{i−1} + S q̇, a_i = X_i a_{i−1} + S q̈ + v_i ×ₘ S q̇
+            v = v.to_child(xi);
+            a = a.to_child(xi);
+            if l.prismatic {
+                v.lin.z += qdi;
+                a.lin.x += v.ang.y * qdi;
+                a.lin.y -= v.ang.x * qdi;
+                a.lin.z += qddi;
+            } else {
+                v.ang.z += qdi;
+                a.ang.x += v.ang.y * qdi;
+                a.ang.y -= v.ang.x * qdi;
+                a.ang.z += qddi;
+                a.lin.x += v.lin.y * qdi;
+                a.lin.y -= v.lin.x * qdi;
+            }
+            // f_i = I_i a_i + v_i ×* I_i v_i, ×*: [ω × n + v × f; ω × f]
+            let mut fb = l.body.mul_motion(&a);
+            let mom = l.body.mul_motion(&v);
+            fb.ang += v.ang.cross(&mom.ang) + v.lin.cross(&mom.lin);
+            fb.lin += v.ang.cross(&mom.lin);
+            *fi = fb;
+        }
         let mut tau = SVector::<T, N>::zeros();
         let mut f_child = Force::zero();
-        for i in (0..self.dof).rev() {
-            // i < dof <= N: always inside; a defined stop otherwise
-            let (Some(j), Some(ai), Some(vi), Some(xi)) =
-                (joints.get(i), a.get(i), v.get(i), x.get(i))
-            else {
-                break;
+        let (xs, fs) = (x.get(..n).unwrap_or(&[]), f.get(..n).unwrap_or(&[]));
+        let ts = tau.as_mut_slice().get_mut(..n).unwrap_or(&mut []);
+        for (((l, xi), fi), ti) in links.iter().zip(xs).zip(fs).zip(ts).rev() {
+            let fsum = Force {
+                ang: fi.ang + f_child.ang,
+                lin: fi.lin + f_child.lin,
             };
-            // f_i = I_i a_i + v_i ×* I_i v_i, ×*: [ω × n + v × f; ω × f]
-            let mut f = j.inertia.mul_motion(ai);
-            let mom = j.inertia.mul_motion(vi);
-            f.ang += vi.ang.cross(&mom.ang) + vi.lin.cross(&mom.lin);
-            f.lin += vi.ang.cross(&mom.lin);
-            // plus what the child body passes on
-            f.ang += f_child.ang;
-            f.lin += f_child.lin;
-            tau.put(i, project(j.kind, &j.axis, &f));
-            f_child = f.to_parent(xi);
+            *ti = l.project(&fsum);
+            f_child = fsum.to_parent(xi);
         }
         tau
     }
@@ -235,43 +430,42 @@ impl<T: Real, const N: usize> Chain<T, N> {
     /// The joint-space inertia matrix `M(q)` by the composite rigid body
     /// algorithm (Featherstone table 6.2). Entries past `dof` are zero.
     pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-        self.mass_matrix_from(&self.local_poses(q))
+        self.mass_matrix_from(&self.link_poses(q))
     }
 
-    /// CRBA from the local poses.
+    /// CRBA from the link poses, tip to base: once body `i`'s composite
+    /// inertia `I^c_i` is complete, column `i` is `I^c_i S_i` carried towards
+    /// the base and projected on each joint, and `I^c_i` is added to its
+    /// parent's.
     fn mass_matrix_from(&self, x: &[Pose<T>; N]) -> SMatrix<T, N, N> {
-        let joints = self.joints();
-        let n = self.dof;
-        // composite inertias, tip to base: I^c_{i−1} += X_iᵀ I^c_i X_i
+        let links = self.links();
         let mut ic = [SpatialInertia::zero(); N];
-        for (slot, j) in ic.iter_mut().zip(joints) {
-            *slot = j.inertia;
-        }
-        for i in (1..n).rev() {
-            // i < n = dof <= N: always inside; a defined stop otherwise
-            let (Some(child), Some(xi)) = (ic.get(i), x.get(i)) else {
-                break;
-            };
-            let moved = child.to_parent(xi);
-            if let Some(parent) = ic.get_mut(i - 1) {
-                *parent = parent.add(&moved);
-            }
+        for (slot, l) in ic.iter_mut().zip(links) {
+            *slot = l.body;
         }
         let mut m = SMatrix::<T, N, N>::zeros();
-        for (i, (ji, ici)) in joints.iter().zip(ic.iter()).enumerate() {
-            let mut f = ici.mul_motion(&subspace(ji.kind, &ji.axis));
-            put(&mut m, i, i, project(ji.kind, &ji.axis, &f));
-            // towards the base: f moved by X_k, projected on joint k − 1, for k = i … 1
+        for i in (0..links.len()).rev() {
+            // i < dof <= N: always inside; a defined stop otherwise
+            let (Some(li), Some(&ici)) = (links.get(i), ic.get(i)) else {
+                break;
+            };
+            let mut f = li.times_axis(&ici);
+            put(&mut m, i, i, li.project(&f));
             let mut k = i;
             while k > 0 {
-                let (Some(xk), Some(jk)) = (x.get(k), joints.get(k - 1)) else {
+                let (Some(xk), Some(lk)) = (x.get(k), links.get(k - 1)) else {
                     break;
                 };
                 f = f.to_parent(xk);
                 k -= 1;
-                let mik = project(jk.kind, &jk.axis, &f);
+                let mik = lk.project(&f);
                 put(&mut m, i, k, mik);
                 put(&mut m, k, i, mik);
+            }
+            if let (Some(xi), Some(parent)) =
+                (x.get(i), i.checked_sub(1).and_then(|p| ic.get_mut(p)))
+            {
+                *parent = parent.add(&inertia_to_parent(&ici, xi));
             }
         }
         m
@@ -287,9 +481,9 @@ impl<T: Real, const N: usize> Chain<T, N> {
         tau: &SVector<T, N>,
     ) -> Option<SVector<T, N>> {
         // the joint poses once for both
-        let x = self.local_poses(q);
+        let x = self.link_poses(q);
         let m = self.mass_matrix_from(&x);
-        let rhs = tau - self.rnea_from(x, qd, &SVector::zeros(), self.gravity);
+        let rhs = tau - self.rnea_from(&x, qd, &SVector::zeros(), self.gravity);
         cholesky_solve(&m, &rhs, self.dof)
     }
 
@@ -528,6 +722,56 @@ mod tests {
             .all(|(k, &v)| (k % 7 < 4 && k / 7 < 4) || v == 0.0));
         assert!(ch.forward_dynamics(&q4, &qd, &tau).is_some());
         assert!(Chain::<f64, 3>::new(ch7.joints(), Pose::identity()).is_err());
+    }
+
+    #[test]
+    fn link_frames_agree_with_joint_frames() {
+        // M from the kinetic energy, which runs in the joints' own frames
+        let ch = chain7();
+        let (q, _, _) = state();
+        let m = ch.mass_matrix(&q);
+        let e = |i: usize| SVector::<f64, 7>::from_fn(|k, _| if k == i { 1.0 } else { 0.0 });
+        let mut worst = 0.0f64;
+        for i in 0..7 {
+            for j in 0..7 {
+                // ½(e_i + e_j)ᵀM(e_i + e_j) − ½e_iᵀMe_i − ½e_jᵀMe_j = M_ij (also for i = j)
+                let mij = ch.kinetic_energy(&q, &(e(i) + e(j)))
+                    - ch.kinetic_energy(&q, &e(i))
+                    - ch.kinetic_energy(&q, &e(j));
+                worst = worst.max((m[(i, j)] - mij).abs());
+            }
+        }
+        assert!(worst < 1e-12, "{worst}");
+        // every axis kind: the six coordinate axes and a general one
+        for axis in [
+            Vector3::x(),
+            -Vector3::x(),
+            Vector3::y(),
+            -Vector3::y(),
+            Vector3::z(),
+            -Vector3::z(),
+            Vector3::new(0.3, -0.5, 0.8).normalize(),
+        ] {
+            let a: Matrix3<f64> = align(&axis);
+            assert_eq!(a.column(2).into_owned(), axis);
+            assert!((a.transpose() * a - Matrix3::identity()).amax() < 1e-15);
+            assert!((a.determinant() - 1.0).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn inertia_to_parent_matches_the_skew_form() {
+        let body = SpatialInertia::from_com(
+            2.5,
+            Vector3::new(0.1, -0.2, 0.3),
+            Matrix3::new(0.3, 0.01, 0.0, 0.01, 0.25, 0.02, 0.0, 0.02, 0.2),
+        )
+        .unwrap();
+        let x = Pose::from_xyz_rpy([0.4, 0.5, -0.1], [0.3, -0.7, 1.1]);
+        let (a, b) = (inertia_to_parent(&body, &x), body.to_parent(&x));
+        assert_eq!(a.mass, b.mass);
+        assert!((a.h - b.h).amax() < 1e-15);
+        assert!((a.inertia - b.inertia).amax() < 1e-15);
     }
 
     #[test]

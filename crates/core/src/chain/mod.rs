@@ -189,6 +189,8 @@ impl<T: Real> Joint<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Chain<T: Real, const N: usize> {
     joints: [Joint<T>; N],
+    /// The joints and bodies as the dynamics use them (from `joints`).
+    links: [algorithms::Link<T>; N],
     dof: usize,
     tip: Pose<T>,
     gravity: Vector3<T>,
@@ -214,6 +216,7 @@ impl<T: Real, const N: usize> Chain<T, N> {
         }
         Ok(Self {
             joints: all,
+            links: algorithms::links(&all, joints.len()),
             dof: joints.len(),
             tip,
             gravity: Vector3::new(T::zero(), T::zero(), c(-9.81)),
@@ -253,6 +256,7 @@ impl<T: Real, const N: usize> Chain<T, N> {
         if let Some(last) = self.dof.checked_sub(1).and_then(|i| self.joints.get_mut(i)) {
             last.inertia = last.inertia.add(&inertia.to_parent(&self.tip));
         }
+        self.links = algorithms::links(&self.joints, self.dof);
     }
 
     /// Gravitational acceleration in the base frame, m/s².
