@@ -7,7 +7,8 @@
 #   scripts/pinbench/run.sh --quick    # 1 short round, a smoke run
 #   scripts/pinbench/run.sh --pin-only # Pinocchio alone
 #
-# env: ROUNDS (3), BATCHES (50) x ITERS (20000) calls per Pinocchio timing,
+# env: ROUNDS (3), BATCHES (300) x ITERS (1000) calls per Pinocchio timing
+# (short batches: on a loaded machine the fastest ones escape preemption),
 # PINBENCH_VENV (.venv-pinbench, ignored by git): `pin` and `cmeel-eigen`
 # from PyPI, installed there on first use; PINBENCH_DIR (target/pinbench):
 # the model dumps, the binary, results.txt. The first build compiles
@@ -27,10 +28,10 @@ for arg in "$@"; do
   esac
 done
 if [ $QUICK = 1 ]; then
-  ROUNDS=${ROUNDS:-1}; BATCHES=${BATCHES:-10}; ITERS=${ITERS:-2000}
+  ROUNDS=${ROUNDS:-1}; BATCHES=${BATCHES:-100}; ITERS=${ITERS:-300}
   CRITERION=(--warm-up-time 1 --measurement-time 2)
 else
-  ROUNDS=${ROUNDS:-3}; BATCHES=${BATCHES:-50}; ITERS=${ITERS:-20000}
+  ROUNDS=${ROUNDS:-3}; BATCHES=${BATCHES:-300}; ITERS=${ITERS:-1000}
   CRITERION=()
 fi
 

@@ -39,7 +39,7 @@ def table(path):
             med.setdefault(key, []).append(float(m[3]))
             low[key] = min(low.get(key, float("inf")), float(m[4]))
     print("ns per call: median over rounds of each round's median (fastest batch or sample); ratio forcectl/Pinocchio")
-    print(f"{'robot':<7}{'algorithm':<11}{'forcectl':>20}{'Pinocchio':>20}{'ratio':>14}")
+    print(f"{'robot':<7}{'algorithm':<16}{'forcectl':>20}{'Pinocchio':>20}{'ratio':>14}")
     for robot in ROBOTS:
         for ours, theirs in PAIRS:
             f, p = (robot, f"forcectl_{ours}"), (robot, theirs)
@@ -53,7 +53,7 @@ def table(path):
                 ratio = f"{fm / pm:.2f} ({low[f] / low[p]:.2f})"
             else:
                 fcol, ratio = "-", "-"
-            print(f"{robot:<7}{ours + '/' + theirs:<11}{fcol:>20}{pcol:>20}{ratio:>14}")
+            print(f"{robot:<7}{ours + '/' + theirs:<16}{fcol:>20}{pcol:>20}{ratio:>14}")
 
 
 if __name__ == "__main__":
