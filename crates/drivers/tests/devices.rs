@@ -321,6 +321,113 @@ fn rtde_peer_close_and_protective_stop_are_reported() {
     assert_eq!(e.kind(), ErrorKind::Closed, "{e}");
 }
 
+/// One request to the simulator and its reply, through the codec.
+fn rtde_ask(
+    s: &mut std::net::TcpStream,
+    d: &mut forcectl_drivers::proto::rtde::Decoder<8192>,
+    req: Option<forcectl_drivers::proto::rtde::Request<'_>>,
+) -> (u8, Vec<u8>) {
+    use forcectl_drivers::proto::rtde::{Packet, Reply};
+    use std::io::{Read, Write};
+    let mut b = vec![0u8; 4096];
+    if let Some(req) = req {
+        let n = req.encode(&mut b).unwrap();
+        s.write_all(&b[..n]).unwrap();
+    }
+    loop {
+        if let Some(p) = d.next_packet() {
+            return match p.unwrap() {
+                Packet::Reply(Reply::Setup { recipe, types, .. }) => {
+                    (recipe, types.as_bytes().to_vec())
+                }
+                Packet::Reply(Reply::Started(ok)) => (ok as u8, vec![]),
+                Packet::Reply(Reply::Data { recipe, fields }) => (recipe, fields.to_vec()),
+                other => panic!("{other:?}"),
+            };
+        }
+        let k = s.read(&mut b).unwrap();
+        assert!(k > 0, "closed");
+        d.feed(&b[..k]);
+    }
+}
+
+/// What ur_rtde's RTDEReceiveInterface asks a 5.11 controller for: 58
+/// outputs, each name followed by a comma.
+#[test]
+fn rtde_takes_ur_rtde_s_receive_recipe() {
+    use forcectl_drivers::proto::rtde::{Decoder, Recipe, Request, Side, Value};
+    let (h, _) = sim::ur::spawn(sim::ur::Config::default(), WrenchCell::new(W)).unwrap();
+    let mut s = std::net::TcpStream::connect(h.address.as_str()).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
+    let mut d = Decoder::<8192>::new(Side::Client);
+    let mut names: Vec<String> = "timestamp,target_q,target_qd,target_qdd,target_current,\
+        target_moment,actual_q,actual_qd,actual_current,joint_control_output,actual_TCP_pose,\
+        actual_TCP_speed,actual_TCP_force,target_TCP_pose,target_TCP_speed,\
+        actual_digital_input_bits,joint_temperatures,actual_execution_time,robot_mode,\
+        joint_mode,safety_mode,actual_tool_accelerometer,speed_scaling,target_speed_fraction,\
+        actual_momentum,actual_main_voltage,actual_robot_voltage,actual_robot_current,\
+        actual_joint_voltage,actual_digital_output_bits,runtime_state,standard_analog_input0,\
+        standard_analog_input1,standard_analog_output0,standard_analog_output1,\
+        robot_status_bits,safety_status_bits,ft_raw_wrench,payload,payload_cog,payload_inertia,\
+        output_int_register_2"
+        .split(',')
+        .map(|n| n.trim().to_string())
+        .collect();
+    for i in 12..=19 {
+        names.push(format!("output_int_register_{i}"));
+    }
+    for i in 12..=19 {
+        names.push(format!("output_double_register_{i}"));
+    }
+    assert_eq!(names.len(), 58);
+    // an unknown name is NOT_FOUND at its place, and there is no recipe
+    let (_, types) = rtde_ask(
+        &mut s,
+        &mut d,
+        Some(Request::SetupOutputs {
+            frequency: 125.0,
+            names: "timestamp,no_such_variable,actual_q,",
+        }),
+    );
+    assert_eq!(types, b"DOUBLE,NOT_FOUND,VECTOR6D");
+    // inputs: registers and the outputs' masks a client writes, not outputs
+    let (_, types) = rtde_ask(
+        &mut s,
+        &mut d,
+        Some(Request::SetupInputs(
+            "input_int_register_23,standard_digital_output_mask,speed_slider_mask,actual_q,",
+        )),
+    );
+    assert_eq!(types, b"INT32,UINT8,UINT32,NOT_FOUND");
+    let list: String = names.iter().map(|n| format!("{n},")).collect();
+    let (id, types) = rtde_ask(
+        &mut s,
+        &mut d,
+        Some(Request::SetupOutputs {
+            frequency: 500.0,
+            names: &list,
+        }),
+    );
+    let types = String::from_utf8(types).unwrap();
+    // one type a name, the trailing comma adds none
+    assert_eq!(types.split(',').count(), 58, "{types}");
+    assert!(!types.contains("NOT_FOUND"), "{types}");
+    let recipe = Recipe::from_setup_reply(id, &types).unwrap();
+    let find = |n: &str| names.iter().position(|x| x == n).unwrap();
+    assert_eq!(recipe.types()[find("payload_cog")].name(), "VECTOR3D");
+    assert_eq!(
+        recipe.types()[find("actual_joint_voltage")].name(),
+        "VECTOR6D"
+    );
+    assert_eq!(rtde_ask(&mut s, &mut d, Some(Request::Start)).0, 1);
+    let (rid, fields) = rtde_ask(&mut s, &mut d, None);
+    assert_eq!(rid, recipe.id);
+    let mut v = vec![Value::U8(0); 58];
+    recipe.decode(&fields, &mut v).unwrap();
+    assert_eq!(v[find("robot_mode")], Value::I32(7));
+    assert_eq!(v[find("actual_TCP_force")], Value::Vector6(W));
+}
+
 #[test]
 fn rtde_refuses_nothing_listening() {
     let port = std::net::TcpListener::bind("127.0.0.1:0")

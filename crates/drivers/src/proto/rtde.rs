@@ -28,8 +28,9 @@ use crate::error::{Error, ErrorKind, Result};
 pub const PORT: u16 = 30004;
 /// The protocol version this codec speaks.
 pub const PROTOCOL_VERSION: u16 = 2;
-/// Most fields in one recipe.
-pub const MAX_FIELDS: usize = 32;
+/// Most fields in one recipe (a controller takes more than ur_rtde's
+/// default receive recipe of 58 outputs).
+pub const MAX_FIELDS: usize = 128;
 /// Bytes of a packet header.
 pub const HEADER_LEN: usize = 3;
 
@@ -152,7 +153,13 @@ pub fn variable_type(name: &str) -> Option<FieldType> {
         | "actual_momentum"
         | "actual_main_voltage"
         | "actual_robot_voltage"
-        | "actual_robot_current" => F64,
+        | "actual_robot_current"
+        | "actual_execution_time"
+        | "standard_analog_input0"
+        | "standard_analog_input1"
+        | "standard_analog_output0"
+        | "standard_analog_output1"
+        | "payload" => F64,
         "target_q"
         | "target_qd"
         | "target_qdd"
@@ -168,15 +175,23 @@ pub fn variable_type(name: &str) -> Option<FieldType> {
         | "target_TCP_pose"
         | "target_TCP_speed"
         | "joint_temperatures"
-        | "ft_raw_wrench" => Vector6,
-        "actual_tool_accelerometer" => Vector3,
+        | "ft_raw_wrench"
+        | "actual_joint_voltage"
+        | "actual_current_as_torque"
+        | "payload_inertia" => Vector6,
+        "actual_tool_accelerometer" | "payload_cog" => Vector3,
         "robot_mode" | "safety_mode" | "safety_status" => I32,
         "joint_mode" => Vector6I32,
-        "runtime_state" | "robot_status_bits" | "safety_status_bits" => U32,
+        "runtime_state"
+        | "robot_status_bits"
+        | "safety_status_bits"
+        | "output_bit_registers0_to_31"
+        | "output_bit_registers32_to_63" => U32,
         "actual_digital_input_bits" | "actual_digital_output_bits" => U64,
-        "speed_slider_mask" | "standard_digital_output_mask" | "standard_digital_output" => U32,
-        "speed_slider_fraction" => F64,
         _ => {
+            if let Some(t) = input_only_type(name) {
+                return Some(t);
+            }
             return register("input_double_register_", F64)
                 .or_else(|| register("output_double_register_", F64))
                 .or_else(|| register("input_int_register_", I32))
@@ -184,6 +199,26 @@ pub fn variable_type(name: &str) -> Option<FieldType> {
                 .or_else(|| register("input_bit_register_", Bool))
                 .or_else(|| register("output_bit_register_", Bool));
         }
+    })
+}
+
+/// The type of a variable a client can write that is not an input
+/// register (what ur_rtde's `RTDEIOInterface` sets up: masks and values of
+/// the digital and analog outputs, the speed slider); `None` otherwise.
+pub fn input_only_type(name: &str) -> Option<FieldType> {
+    use FieldType::*;
+    Some(match name {
+        "speed_slider_mask" => U32,
+        "speed_slider_fraction" | "standard_analog_output_0" | "standard_analog_output_1" => F64,
+        "standard_digital_output_mask"
+        | "standard_digital_output"
+        | "configurable_digital_output_mask"
+        | "configurable_digital_output"
+        | "tool_digital_output_mask"
+        | "tool_digital_output"
+        | "standard_analog_output_mask"
+        | "standard_analog_output_type" => U8,
+        _ => return None,
     })
 }
 
@@ -313,7 +348,7 @@ impl Recipe {
         if types.is_empty() || types.len() > MAX_FIELDS {
             return Err(Error::new(
                 ErrorKind::Config,
-                "rtde: recipe must have 1 to 32 fields",
+                "rtde: recipe must have 1 to 128 fields",
             ));
         }
         let mut t = [FieldType::U8; MAX_FIELDS];
@@ -352,8 +387,10 @@ impl Recipe {
                         .with_code(i as u32),
                 )?,
             };
-            *t.get_mut(n)
-                .ok_or(Error::new(ErrorKind::Config, "rtde: recipe over 32 fields"))? = ft;
+            *t.get_mut(n).ok_or(Error::new(
+                ErrorKind::Config,
+                "rtde: recipe over 128 fields",
+            ))? = ft;
             n += 1;
         }
         if id == 0 {

@@ -174,13 +174,24 @@ struct Session {
     registers: [f64; 48],
 }
 
+/// The types of a setup request's `names`, `NOT_FOUND` for one the
+/// controller does not have (for inputs: one a client cannot write), and
+/// the recipe if all were found. A trailing comma ends the list: ur_rtde
+/// sends `"timestamp,actual_q,"`, which a controller takes as two names
+/// (an extra `NOT_FOUND` there makes ur_rtde read past its list of names).
 fn setup(names: &str, id: u8, inputs: bool) -> (String, Option<(Recipe, Vec<String>)>) {
+    let names = names.strip_suffix(',').unwrap_or(names);
     let names: Vec<String> = names.split(',').map(|n| n.trim().to_string()).collect();
     let mut types = Vec::new();
     let mut ok = Vec::new();
     for n in &names {
-        let allowed = !inputs || n.starts_with("input_");
-        match rtde::variable_type(n).filter(|_| allowed) {
+        let found = if inputs {
+            rtde::input_only_type(n)
+                .or_else(|| rtde::variable_type(n).filter(|_| n.starts_with("input_")))
+        } else {
+            rtde::variable_type(n)
+        };
+        match found {
             Some(t) => {
                 types.push(t.name());
                 ok.push(t);
