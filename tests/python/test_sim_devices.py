@@ -2,7 +2,8 @@
 independent clients from PyPI: NetFT (ATI Net F/T over UDP), minimalmodbus
 and pymodbus (FT 300 registers over a pty; the stream frames with a CRC
 computed here), python-can + canopen (slcan over a pty: SDO, NMT,
-heartbeat, the CiA 402 state machine, PDOs on SYNC)."""
+heartbeat, the CiA 402 state machine, PDOs on SYNC), ur-rtde (SDU's C++
+ur_rtde with Python bindings: RTDE to the UR controller simulator)."""
 
 import os
 import pathlib
@@ -218,3 +219,59 @@ def test_cia402_with_python_can_and_canopen():
             assert abs(pos - 1000) <= 2, pos
         finally:
             net.disconnect()
+
+
+# --- Universal Robots RTDE ------------------------------------------------
+
+UR_Q0 = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]  # sim::ur::Config's default
+
+
+def test_ur_with_ur_rtde_receive_interface():
+    """ur_rtde's RTDEReceiveInterface (the `ur-rtde` wheel, SDU's C++
+    client) against `forcectl sim-device ur`: protocol version 2, the
+    controller version (5.11: e-Series, 500 Hz), its default recipe of 58
+    outputs (each name followed by a comma, as ur_rtde sends them), start,
+    data packages parsed by ur_rtde's own types; then a recipe of the
+    caller's and a name the controller does not have (NOT_FOUND: ur_rtde
+    raises, naming it). ur_rtde connects to port 30004 only."""
+    try:
+        import rtde_receive
+    except ImportError as e:  # scripts/requirements-test.txt installs it
+        pytest.skip(f"!!! ur-rtde not importable ({e}): the RTDE simulator is NOT checked by ur_rtde !!!")
+    with SimDevice("ur", "--port", "30004", wrench_arg()) as sim:
+        assert "127.0.0.1:30004" in sim.line, sim.line
+        r = rtde_receive.RTDEReceiveInterface("127.0.0.1")
+        try:
+            assert r.isConnected()
+            assert r.getActualQ() == pytest.approx(UR_Q0, abs=1e-9)
+            assert r.getTargetQ() == pytest.approx(UR_Q0, abs=1e-9)
+            assert r.getActualQd() == pytest.approx([0.0] * 6, abs=1e-9)
+            assert r.getActualTCPForce() == pytest.approx(WRENCH)
+            assert r.getRobotMode() == 7  # running
+            assert r.getSafetyMode() == 1  # normal
+            assert r.getRuntimeState() == 2  # playing
+            assert r.getSpeedScaling() == 1.0
+            assert r.getPayloadCog() == [0.0, 0.0, 0.0]  # a VECTOR3D, in its place
+            t0 = r.getTimestamp()
+            deadline = time.time() + 2
+            while r.getTimestamp() < t0 + 0.05 and time.time() < deadline:
+                time.sleep(0.01)
+            assert r.getTimestamp() >= t0 + 0.05
+            assert r.isConnected()
+        finally:
+            r.disconnect()
+        # the simulator takes the next client: a recipe of the caller's
+        r = rtde_receive.RTDEReceiveInterface("127.0.0.1", 125.0, ["timestamp", "actual_q", "robot_mode"])
+        try:
+            t0 = r.getTimestamp()
+            assert t0 > 0
+            assert r.getActualQ() == pytest.approx(UR_Q0, abs=1e-9)
+            assert r.getRobotMode() == 7
+            deadline = time.time() + 2
+            while r.getTimestamp() <= t0 and time.time() < deadline:
+                time.sleep(0.01)
+            assert r.getTimestamp() > t0
+        finally:
+            r.disconnect()
+        with pytest.raises(RuntimeError, match="no_such_variable"):
+            rtde_receive.RTDEReceiveInterface("127.0.0.1", 125.0, ["timestamp", "no_such_variable"])
