@@ -215,6 +215,22 @@ impl<T: Real> Planar2Trig<T> {
             c12: q12.cos(),
         }
     }
+
+    /// The sines and cosines of `q1` and `q1 + q2` only (`s2`, `c2` left 0):
+    /// what the tool's position and the Jacobian take, without the two calls
+    /// they do not need.
+    #[inline]
+    fn links(q: &Vector2<T>) -> Self {
+        let q12 = q[0] + q[1];
+        Self {
+            s1: q[0].sin(),
+            c1: q[0].cos(),
+            s2: T::zero(),
+            c2: T::zero(),
+            s12: q12.sin(),
+            c12: q12.cos(),
+        }
+    }
 }
 
 impl<T: Real> Planar2Link<T> {
@@ -302,27 +318,11 @@ impl<T: Real> Manipulator<T, 2> for Planar2Link<T> {
     }
 
     fn position(&self, q: &Vector2<T>) -> Vector2<T> {
-        let q12 = q[0] + q[1];
-        self.position_at(&Planar2Trig {
-            s1: q[0].sin(),
-            c1: q[0].cos(),
-            s2: T::zero(),
-            c2: T::zero(),
-            s12: q12.sin(),
-            c12: q12.cos(),
-        })
+        self.position_at(&Planar2Trig::links(q))
     }
 
     fn jacobian(&self, q: &Vector2<T>) -> SMatrix<T, 2, 2> {
-        let q12 = q[0] + q[1];
-        self.jacobian_at(&Planar2Trig {
-            s1: q[0].sin(),
-            c1: q[0].cos(),
-            s2: T::zero(),
-            c2: T::zero(),
-            s12: q12.sin(),
-            c12: q12.cos(),
-        })
+        self.jacobian_at(&Planar2Trig::links(q))
     }
 
     fn jdot_qdot(&self, q: &Vector2<T>, qd: &Vector2<T>) -> Vector2<T> {
