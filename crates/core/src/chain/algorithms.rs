@@ -149,16 +149,33 @@ impl<T: Real> Link<T> {
 /// [`SpatialInertia::to_parent`], with the parallel-axis terms as outer
 /// products instead of skew-matrix products): `h' = R h + m p`,
 /// `I' = R I Rᵀ − p h'ᵀ − (R h) pᵀ + (2 (R h)·p + m p·p) E`.
+///
+/// `I'` is symmetric (`p h'ᵀ + (R h) pᵀ = p (R h)ᵀ + (R h) pᵀ + m p pᵀ` is),
+/// so only its upper triangle is computed and mirrored: `A = R I`, then
+/// `(A Rᵀ)_jk = A_j · R_k` for `j ≤ k`, 45 products where the full
+/// `R I Rᵀ` and both outer products take 72.
+type RowView3<'a, T> = nalgebra::MatrixView1x3<'a, T, nalgebra::U1, nalgebra::U3>;
+
 #[inline(always)]
 fn inertia_to_parent<T: Real>(inertia: &SpatialInertia<T>, x: &Pose<T>) -> SpatialInertia<T> {
     let (r, p, m) = (&x.rot, &x.pos, inertia.mass);
     let hr = r * inertia.h;
     let h = hr + p * m;
     let d = (hr.dot(p) + hr.dot(p)) + m * p.dot(p);
-    let mut i = r * inertia.inertia * r.transpose() - p * h.transpose() - hr * p.transpose();
-    i.m11 += d;
-    i.m22 += d;
-    i.m33 += d;
+    let a = r * inertia.inertia;
+    let (a0, a1, a2) = (a.row(0), a.row(1), a.row(2));
+    let (r0, r1, r2) = (r.row(0), r.row(1), r.row(2));
+    // entry (j, k), j ≤ k: row j of A against row k of R, less p_j h'_k + (R h)_j p_k
+    let e = |aj: RowView3<'_, T>, rk: RowView3<'_, T>, pj: T, hk: T, hrj: T, pk: T| {
+        aj.dot(&rk) - pj * hk - hrj * pk
+    };
+    let i11 = e(a0, r0, p.x, h.x, hr.x, p.x) + d;
+    let i12 = e(a0, r1, p.x, h.y, hr.x, p.y);
+    let i13 = e(a0, r2, p.x, h.z, hr.x, p.z);
+    let i22 = e(a1, r1, p.y, h.y, hr.y, p.y) + d;
+    let i23 = e(a1, r2, p.y, h.z, hr.y, p.z);
+    let i33 = e(a2, r2, p.z, h.z, hr.z, p.z) + d;
+    let i = Matrix3::new(i11, i12, i13, i12, i22, i23, i13, i23, i33);
     SpatialInertia {
         mass: m,
         h,
@@ -772,6 +789,7 @@ mod tests {
         assert_eq!(a.mass, b.mass);
         assert!((a.h - b.h).amax() < 1e-15);
         assert!((a.inertia - b.inertia).amax() < 1e-15);
+        assert_eq!(a.inertia, a.inertia.transpose());
     }
 
     #[test]

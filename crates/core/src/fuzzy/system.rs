@@ -705,27 +705,41 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             }
         }
 
+        // Sugeno: each output's Σ w_r·z_r and Σ w_r, [MarquesFuzzyAdaptive] eq. (12) /
+        // [LlamaPA10] eq. (7.3), accumulated as the rules fire: the same sums in the same
+        // order as over the firing record, from each output's set centres looked up once.
+        let sugeno = self.kind == Kind::Sugeno;
+        let mut centres = [[T::zero(); NS]; NO];
+        let mut n_centres = [0usize; NO];
+        if sugeno {
+            for ((row, n), var) in centres
+                .iter_mut()
+                .zip(n_centres.iter_mut())
+                .zip(self.outputs.iter().flatten())
+            {
+                for (z, mf) in row.iter_mut().zip(var.sets()) {
+                    *z = mf.centre();
+                }
+                *n = var.sets().len();
+            }
+        }
+        let mut num = [T::zero(); NO];
+        let mut den = [T::zero(); NO];
+
         // Rule strengths: antecedents combined by and/or, times the weight.
         let one = T::one();
+        let zero = T::zero();
+        let (and_product, or_probsum) =
+            (self.ops.and == AndOp::Product, self.ops.or == OrOp::ProbSum);
         let rules = self.rules.get(..self.n_rules).unwrap_or(&[]);
         let terms = self.terms.get(..self.n_rules).unwrap_or(&[]);
         for (r, (rule, t)) in rules.iter().flatten().zip(terms).enumerate() {
-            let op = match rule.connective {
-                Connective::And => match self.ops.and {
-                    AndOp::Min => 0,
-                    AndOp::Product => 1,
-                },
-                Connective::Or => match self.ops.or {
-                    OrOp::Max => 2,
-                    OrOp::ProbSum => 3,
-                },
-            };
             let value = |&(i, s, not): &(u8, u8, bool)| {
                 let m = mu
                     .get(i as usize)
                     .and_then(|row| row.get(s as usize))
                     .copied()
-                    .unwrap_or_else(T::zero);
+                    .unwrap_or(zero);
                 if not {
                     one - m
                 } else {
@@ -737,18 +751,33 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
                 continue;
             };
             let mut acc = value(first);
-            for term in rest {
-                let m = value(term);
-                acc = match op {
-                    0 => min(acc, m),
-                    1 => acc * m,
-                    2 => max(acc, m),
-                    _ => acc + m - acc * m,
-                };
+            match (rule.connective, and_product, or_probsum) {
+                (Connective::And, false, _) => rest.iter().for_each(|u| acc = min(acc, value(u))),
+                (Connective::And, true, _) => rest.iter().for_each(|u| acc *= value(u)),
+                (Connective::Or, _, false) => rest.iter().for_each(|u| acc = max(acc, value(u))),
+                (Connective::Or, _, true) => rest.iter().for_each(|u| {
+                    let m = value(u);
+                    acc = acc + m - acc * m;
+                }),
             }
             let w = acc * rule.weight;
-            if w > T::zero() {
+            if w > zero {
                 firing.push(r, w);
+                if sugeno {
+                    let each = num
+                        .iter_mut()
+                        .zip(den.iter_mut())
+                        .zip(centres.iter().zip(n_centres))
+                        .zip(rule.consequents.iter().zip(rule.offsets.iter()))
+                        .take(self.n_outputs);
+                    for (((nu, de), (row, n)), (cons, &off)) in each {
+                        let z = cons.and_then(|s| row.get(..n)?.get(s as usize));
+                        if let Some(&z) = z {
+                            *nu += w * (z + off);
+                            *de += w;
+                        }
+                    }
+                }
             }
         }
 
@@ -759,7 +788,13 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             .enumerate()
         {
             let y = match self.kind {
-                Kind::Sugeno => self.weighted_average(o, var, firing),
+                Kind::Sugeno => {
+                    let (nu, de) = (num.get(o).copied(), den.get(o).copied());
+                    match (nu, de) {
+                        (Some(nu), Some(de)) if de > zero => Some(nu / de),
+                        _ => None,
+                    }
+                }
                 Kind::Mamdani => self.defuzzify(o, var, firing),
             };
             if let Some(y) = y {
@@ -778,7 +813,10 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
     }
 
     /// Sugeno, [MarquesFuzzyAdaptive] eq. (12) / [LlamaPA10] eq. (7.3): Σ w_r·z_r / Σ w_r over
-    /// the fired rules with a consequent on `o`, rule by rule.
+    /// the fired rules with a consequent on `o`, rule by rule, from the firing record: the
+    /// reference [`evaluate`](Self::evaluate)'s sums, formed as the rules fire, are checked
+    /// against to the bit.
+    #[cfg(test)]
     fn weighted_average(
         &self,
         o: usize,
@@ -1156,6 +1194,91 @@ mod tests {
         f.shift_output_set(u, lo, 0.1).unwrap();
         close(f.rule_output_centre(0, u).unwrap(), -0.9);
         close(f.rule_output_centre(1, u).unwrap(), 0.5);
+    }
+
+    /// Sugeno's sums formed as the rules fire equal those over the firing record to the
+    /// bit: random systems (2 inputs, 2 outputs, every and/or, negated antecedents, rules
+    /// without a consequent on an output, weights, rule offsets), random inputs.
+    #[test]
+    fn sugeno_fused_sums_equal_the_firing_record_s() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..200 {
+            let mut ops = Operators::sugeno();
+            ops.and = if case % 2 == 0 {
+                AndOp::Min
+            } else {
+                AndOp::Product
+            };
+            ops.or = if case % 4 < 2 {
+                OrOp::Max
+            } else {
+                OrOp::ProbSum
+            };
+            let mut f = Fis::new(Kind::Sugeno, ops).unwrap();
+            for _ in 0..2 {
+                let i = f.add_input(-1.0, 1.0, 1.0 + next()).unwrap();
+                for k in 0..4 {
+                    let m = -1.0 + 2.0 * k as f64 / 3.0;
+                    let mf = if k % 2 == 0 {
+                        Mf::gaussian(m, 0.2 + 0.3 * next()).unwrap()
+                    } else {
+                        Mf::triangle(m - 0.7, m, m + 0.7).unwrap()
+                    };
+                    f.add_input_set(i, mf).unwrap();
+                }
+            }
+            for o in 0..2 {
+                let u = f
+                    .add_output(-1.0, 1.0, 0.5 + next(), 0.25 * o as f64)
+                    .unwrap();
+                for _ in 0..3 {
+                    f.add_output_set(u, Mf::constant(2.0 * next() - 1.0).unwrap())
+                        .unwrap();
+                }
+            }
+            for r in 0..16usize {
+                let conn = if next() < 0.3 {
+                    Connective::Or
+                } else {
+                    Connective::And
+                };
+                let mut rule = Rule::new(conn, 0.2 + 0.8 * next()).unwrap();
+                rule = if r % 5 == 0 {
+                    rule.when_not(0, r % 4).unwrap()
+                } else {
+                    rule.when(0, r % 4).unwrap()
+                };
+                if r % 3 != 0 {
+                    rule = rule.when(1, (r / 4) % 4).unwrap();
+                }
+                rule = rule.then(0, r % 3).unwrap();
+                if r % 4 != 1 {
+                    rule = rule.then(1, (r + 1) % 3).unwrap();
+                }
+                let r = f.add_rule(rule).unwrap();
+                if r % 2 == 0 {
+                    f.shift_rule_output(r, 1, 0.1 * next()).unwrap();
+                }
+            }
+            let mut firing = FisFiring::new();
+            for _ in 0..20 {
+                let x = [2.4 * next() - 1.2, 2.4 * next() - 1.2];
+                let y = f.evaluate(&x, &mut firing);
+                for o in 0..2 {
+                    let var = f.output(o).unwrap();
+                    let expect = f
+                        .weighted_average(o, var, &firing)
+                        .map_or(var.default, |v| v * var.gain);
+                    assert_eq!(y.get(o).to_bits(), expect.to_bits(), "case {case}");
+                }
+            }
+        }
     }
 
     #[test]
