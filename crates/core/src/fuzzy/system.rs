@@ -369,7 +369,9 @@ pub struct FuzzySystem<T: Real, const NI: usize, const NO: usize, const NS: usiz
 
 #[derive(Debug, Clone, Copy)]
 struct Terms<const NI: usize> {
-    list: [(u8, u8, bool); NI],
+    /// Each antecedent's place in the flattened membership table (`input · NS + set`)
+    /// and whether it is negated.
+    list: [(u32, bool); NI],
     len: usize,
 }
 
@@ -416,7 +418,7 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             n_outputs: 0,
             rules: [None; NR],
             terms: [Terms {
-                list: [(0, 0, false); NI],
+                list: [(0, false); NI],
                 len: 0,
             }; NR],
             n_rules: 0,
@@ -553,14 +555,15 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
         }
         let r = self.n_rules;
         let mut terms = Terms {
-            list: [(0, 0, false); NI],
+            list: [(0, false); NI],
             len: 0,
         };
+        let flat = |i: usize, s: u8| (i * NS + usize::from(s)) as u32;
         for (i, a) in rule.antecedents.iter().enumerate() {
             let term = match *a {
                 Antecedent::Any => continue,
-                Antecedent::Is(s) => (i as u8, s, false),
-                Antecedent::IsNot(s) => (i as u8, s, true),
+                Antecedent::Is(s) => (flat(i, s), false),
+                Antecedent::IsNot(s) => (flat(i, s), true),
             };
             if let Some(slot) = terms.list.get_mut(terms.len) {
                 *slot = term;
@@ -733,13 +736,10 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             (self.ops.and == AndOp::Product, self.ops.or == OrOp::ProbSum);
         let rules = self.rules.get(..self.n_rules).unwrap_or(&[]);
         let terms = self.terms.get(..self.n_rules).unwrap_or(&[]);
+        let mu_flat = mu.as_flattened();
         for (r, (rule, t)) in rules.iter().flatten().zip(terms).enumerate() {
-            let value = |&(i, s, not): &(u8, u8, bool)| {
-                let m = mu
-                    .get(i as usize)
-                    .and_then(|row| row.get(s as usize))
-                    .copied()
-                    .unwrap_or(zero);
+            let value = |&(k, not): &(u32, bool)| {
+                let m = mu_flat.get(k as usize).copied().unwrap_or(zero);
                 if not {
                     one - m
                 } else {
