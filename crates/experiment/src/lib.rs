@@ -94,7 +94,8 @@ pub struct RunOptions<'a> {
     /// Write the log on a thread of its own (default true): the run's thread only copies
     /// each message's fields, the JSON, the compression and the file's I/O run beside it
     /// ([`BackgroundSink`]). A SIGKILL then loses, beyond the open chunk, the messages still
-    /// queued (at most [`forcectl_log::DEFAULT_QUEUE`]). Sweeps, which already run one point
+    /// queued (at most [`forcectl_log::DEFAULT_QUEUE`]) and those of the batch being filled
+    /// (at most [`forcectl_log::MAX_BATCH`]). Sweeps, which already run one point
     /// per core, turn it off.
     pub log_thread: bool,
     /// Keep the series (for Python and plots; default true).

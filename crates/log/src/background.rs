@@ -11,6 +11,11 @@
 //! `/scene`, tens of hertz) are encoded as JSON on the run's thread and
 //! sent as they are.
 //!
+//! - Messages cross in batches (up to [`MAX_BATCH`]; an eighth of the
+//!   queue when that is less): one hand-over, and at most one wake-up of
+//!   the log's thread, per batch instead of per message. A batch leaves
+//!   when it is full, and before the caller waits for an answer (a new
+//!   topic), at [`Sink::finish`] and on drop.
 //! - Nothing is dropped: when the queue is full (the disk or the
 //!   compression falls behind), the run's thread waits for room.
 //! - Buffers come back from the log's thread and are reused: no
@@ -18,12 +23,12 @@
 //! - Errors: a topic id this sink did not hand out, or a message that
 //!   cannot be encoded, is an error of that call, as with [`LogWriter`]. An
 //!   error of the file (I/O, MCAP) stops the log's thread; the next call
-//!   (or [`Sink::finish`]) returns it, and every call after that
+//!   that hands a batch over (or [`Sink::finish`]) returns it, and every call after that
 //!   [`LogError::Closed`]. The log then ends with the last chunk handed to
 //!   the OS before the error (the MCAP library completes the file as it
 //!   drops). A panic of the log's thread is resumed on the caller's.
 //! - A SIGKILL loses, beyond the open chunk, the messages still queued (at
-//!   most the queue's length).
+//!   most the queue's length) and the batch being filled.
 //! - Dropping the sink without [`Sink::finish`] finishes the log on its
 //!   thread and waits for it (errors are then lost).
 
@@ -44,6 +49,12 @@ use crate::{LogError, LogWriter, Sink, TopicId};
 /// at the 8 to 10 messages per period of a run, about half a second of a
 /// 1 kHz loop.
 pub const DEFAULT_QUEUE: usize = 4096;
+
+/// The most messages a [`BackgroundSink`] hands to the log's thread at once: with the 6 to
+/// 10 messages of a period, a hand-over every 6 to 10 periods of a 1 kHz loop. Handing over
+/// each message woke the log's thread as often (a system call on the loop's thread each time:
+/// about a tenth of the seed 000 ICFT run's loop thread).
+pub const MAX_BATCH: usize = 64;
 
 /// What the log's thread is asked to do.
 enum Job {
@@ -68,9 +79,15 @@ enum Job {
 /// A [`Sink`] that writes a [`LogWriter`]'s file on a thread of its own
 /// (see the [module](self)).
 pub struct BackgroundSink {
-    jobs: Option<SyncSender<Job>>,
+    jobs: Option<SyncSender<Vec<Job>>>,
+    /// The batch being filled.
+    batch: Vec<Job>,
+    /// Messages in a full batch.
+    batch_len: usize,
     /// Buffers the log's thread is done with.
     spare: Receiver<Vec<u8>>,
+    /// Batches the log's thread has emptied.
+    spare_batches: Receiver<Vec<Job>>,
     thread: Option<JoinHandle<Result<(), LogError>>>,
     path: PathBuf,
     /// The topics handed out, by id.
@@ -78,26 +95,34 @@ pub struct BackgroundSink {
 }
 
 impl BackgroundSink {
-    /// Moves `writer` to a new thread, with room for `queue` messages (at
-    /// least one) between the caller and it.
+    /// Moves `writer` to a new thread, with room for about `queue` messages (at
+    /// least one) between the caller and it, handed over in batches of
+    /// `queue / 8` messages (at least 1, at most [`MAX_BATCH`]).
     pub fn spawn<W: Write + Seek + Send + 'static>(
         writer: LogWriter<W>,
         queue: usize,
     ) -> Result<Self, LogError> {
         let path = writer.path().to_owned();
-        let (jobs, inbox) = mpsc::sync_channel(queue.max(1));
-        // more room than buffers can be out at once: returning one never waits
-        let (give_back, spare) = mpsc::sync_channel(queue.max(1) + 4);
+        let queue = queue.max(1);
+        let batch_len = (queue / 8).clamp(1, MAX_BATCH);
+        let batches = queue.div_ceil(batch_len);
+        let (jobs, inbox) = mpsc::sync_channel(batches);
+        // more room than buffers (and batches) can be out at once: returning one never waits
+        let (give_back, spare) = mpsc::sync_channel(batches * batch_len + batch_len + 4);
+        let (give_back_batches, spare_batches) = mpsc::sync_channel(batches + 4);
         let thread = std::thread::Builder::new()
             .name("forcectl-log".into())
-            .spawn(move || serve(writer, inbox, give_back))
+            .spawn(move || serve(writer, inbox, give_back, give_back_batches))
             .map_err(|source| LogError::Io {
                 path: path.clone(),
                 source,
             })?;
         Ok(Self {
             jobs: Some(jobs),
+            batch: Vec::with_capacity(batch_len),
+            batch_len,
             spare,
+            spare_batches,
             thread: Some(thread),
             path,
             topics: Vec::new(),
@@ -125,11 +150,32 @@ impl BackgroundSink {
         }
     }
 
+    /// Adds `job` to the batch, and hands the batch over once it is full.
     fn send(&mut self, job: Job) -> Result<(), LogError> {
+        if self.jobs.is_none() {
+            return Err(self.closed());
+        }
+        self.batch.push(job);
+        if self.batch.len() >= self.batch_len {
+            self.hand_over()?;
+        }
+        Ok(())
+    }
+
+    /// Hands the batch (if any) to the log's thread, waiting for room in the queue.
+    fn hand_over(&mut self) -> Result<(), LogError> {
+        if self.batch.is_empty() {
+            return Ok(());
+        }
         let Some(jobs) = &self.jobs else {
             return Err(self.closed());
         };
-        if jobs.send(job).is_err() {
+        let next = match self.spare_batches.try_recv() {
+            Ok(b) => b,
+            Err(_) => Vec::with_capacity(self.batch_len),
+        };
+        let full = std::mem::replace(&mut self.batch, next);
+        if jobs.send(full).is_err() {
             return Err(self.stopped());
         }
         Ok(())
@@ -165,6 +211,8 @@ impl BackgroundSink {
             schema,
             reply,
         })?;
+        // the answer comes once the log's thread has the job
+        self.hand_over()?;
         let id = match answer.recv() {
             Ok(r) => r?,
             Err(_) => return Err(self.stopped()),
@@ -240,9 +288,11 @@ impl Sink for BackgroundSink {
     }
 
     fn finish(mut self: Box<Self>) -> Result<(), LogError> {
-        if self.jobs.take().is_none() {
+        if self.jobs.is_none() {
             return Err(self.closed());
         }
+        self.hand_over()?;
+        self.jobs = None;
         match self.thread.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
             Some(Err(panic)) => std::panic::resume_unwind(panic),
@@ -253,6 +303,8 @@ impl Sink for BackgroundSink {
 
 impl Drop for BackgroundSink {
     fn drop(&mut self) {
+        // what is left of the batch still goes in (an error has no one to go to)
+        let _ = self.hand_over();
         self.jobs = None;
         if let Some(t) = self.thread.take() {
             // the log is finished on its thread; errors and panics have no one to go to
@@ -264,14 +316,31 @@ impl Drop for BackgroundSink {
 /// The log's thread: every job in order, then the summary and footer.
 fn serve<W: Write + Seek>(
     mut w: LogWriter<W>,
-    inbox: Receiver<Job>,
+    inbox: Receiver<Vec<Job>>,
     give_back: SyncSender<Vec<u8>>,
+    give_back_batches: SyncSender<Vec<Job>>,
 ) -> Result<(), LogError> {
     let mut scratch = Scratch::default();
     let back = |b: Vec<u8>| match give_back.try_send(b) {
         Ok(()) | Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {}
     };
-    for job in inbox {
+    for mut batch in inbox {
+        serve_batch(&mut w, &mut batch, &mut scratch, &back)?;
+        match give_back_batches.try_send(batch) {
+            Ok(()) | Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {}
+        }
+    }
+    w.finish().map(|_| ())
+}
+
+/// The jobs of one batch, in order (the batch is left empty, its room kept).
+fn serve_batch<W: Write + Seek>(
+    w: &mut LogWriter<W>,
+    batch: &mut Vec<Job>,
+    scratch: &mut Scratch,
+    back: &impl Fn(Vec<u8>),
+) -> Result<(), LogError> {
+    for job in batch.drain(..) {
         match job {
             Job::Topic {
                 name,
@@ -283,7 +352,7 @@ fn serve<W: Write + Seek>(
                 let _ = reply.send(w.add_topic(&name, &schema_name, &schema));
             }
             Job::Record { id, t, tape } => {
-                w.write(id, t, &Json(&Replay::new(&tape, &mut scratch)))?;
+                w.write(id, t, &Json(&Replay::new(&tape, scratch)))?;
                 back(tape);
             }
             Job::Json { id, t, json } => {
@@ -293,7 +362,7 @@ fn serve<W: Write + Seek>(
             Job::Metadata { name, entries } => w.write_metadata(&name, &entries)?,
         }
     }
-    w.finish().map(|_| ())
+    Ok(())
 }
 
 // A tape: per field, its kind (one byte), its name (a u16 length and the

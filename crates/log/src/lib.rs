@@ -29,7 +29,7 @@ mod sink;
 pub mod topics;
 mod writer;
 
-pub use background::{BackgroundSink, DEFAULT_QUEUE};
+pub use background::{BackgroundSink, DEFAULT_QUEUE, MAX_BATCH};
 pub use error::LogError;
 pub use reader::{read_from, read_log, ReadLog};
 pub use sink::{NullSink, Sink};

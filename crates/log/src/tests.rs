@@ -646,14 +646,22 @@ fn background_sink_writes_the_writers_file_byte_for_byte() {
             LogWriter::create_with(&direct.0, options).unwrap(),
         ));
         let w = LogWriter::create_with(&background.0, options).unwrap();
-        // a short queue: the caller waits for room many times
+        // a short queue: the caller waits for room many times (batches of one message)
         write_every(Box::new(BackgroundSink::spawn(w, 3).unwrap()));
+        let batched = TempPath::new("batched");
+        // the default queue: batches of MAX_BATCH, the last one partial at `finish`
+        let w = LogWriter::create_with(&batched.0, options).unwrap();
+        write_every(Box::new(BackgroundSink::spawn(w, DEFAULT_QUEUE).unwrap()));
         let (a, b) = (
             std::fs::read(&direct.0).unwrap(),
             std::fs::read(&background.0).unwrap(),
         );
         assert!(a.len() > 20_000, "{compression}: {} bytes", a.len());
         assert!(a == b, "{compression}: the files differ");
+        assert!(
+            a == std::fs::read(&batched.0).unwrap(),
+            "{compression}: the batched file differs"
+        );
         let log = read_log(&background.0).unwrap();
         assert!(!log.truncated);
         assert_eq!(log.messages["/every"].len(), 2000);
