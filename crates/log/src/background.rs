@@ -303,8 +303,13 @@ impl Sink for BackgroundSink {
 
 impl Drop for BackgroundSink {
     fn drop(&mut self) {
-        // what is left of the batch still goes in (an error has no one to go to)
-        let _ = self.hand_over();
+        // what is left of the batch still goes in; an error has no one to go to, and a
+        // panic of the log's thread is not resumed here (drop may run during unwinding)
+        if let Some(jobs) = &self.jobs {
+            if !self.batch.is_empty() {
+                let _ = jobs.send(std::mem::take(&mut self.batch));
+            }
+        }
         self.jobs = None;
         if let Some(t) = self.thread.take() {
             // the log is finished on its thread; errors and panics have no one to go to
