@@ -145,6 +145,9 @@ impl<T: Real> Link<T> {
     }
 }
 
+/// A row of a 3×3 matrix, borrowed.
+type RowView3<'a, T> = nalgebra::MatrixView1x3<'a, T, nalgebra::U1, nalgebra::U3>;
+
 /// `inertia` given in the child frame of `x`, in the parent frame (as
 /// [`SpatialInertia::to_parent`], with the parallel-axis terms as outer
 /// products instead of skew-matrix products): `h' = R h + m p`,
@@ -154,8 +157,6 @@ impl<T: Real> Link<T> {
 /// so only its upper triangle is computed and mirrored: `A = R I`, then
 /// `(A Rᵀ)_jk = A_j · R_k` for `j ≤ k`, 45 products where the full
 /// `R I Rᵀ` and both outer products take 72.
-type RowView3<'a, T> = nalgebra::MatrixView1x3<'a, T, nalgebra::U1, nalgebra::U3>;
-
 #[inline(always)]
 fn inertia_to_parent<T: Real>(inertia: &SpatialInertia<T>, x: &Pose<T>) -> SpatialInertia<T> {
     let (r, p, m) = (&x.rot, &x.pos, inertia.mass);
