@@ -326,16 +326,20 @@ fn serve<W: Write + Seek>(
     give_back_batches: SyncSender<Vec<Job>>,
 ) -> Result<(), LogError> {
     let mut scratch = Scratch::default();
-    let back = |b: Vec<u8>| match give_back.try_send(b) {
-        Ok(()) | Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {}
-    };
+    let back = |b: Vec<u8>| give_back_spare(&give_back, b);
     for mut batch in inbox {
         serve_batch(&mut w, &mut batch, &mut scratch, &back)?;
-        match give_back_batches.try_send(batch) {
-            Ok(()) | Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {}
-        }
+        give_back_spare(&give_back_batches, batch);
     }
     w.finish().map(|_| ())
+}
+
+/// Returns an emptied buffer or batch to the run's thread for reuse, never waiting: when
+/// its channel is full (or the sink is gone) the buffer is simply dropped.
+fn give_back_spare<T>(to: &SyncSender<T>, spare: T) {
+    match to.try_send(spare) {
+        Ok(()) | Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {}
+    }
 }
 
 /// The jobs of one batch, in order (the batch is left empty, its room kept).
