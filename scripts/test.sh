@@ -51,9 +51,21 @@ else
   echo "!!! SKIPPED: thumbv7em-none-eabihf target not installed !!!" >&2
 fi
 
-step "python package (maturin) and pytest"
-"$PY" -m maturin build --release --quiet -m crates/py/Cargo.toml -o target/wheels 2>&1 | tail -n 2
-"$PY" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/forcectl-*.whl
+step "python package (the test build's library) and pytest"
+# The package as maturin lays it out (crates/py/python/forcectl plus the
+# extension module forcectl/_forcectl.abi3.so), the module taken from the
+# build `cargo test` just made: `--workspace --tests` resolves the same
+# features, so only crates/py itself is compiled and linked here, not a
+# second (release) build of everything; the tests run it at opt-level 1 with
+# debug assertions. The release wheel users install (`pip install ./crates/py`)
+# is the same sources packaged by maturin.
+cargo build --workspace --lib --tests --quiet
+PYPKG=target/pytest-package
+rm -rf "$PYPKG" && mkdir -p "$PYPKG"
+cp -R crates/py/python/forcectl "$PYPKG/"
+cp target/debug/lib_forcectl.so "$PYPKG/forcectl/_forcectl.abi3.so"
+export PYTHONPATH="$PWD/$PYPKG${PYTHONPATH:+:$PYTHONPATH}"
+"$PY" -c 'import forcectl, sys; print("forcectl from", forcectl.__file__)'
 # the Ray backend of forcectl.sweep, tested against a local Ray instance
 # (a ~70 MB wheel and its deps; pip's cache keeps it after the first run)
 "$PY" -m pip install --quiet --disable-pip-version-check pandas "ray>=2.40" \
