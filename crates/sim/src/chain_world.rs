@@ -17,9 +17,9 @@
 
 use forcectl_core::chain::{Chain, Pose};
 use forcectl_core::plant::{Command, GroundTruth, Measurement, Plant, Truth, Wrench};
-use nalgebra::{Rotation3, SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Cholesky, Const, Rotation3, SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
 
-use crate::contact::{Friction, FrictionStep, NormalLaw};
+use crate::contact::{self, Friction, FrictionStep, NormalLaw};
 use crate::geometry::{Proximity, Shape};
 use crate::material::Material;
 use crate::profile::Profile;
@@ -219,7 +219,16 @@ pub struct ChainWorld<const N: usize> {
     /// The contact friction's sub-step bound and stiction state (see
     /// [`Friction::tangential`]).
     stick: FrictionStep<3>,
+    /// The joints' Coulomb smoothing speeds over the current sub-step, rad/s:
+    /// [`JOINT_SMOOTHING`] or raised where the sub-step could not hold it
+    /// ([`joint_smoothing`](Self::joint_smoothing)).
+    joint_eps: SVector<f64, N>,
 }
+
+/// The speed below which a chain joint's Coulomb sign is smoothed,
+/// `sgn(q̇) ≈ tanh(q̇/ε)`, rad/s, unless the sub-step is too coarse for it
+/// ([`ChainWorld::joint_smoothing`]).
+pub const JOINT_SMOOTHING: f64 = 1e-2;
 
 pub use crate::Never;
 
@@ -248,6 +257,7 @@ impl<const N: usize> ChainWorld<N> {
             stiffness_factor: 1.0,
             surface_present: true,
             stick: FrictionStep::default(),
+            joint_eps: SVector::repeat(JOINT_SMOOTHING),
         };
         w.resample();
         w
@@ -343,11 +353,11 @@ impl<const N: usize> ChainWorld<N> {
     /// one over the tool's lightest effective mass). The friction's gains per sub-step
     /// come from it ([`Friction::bristle_gains`], [`Friction::force_within`]).
     /// 0 in free motion or with a singular `M`.
-    fn mobility(&self, q: &SVector<f64, N>) -> f64 {
+    fn mobility(&self, q: &SVector<f64, N>, chol: Option<&Cholesky<f64, Const<N>>>) -> f64 {
         if !self.in_world() {
             return 0.0;
         }
-        let Some(chol) = self.chain.mass_matrix(q).cholesky() else {
+        let Some(chol) = chol else {
             return 0.0;
         };
         let (_, j) = self.chain.tip_jacobian(q);
@@ -396,10 +406,50 @@ impl<const N: usize> ChainWorld<N> {
         if self.joint_losses {
             for (i, j) in self.chain.joints().iter().enumerate() {
                 d[i] = j.limits.damping * qd[i]
-                    + j.limits.friction * forcectl_core::real::smooth_sign(qd[i], 1e-2);
+                    + j.limits.friction
+                        * forcectl_core::real::smooth_sign(qd[i], self.joint_eps[i]);
             }
         }
         d
+    }
+
+    /// The joints' Coulomb smoothing speeds for a sub-step of `h` seconds
+    /// starting where the mass matrix has the Cholesky factor `chol`:
+    /// [`JOINT_SMOOTHING`], raised where a joint's loss would be a damper
+    /// (`coulomb/ε + viscous`, N·m·s/rad at rest) stiffer than its effective
+    /// inertia `1/(M⁻¹)ᵢᵢ` holds over an explicit step, `1/((M⁻¹)ᵢᵢ·h)`: the
+    /// bound the contact friction keeps ([`contact::smoothing_within`]). A light wrist
+    /// joint under a coarse sub-step would otherwise flip its friction's sign
+    /// every stage and chatter at rest (the PA10's joint 6 at the contour
+    /// experiments' start, 1.9e-3 kg·m² and 10.2 N·m·s/rad, needs `h` ≤
+    /// 0.19 ms to hold 0.01 rad/s; at their 1.04 ms it is smoothed below
+    /// 0.06 rad/s). Faster than the smoothing speed the Coulomb torque is the
+    /// same.
+    pub fn joint_smoothing(
+        &self,
+        chol: Option<&Cholesky<f64, Const<N>>>,
+        h: f64,
+    ) -> SVector<f64, N> {
+        let mut eps = SVector::repeat(JOINT_SMOOTHING);
+        let Some(minv) = chol
+            .filter(|_| self.joint_losses && h > 0.0)
+            .map(|c| c.inverse())
+        else {
+            return eps;
+        };
+        for (i, j) in self.chain.joints().iter().enumerate() {
+            let mobility = minv[(i, i)];
+            if j.limits.friction > 0.0 && mobility > 0.0 && mobility.is_finite() {
+                let damping_max = 1.0 / (mobility * h);
+                eps[i] = contact::smoothing_within(
+                    j.limits.friction,
+                    JOINT_SMOOTHING,
+                    j.limits.damping,
+                    damping_max,
+                );
+            }
+        }
+        eps
     }
 
     /// The torque of the current command at `(q, q̇)` over the next `h`
@@ -458,8 +508,16 @@ impl<const N: usize> ChainWorld<N> {
         for i in 0..self.substeps {
             let t0 = self.time + i as f64 * h;
             self.commit_friction(t0, &q, &qd);
-            let mobility = self.mobility(&q);
+            // M at the sub-step's start, once: the contact friction's and the
+            // joints' bounds for the sub-step
+            let chol = if self.in_world() || self.joint_losses {
+                self.chain.mass_matrix(&q).cholesky()
+            } else {
+                None
+            };
+            let mobility = self.mobility(&q, chol.as_ref());
             self.stick.begin(mobility, h);
+            self.joint_eps = self.joint_smoothing(chol.as_ref(), h);
             let tau = self.command_torque(&q, &qd, h);
             tau_sum += tau;
             let (k1q, k1v) = self.derivative_at(t0, &q, &qd, &tau);

@@ -301,13 +301,26 @@ impl Friction {
             return 0.0;
         }
         let dry = self.mu * f_n.abs();
-        let mut eps = self.smoothing_speed;
-        if damping_max.is_finite() && damping_max > 0.0 {
-            // the viscous part's slope counts too; keep at least half for the dry part
-            let room = (damping_max - self.viscous).max(0.5 * damping_max);
-            eps = eps.max(dry / room);
-        }
+        let eps = smoothing_within(dry, self.smoothing_speed, self.viscous, damping_max);
         dry * forcectl_core::real::smooth_sign(v, eps) + self.viscous * v
+    }
+}
+
+/// The smoothing speed of a regularised Coulomb law `dry·tanh(v/eps) + viscous·v`
+/// raised, where `eps` would be steeper, so that the law's slope at rest,
+/// `dry/eps + viscous`, stays within `damping_max` (N·s/m, or N·m·s/rad for a
+/// joint); the viscous part's slope counts, and at least half the bound is
+/// left to the dry part. `eps` itself with an infinite or non-positive bound.
+/// The bound of an explicit sub-step `h` on an inertia `m` is `m/h`
+/// ([`FrictionStep::damping_max`] for the tool, the chain's joints likewise):
+/// see [`Friction::force_within`].
+#[inline]
+pub fn smoothing_within(dry: f64, eps: f64, viscous: f64, damping_max: f64) -> f64 {
+    if damping_max.is_finite() && damping_max > 0.0 {
+        let room = (damping_max - viscous).max(0.5 * damping_max);
+        eps.max(dry / room)
+    } else {
+        eps
     }
 }
 

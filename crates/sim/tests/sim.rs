@@ -258,6 +258,72 @@ fn free_6dof_chain_conserves_energy_rk4_1khz() {
     );
 }
 
+/// The PA10 (D-H) with the contour experiments' joint losses, no gravity, at
+/// their start pose, joint 6 turning at `qd6`, `substeps` RK4 steps per
+/// 1/120 s period under zero torque: joint 6's speed over the last 12 periods
+/// of 1 s, at most.
+fn wrist_coming_to_rest(substeps: usize, qd6: f64) -> (ChainWorld<6>, f64) {
+    let chain: Chain<f64, 6> = dh::pa10().unwrap();
+    let mut joints = chain.joints().to_vec();
+    let viscous = [2.0, 2.0, 1.0, 0.5, 0.5, 0.2];
+    let coulomb = [1.0, 1.0, 0.5, 0.2, 0.2, 0.1];
+    for ((j, c), d) in joints.iter_mut().zip(coulomb).zip(viscous) {
+        j.limits.friction = c;
+        j.limits.damping = d;
+    }
+    let mut chain = Chain::new(&joints, *chain.tip()).unwrap();
+    chain.set_gravity(Vector3::zeros());
+    let q0 = SVector::<f64, 6>::from_column_slice(&[0.0, 0.506, 1.715, 0.0, 0.9204, 0.0]);
+    let mut w = ChainWorld::new(chain, q0).with_substeps(substeps);
+    w.set_velocity(SVector::<f64, 6>::from_column_slice(&[
+        0.0, 0.0, 0.0, 0.0, 0.0, qd6,
+    ]));
+    let mut last = 0.0f64;
+    for k in 0..120 {
+        w.apply(&Command::Torque(SVector::zeros())).unwrap();
+        w.advance(1.0 / 120.0).unwrap();
+        if k >= 108 {
+            last = last.max(w.qd()[5].abs());
+        }
+    }
+    (w, last)
+}
+
+#[test]
+fn a_light_wrist_joint_comes_to_rest_under_a_coarse_sub_step() {
+    // Joint 6's Coulomb friction, smoothed at 0.01 rad/s, is a 10 N·m·s/rad damper at
+    // rest on 1.9e-3 kg·m²: an explicit step of h·λ = 5.5 (8 sub-steps of 1/120 s)
+    // flips its sign every stage and the joint chatters at a few 0.01 rad/s for
+    // ever. The world smooths it no more steeply than the sub-step holds.
+    let (w, coarse) = wrist_coming_to_rest(8, 2e-3);
+    let eps = w.joint_smoothing(
+        w.chain().mass_matrix(&w.q()).cholesky().as_ref(),
+        1.0 / 960.0,
+    );
+    eprintln!("joint smoothing at 8 sub-steps: {eps:?}; joint 6 speed at the end {coarse:e} rad/s");
+    assert!(eps[5] > 0.04 && eps[5] < 0.08, "{eps:?}");
+    // the heavy joints keep the default
+    for i in 0..3 {
+        assert_eq!(
+            eps[i],
+            forcectl_sim::chain_world::JOINT_SMOOTHING,
+            "{eps:?}"
+        );
+    }
+    assert!(coarse < 1e-4, "joint 6 still moving at {coarse:e} rad/s");
+    // fine sub-steps (h·λ below 1) smooth at 0.01 rad/s and come to rest too
+    let (w, fine) = wrist_coming_to_rest(64, 2e-3);
+    let eps = w.joint_smoothing(
+        w.chain().mass_matrix(&w.q()).cholesky().as_ref(),
+        1.0 / 7680.0,
+    );
+    assert_eq!(
+        eps,
+        SVector::<f64, 6>::repeat(forcectl_sim::chain_world::JOINT_SMOOTHING)
+    );
+    assert!(fine < 1e-4, "joint 6 still moving at {fine:e} rad/s");
+}
+
 #[test]
 fn contact_with_damping_dissipates_monotonically() {
     // The PA10 falls under gravity onto a polystyrene floor under its tool:
