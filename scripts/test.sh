@@ -21,21 +21,42 @@ if ! rustup target add thumbv7em-none-eabihf; then
   echo "!!! WARNING: could not install the thumbv7em-none-eabihf target: the no_std cross-build is SKIPPED !!!" >&2
 fi
 
-step "python environment (.venv)"
-if [ ! -x .venv/bin/python ]; then
-  python3 -m venv .venv
-fi
+step "python environment (.venv), set up in the background while clippy runs"
+# pip mostly waits on downloads and disk; clippy keeps both cores busy
+# meanwhile. Its output is in target/python-setup.log, shown if it fails.
+mkdir -p target
 PY=.venv/bin/python
-"$PY" -m pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
-# pyfuzzylite: the parity tests and fuzzylite's example suite (tests/fuzzylite_suite.rs,
-# which fails rather than skips when FORCECTL_PYTHON is set, as below)
-"$PY" -m pip install --quiet --disable-pip-version-check --no-deps "pyfuzzylite>=8,<9"
+(
+  set -euo pipefail
+  if [ ! -x .venv/bin/python ]; then
+    python3 -m venv .venv
+  fi
+  "$PY" -m pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
+  # pyfuzzylite: the parity tests and fuzzylite's example suite (tests/fuzzylite_suite.rs,
+  # which fails rather than skips when FORCECTL_PYTHON is set, as below)
+  "$PY" -m pip install --quiet --disable-pip-version-check --no-deps "pyfuzzylite>=8,<9"
+  # the Ray backend of forcectl.sweep, tested against a local Ray instance
+  # (a ~70 MB wheel and its deps; pip's cache keeps it after the first run)
+  "$PY" -m pip install --quiet --disable-pip-version-check pandas "ray>=2.40" \
+    || echo "!!! WARNING: ray could not be installed: the Ray sweep test is SKIPPED !!!" >&2
+) > target/python-setup.log 2>&1 &
+PYSETUP=$!
+trap 'kill "$PYSETUP" 2>/dev/null || true' EXIT
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
 step "cargo clippy (warnings denied)"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
+
+step "waiting for the python environment"
+if ! wait "$PYSETUP"; then
+  cat target/python-setup.log >&2
+  echo "!!! the python environment could not be set up (above) !!!" >&2
+  exit 1
+fi
+trap - EXIT
+cat target/python-setup.log
 
 step "cargo test"
 FORCECTL_PYTHON="$PWD/$PY" cargo test --workspace --quiet 2>&1 | tee target/cargo-test.log
@@ -66,10 +87,6 @@ cp -R crates/py/python/forcectl "$PYPKG/"
 cp target/debug/lib_forcectl.so "$PYPKG/forcectl/_forcectl.abi3.so"
 export PYTHONPATH="$PWD/$PYPKG${PYTHONPATH:+:$PYTHONPATH}"
 "$PY" -c 'import forcectl, sys; print("forcectl from", forcectl.__file__)'
-# the Ray backend of forcectl.sweep, tested against a local Ray instance
-# (a ~70 MB wheel and its deps; pip's cache keeps it after the first run)
-"$PY" -m pip install --quiet --disable-pip-version-check pandas "ray>=2.40" \
-  || echo "!!! WARNING: ray could not be installed: the Ray sweep test is SKIPPED !!!" >&2
 "$PY" -m pytest -q crates/py/tests $(ls -d tests/python 2>/dev/null || true)
 
 step "MCAP log checked with the official Go mcap library"
