@@ -3,7 +3,7 @@
 #   scripts/test.sh
 # Installs what it needs (the thumbv7em target, a Python venv in .venv with
 # maturin, numpy, pytest, mcap and the fuzzy reference libraries), then runs:
-# format check, clippy with warnings denied, the Rust tests, the no_std
+# format check, clippy with warnings denied (in the test build), the Rust tests, the no_std
 # cross-build of the core, the Python package and its tests, and checks an
 # MCAP log with the official Go mcap library.
 set -euo pipefail
@@ -21,9 +21,10 @@ if ! rustup target add thumbv7em-none-eabihf; then
   echo "!!! WARNING: could not install the thumbv7em-none-eabihf target: the no_std cross-build is SKIPPED !!!" >&2
 fi
 
-step "python environment (.venv), set up in the background while clippy runs"
-# pip mostly waits on downloads and disk; clippy keeps both cores busy
-# meanwhile. Its output is in target/python-setup.log, shown if it fails.
+step "python environment (.venv), set up in the background while Rust builds"
+# pip mostly waits on downloads and disk (--no-compile: no bytecode for
+# the whole of scipy and ray up front; Python writes it for what is
+# imported). Its output is in target/python-setup.log, shown if it fails.
 mkdir -p target
 PY=.venv/bin/python
 (
@@ -31,13 +32,13 @@ PY=.venv/bin/python
   if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv
   fi
-  "$PY" -m pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
+  "$PY" -m pip install --quiet --disable-pip-version-check --no-compile -r scripts/requirements-test.txt
   # pyfuzzylite: the parity tests and fuzzylite's example suite (tests/fuzzylite_suite.rs,
   # which fails rather than skips when FORCECTL_PYTHON is set, as below)
-  "$PY" -m pip install --quiet --disable-pip-version-check --no-deps "pyfuzzylite>=8,<9"
+  "$PY" -m pip install --quiet --disable-pip-version-check --no-compile --no-deps "pyfuzzylite>=8,<9"
   # the Ray backend of forcectl.sweep, tested against a local Ray instance
   # (a ~70 MB wheel and its deps; pip's cache keeps it after the first run)
-  "$PY" -m pip install --quiet --disable-pip-version-check pandas "ray>=2.40" \
+  "$PY" -m pip install --quiet --disable-pip-version-check --no-compile pandas "ray>=2.40" \
     || echo "!!! WARNING: ray could not be installed: the Ray sweep test is SKIPPED !!!" >&2
 ) > target/python-setup.log 2>&1 &
 PYSETUP=$!
@@ -46,8 +47,20 @@ trap 'kill "$PYSETUP" 2>/dev/null || true' EXIT
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
-step "cargo clippy (warnings denied)"
-cargo clippy --workspace --all-targets --quiet -- -D warnings
+step "clippy (warnings denied) and the test build, in one pass"
+# `cargo clippy --workspace --all-targets -- -D warnings` is `cargo check`
+# with clippy-driver as the workspace's compiler (RUSTC_WORKSPACE_WRAPPER) and
+# its arguments in CLIPPY_ARGS (cargo-clippy's encoding of `-- -D warnings`).
+# Here the same driver compiles the tests and every other target, benches
+# included: each crate is parsed, type-checked and linted once, not once for
+# clippy and again for the tests (about a minute less on two cores). A lint
+# fails this build as it fails `cargo clippy`; the later builds of this
+# script (the no_std targets, the Python module) are linted the same way.
+# Dependencies are compiled by rustc as usual (the wrapper is for workspace
+# members only).
+export RUSTC_WORKSPACE_WRAPPER="$(rustup which clippy-driver)"
+export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+cargo test --workspace --all-targets --no-run --quiet
 
 step "waiting for the python environment"
 if ! wait "$PYSETUP"; then
