@@ -431,15 +431,30 @@ impl<const N: usize> ChainWorld<N> {
         h: f64,
     ) -> SVector<f64, N> {
         let mut eps = SVector::repeat(JOINT_SMOOTHING);
-        let Some(minv) = chol
+        let Some(l) = chol
             .filter(|_| self.joint_losses && h > 0.0)
-            .map(|c| c.inverse())
+            .map(|c| c.l_dirty())
         else {
             return eps;
         };
+        let n = self.chain.dof();
         for (i, j) in self.chain.joints().iter().enumerate() {
-            let mobility = minv[(i, i)];
-            if j.limits.friction > 0.0 && mobility > 0.0 && mobility.is_finite() {
+            if !(j.limits.friction > 0.0) {
+                continue;
+            }
+            // (M⁻¹)ᵢᵢ = ‖L⁻¹·eᵢ‖², M = L·Lᵀ: column i of L⁻¹ by forward substitution
+            // (rows i.. only: the rows above are zero)
+            let mut y = SVector::<f64, N>::zeros();
+            let mut mobility = 0.0;
+            for r in i..n {
+                let mut acc = if r == i { 1.0 } else { 0.0 };
+                for k in i..r {
+                    acc -= l[(r, k)] * y[k];
+                }
+                y[r] = acc / l[(r, r)];
+                mobility += y[r] * y[r];
+            }
+            if mobility > 0.0 && mobility.is_finite() {
                 let damping_max = 1.0 / (mobility * h);
                 eps[i] = contact::smoothing_within(
                     j.limits.friction,
