@@ -2,8 +2,9 @@
 # Every test of forcectl, from a fresh machine (Rust, Python 3 with pip, Go):
 #   scripts/test.sh
 # Installs what it needs (the thumbv7em target, a Python venv in .venv with
-# maturin, numpy, pytest, mcap and the fuzzy reference libraries), then runs:
-# format check, clippy with warnings denied (in the test build), the Rust tests, the no_std
+# numpy, pytest, mcap, the fuzzy and dynamics reference libraries, and
+# maturin for `pip install ./crates/py`), then runs: format check, clippy
+# with warnings denied (in the test build), the Rust tests, the no_std
 # cross-build of the core, the Python package and its tests, and checks an
 # MCAP log with the official Go mcap library.
 set -euo pipefail
@@ -27,6 +28,9 @@ step "python environment (.venv), set up in the background while Rust builds"
 # imported). Its output is in target/python-setup.log, shown if it fails.
 mkdir -p target
 PY=.venv/bin/python
+# its own process group (job control on for the launch), so that an early
+# exit of this script stops pip too, not only the subshell around it
+set -m
 (
   set -euo pipefail
   if [ ! -x .venv/bin/python ]; then
@@ -42,7 +46,8 @@ PY=.venv/bin/python
     || echo "!!! WARNING: ray could not be installed: the Ray sweep test is SKIPPED !!!" >&2
 ) > target/python-setup.log 2>&1 &
 PYSETUP=$!
-trap 'kill "$PYSETUP" 2>/dev/null || true' EXIT
+set +m
+trap 'kill -- -"$PYSETUP" 2>/dev/null || true' EXIT
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
@@ -58,9 +63,18 @@ step "clippy (warnings denied) and the test build, in one pass"
 # script (the no_std targets, the Python module) are linted the same way.
 # Dependencies are compiled by rustc as usual (the wrapper is for workspace
 # members only).
-export RUSTC_WORKSPACE_WRAPPER="$(rustup which clippy-driver)"
+# (An empty wrapper would mean plain rustc and no lints at all: refuse.)
+# The targets of `--all-targets` but the library of crates/py, whose test
+# harness (`test = false`, no Rust tests) `--lib` would build anyway: its
+# library is compiled, and linted, for the Python step below.
+CLIPPY_DRIVER=$(rustup which clippy-driver) || CLIPPY_DRIVER=
+if [ ! -x "$CLIPPY_DRIVER" ]; then
+  echo "!!! clippy-driver not found (rustup component add clippy): the lints cannot run !!!" >&2
+  exit 1
+fi
+export RUSTC_WORKSPACE_WRAPPER="$CLIPPY_DRIVER"
 export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
-cargo test --workspace --all-targets --no-run --quiet
+cargo test --workspace --bins --tests --benches --examples --no-run --quiet
 
 step "waiting for the python environment"
 if ! wait "$PYSETUP"; then
@@ -86,26 +100,40 @@ else
 fi
 
 step "python package (the test build's library) and pytest"
-# The package as maturin lays it out (crates/py/python/forcectl plus the
-# extension module forcectl/_forcectl.abi3.so), the module taken from the
-# build `cargo test` just made: `--workspace --tests` resolves the same
-# features, so only crates/py itself is compiled and linked here, not a
-# second (release) build of everything; the tests run it at opt-level 1 with
-# debug assertions. The release wheel users install (`pip install ./crates/py`)
-# is the same sources packaged by maturin.
+# The package as maturin lays it out (pyproject.toml's `python-source` plus
+# the extension module at `module-name`, as `_forcectl.abi3.so`), the
+# module taken from the build `cargo test` just made: `--workspace --tests`
+# resolves the same features, so only crates/py itself is compiled (and
+# linted) and linked here, not a second (release) build of everything; the
+# tests run it at opt-level 1 with debug assertions. The release wheel users
+# install (`pip install ./crates/py`) is the same sources packaged by maturin.
 cargo build --workspace --lib --tests --quiet
+TARGET_DIR=${CARGO_TARGET_DIR:-target}
 PYPKG=target/pytest-package
 rm -rf "$PYPKG" && mkdir -p "$PYPKG"
-cp -R crates/py/python/forcectl "$PYPKG/"
-cp target/debug/lib_forcectl.so "$PYPKG/forcectl/_forcectl.abi3.so"
+LAYOUT=$("$PY" - <<'PYEOF'
+import tomllib
+with open("crates/py/pyproject.toml", "rb") as f:
+    m = tomllib.load(f)["tool"]["maturin"]
+src = m.get("python-source", ".")
+parts = m["module-name"].split(".")
+print(src, parts[0], "/".join(parts[1:]))
+PYEOF
+)
+read -r PYSRC PYTOP PYMOD <<<"$LAYOUT"
+cp -R "crates/py/$PYSRC/$PYTOP" "$PYPKG/"
+LIB="$TARGET_DIR/debug/lib_forcectl.so"
+[ -f "$LIB" ] || LIB="$TARGET_DIR/debug/lib_forcectl.dylib"
+cp "$LIB" "$PYPKG/$PYTOP/$PYMOD.abi3.so"
 export PYTHONPATH="$PWD/$PYPKG${PYTHONPATH:+:$PYTHONPATH}"
-"$PY" -c 'import forcectl, sys; print("forcectl from", forcectl.__file__)'
+# the tests must see this build, not a wheel installed in .venv earlier
+"$PY" -c 'import sys, forcectl; f = forcectl.__file__; print("forcectl from", f); sys.exit(0 if f.startswith(sys.argv[1]) else "forcectl is imported from elsewhere: " + f)' "$PWD/$PYPKG/"
 "$PY" -m pytest -q crates/py/tests $(ls -d tests/python 2>/dev/null || true)
 
 step "MCAP log checked with the official Go mcap library"
 # the forcectl binary `cargo test` built for the CLI's tests (opt-level 1):
 # one 3 s run needs no release build of its own
-target/debug/forcectl run experiments/baptista-predictive/icft.toml -o target/icft.mcap --quiet --json >/dev/null
+"$TARGET_DIR/debug/forcectl" run experiments/baptista-predictive/icft.toml -o target/icft.mcap --quiet --json >/dev/null
 if command -v go >/dev/null 2>&1; then
   (cd tools/mcapcheck && go run . ../../target/icft.mcap)
 else

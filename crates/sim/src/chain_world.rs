@@ -418,11 +418,17 @@ impl<const N: usize> ChainWorld<N> {
     /// [`JOINT_SMOOTHING`], raised where a joint's loss would be a damper
     /// (`coulomb/ε + viscous`, N·m·s/rad at rest) stiffer than its effective
     /// inertia `1/(M⁻¹)ᵢᵢ` holds over an explicit step, `1/((M⁻¹)ᵢᵢ·h)`: the
-    /// bound the contact friction keeps ([`contact::smoothing_within`]). A light wrist
+    /// bound the contact friction keeps ([`contact::smoothing_within`]), here joint by
+    /// joint on the diagonal of `M⁻¹` (the contact's is for the tool's worst
+    /// direction): joints raised together could in principle make a faster
+    /// mode than each alone; at the PA10's contour start, 8 sub-steps, the
+    /// coupled losses' fastest mode `h·λ_max(M⁻¹·D)` goes from 5.49 to 1.07,
+    /// within RK4's 2.79 (16 and 32 sub-steps: 2.74 and 1.37 to 1.02 and
+    /// 1.01). A light wrist
     /// joint under a coarse sub-step would otherwise flip its friction's sign
     /// every stage and chatter at rest (the PA10's joint 6 at the contour
     /// experiments' start, 1.9e-3 kg·m² and 10.2 N·m·s/rad, needs `h` ≤
-    /// 0.19 ms to hold 0.01 rad/s; at their 1.04 ms it is smoothed below
+    /// 0.19 ms to hold 0.01 rad/s; at their 1.04 ms it is smoothed at about
     /// 0.06 rad/s). Faster than the smoothing speed the Coulomb torque is the
     /// same.
     pub fn joint_smoothing(
@@ -484,7 +490,10 @@ impl<const N: usize> ChainWorld<N> {
     }
 
     /// `(q̇, q̈)` at `(q, q̇)` under torque `tau` (forward dynamics with
-    /// contact and joint losses). `q̈ = 0` if `M` is singular.
+    /// contact and joint losses). `q̈ = 0` if `M` is singular. The contact
+    /// friction's bound and the joints' Coulomb smoothing are those of the
+    /// last sub-step (taken at its start; before the first step, the
+    /// default 0.01 rad/s and no contact bound).
     pub fn derivative(
         &self,
         q: &SVector<f64, N>,
