@@ -316,12 +316,6 @@ impl<T: Real, const NR: usize> Firing<T, NR> {
     fn clear(&mut self) {
         self.len = 0;
     }
-    fn push(&mut self, rule: usize, w: T) {
-        if let Some(slot) = self.entries.get_mut(self.len) {
-            *slot = (rule, w);
-            self.len += 1;
-        }
-    }
 }
 
 impl<T: Real, const NR: usize> Default for Firing<T, NR> {
@@ -365,16 +359,48 @@ pub struct FuzzySystem<T: Real, const NI: usize, const NO: usize, const NS: usiz
     n_outputs: usize,
     rules: [Option<Rule<T, NI, NO>>; NR],
     /// Each rule's antecedents as a dense list (input, set, negated), for the hot loop.
-    terms: [Terms<NI>; NR],
+    terms: [Terms<T, NI, NO>; NR],
     n_rules: usize,
+    /// Whether any rule negates an antecedent (the evaluation then fills the
+    /// table of `1 − μ`).
+    negates: bool,
 }
 
+/// [`Terms::list`]'s entry for an input a rule does not name.
+const ANY: u32 = u32::MAX;
+
+/// What the evaluation's rule loop reads of a rule, packed in one place so
+/// that the loop touches nothing else: derived from the [`Rule`] (kept as
+/// the public record) when it is added, and its consequents' centres again
+/// whenever an offset or an output set changes.
 #[derive(Debug, Clone, Copy)]
-struct Terms<const NI: usize> {
-    /// Each antecedent's place in the flattened membership table (`input · NS + set`)
-    /// and whether it is negated.
-    list: [(u32, bool); NI],
-    len: usize,
+struct Terms<T, const NI: usize, const NO: usize> {
+    /// Input `i`'s antecedent: its place in the flattened membership table,
+    /// `input · NS + set`, plus `NI · NS` if negated (the table's second half
+    /// holds `1 − μ`); [`ANY`] past the table where the input takes no part,
+    /// which reads as the connective's neutral element (1 for `and`, 0 for
+    /// `or`, each exact: `1·μ = min(1, μ) = μ`, `0 + μ − 0·μ = max(0, μ) = μ`
+    /// for every μ in [0, 1]), so every rule combines the same number of terms.
+    list: [u32; NI],
+    connective: Connective,
+    weight: T,
+    /// Sugeno: whether the rule has a consequent on each output, and its
+    /// centre plus the rule's offset (`z_r`, the same sum the evaluation
+    /// formed before, formed once).
+    has: [bool; NO],
+    z: [T; NO],
+}
+
+impl<T: Real, const NI: usize, const NO: usize> Terms<T, NI, NO> {
+    fn empty() -> Self {
+        Self {
+            list: [ANY; NI],
+            connective: Connective::And,
+            weight: T::zero(),
+            has: [false; NO],
+            z: [T::zero(); NO],
+        }
+    }
 }
 
 #[inline(always)]
@@ -419,11 +445,9 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             outputs: [None; NO],
             n_outputs: 0,
             rules: [None; NR],
-            terms: [Terms {
-                list: [(0, false); NI],
-                len: 0,
-            }; NR],
+            terms: [Terms::empty(); NR],
             n_rules: 0,
+            negates: false,
         })
     }
 
@@ -557,20 +581,26 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
         }
         let r = self.n_rules;
         let mut terms = Terms {
-            list: [(0, false); NI],
-            len: 0,
+            connective: rule.connective,
+            weight: rule.weight,
+            ..Terms::empty()
         };
         let flat = |i: usize, s: u8| (i * NS + usize::from(s)) as u32;
-        for (i, a) in rule.antecedents.iter().enumerate() {
-            let term = match *a {
-                Antecedent::Any => continue,
-                Antecedent::Is(s) => (flat(i, s), false),
-                Antecedent::IsNot(s) => (flat(i, s), true),
+        let mut negates = false;
+        for ((i, a), slot) in rule
+            .antecedents
+            .iter()
+            .enumerate()
+            .zip(terms.list.iter_mut())
+        {
+            *slot = match *a {
+                Antecedent::Any => ANY,
+                Antecedent::Is(s) => flat(i, s),
+                Antecedent::IsNot(s) => {
+                    negates = true;
+                    flat(i, s) + (NI * NS) as u32
+                }
             };
-            if let Some(slot) = terms.list.get_mut(terms.len) {
-                *slot = term;
-                terms.len += 1;
-            }
         }
         let (Some(slot), Some(tslot)) = (self.rules.get_mut(r), self.terms.get_mut(r)) else {
             return Err(FuzzyError::Capacity {
@@ -581,7 +611,31 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
         *slot = Some(rule);
         *tslot = terms;
         self.n_rules += 1;
+        self.negates |= negates;
+        self.refresh_centres(r);
         Ok(r)
+    }
+
+    /// Recomputes rule `r`'s consequent centres `z_r` in its [`Terms`] (after
+    /// the rule, one of its offsets or an output set changed).
+    fn refresh_centres(&mut self, r: usize) {
+        let Some(Some(rule)) = self.rules.get(r) else {
+            return;
+        };
+        let Some(t) = self.terms.get_mut(r) else {
+            return;
+        };
+        let each = t.has.iter_mut().zip(t.z.iter_mut()).zip(
+            rule.consequents
+                .iter()
+                .zip(rule.offsets.iter())
+                .zip(self.outputs.iter()),
+        );
+        for ((has, z), ((cons, &off), var)) in each {
+            let centre = cons.and_then(|s| Some(var.as_ref()?.set(usize::from(s))?.centre()));
+            *has = centre.is_some();
+            *z = centre.map_or_else(T::zero, |c| c + off);
+        }
     }
 
     /// Replaces set `s` of output `o` (same rules as [`add_output_set`](Self::add_output_set)).
@@ -596,10 +650,17 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
         match var.sets.get_mut(s) {
             Some(slot) if s < n => {
                 *slot = mf;
-                Ok(())
             }
-            _ => Err(FuzzyError::NoSuchSet(s)),
+            _ => return Err(FuzzyError::NoSuchSet(s)),
         }
+        for r in 0..self.n_rules {
+            let names =
+                |rule: &Rule<T, NI, NO>| rule.consequents.get(o) == Some(&u8::try_from(s).ok());
+            if self.rule(r).is_some_and(names) {
+                self.refresh_centres(r);
+            }
+        }
+        Ok(())
     }
 
     /// Moves set `s` of output `o` by `delta` along its axis, in place (every
@@ -629,6 +690,7 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             .ok_or(FuzzyError::NoSuchRule(r))?;
         let off = rule.offsets.get_mut(o).ok_or(FuzzyError::NoSuchOutput(o))?;
         *off += delta;
+        self.refresh_centres(r);
         Ok(())
     }
 
@@ -643,6 +705,7 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             .ok_or(FuzzyError::NoSuchRule(r))?;
         let off = rule.offsets.get_mut(o).ok_or(FuzzyError::NoSuchOutput(o))?;
         *off = offset;
+        self.refresh_centres(r);
         Ok(())
     }
 
@@ -679,7 +742,9 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
         }
 
         // Fuzzification: μ of every set of every input (singleton fuzzifier).
-        let mut mu = [[T::zero(); NS]; NI];
+        // The second half of the table, `1 − μ`, for the negated antecedents.
+        let mut table = [[[T::zero(); NS]; NI]; 2];
+        let [mu, not_mu] = &mut table;
         for (i, (row, var)) in mu
             .iter_mut()
             .zip(
@@ -710,78 +775,68 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             }
         }
 
-        // Sugeno: each output's Σ w_r·z_r and Σ w_r, [MarquesFuzzyAdaptive] eq. (12) /
-        // [LlamaPA10] eq. (7.3), accumulated as the rules fire: the same sums in the same
-        // order as over the firing record, from each output's set centres looked up once.
+        // Rule strengths: antecedents combined by and/or, times the weight; for
+        // Sugeno, each output's Σ w_r·z_r and Σ w_r, [MarquesFuzzyAdaptive] eq. (12) /
+        // [LlamaPA10] eq. (7.3), accumulated as the rules fire, in rule order: the same
+        // sums in the same order as over the firing record. The loop reads each rule's
+        // packed `Terms` only and keeps the count of fired rules in a register.
         let sugeno = self.kind == Kind::Sugeno;
-        let mut centres = [[T::zero(); NS]; NO];
-        let mut n_centres = [0usize; NO];
-        if sugeno {
-            for ((row, n), var) in centres
-                .iter_mut()
-                .zip(n_centres.iter_mut())
-                .zip(self.outputs.iter().flatten())
-            {
-                for (z, mf) in row.iter_mut().zip(var.sets()) {
-                    *z = mf.centre();
-                }
-                *n = var.sets().len();
-            }
-        }
         let mut num = [T::zero(); NO];
         let mut den = [T::zero(); NO];
-
-        // Rule strengths: antecedents combined by and/or, times the weight.
         let one = T::one();
         let zero = T::zero();
         let (and_product, or_probsum) =
             (self.ops.and == AndOp::Product, self.ops.or == OrOp::ProbSum);
-        let rules = self.rules.get(..self.n_rules).unwrap_or(&[]);
+        if self.negates {
+            for (n, &m) in not_mu.as_flattened_mut().iter_mut().zip(mu.as_flattened()) {
+                *n = one - m;
+            }
+        }
         let terms = self.terms.get(..self.n_rules).unwrap_or(&[]);
-        let mu_flat = mu.as_flattened();
-        for (r, (rule, t)) in rules.iter().flatten().zip(terms).enumerate() {
-            let value = |&(k, not): &(u32, bool)| {
-                let m = mu_flat.get(k as usize).copied().unwrap_or(zero);
-                if not {
-                    one - m
-                } else {
-                    m
-                }
+        let flat = table.as_flattened().as_flattened();
+        let n_in = self.n_inputs;
+        let mut fired = 0usize;
+        for (r, t) in terms.iter().enumerate() {
+            let used = t.list.get(..n_in).unwrap_or(&[]);
+            // `acc` starts at the neutral element, which an input without
+            // antecedent (index `ANY`, past the table) also reads as
+            let neutral = if t.connective == Connective::And {
+                one
+            } else {
+                zero
             };
-            let used = t.list.get(..t.len).unwrap_or(&[]);
-            let Some((first, rest)) = used.split_first() else {
-                continue;
-            };
-            let mut acc = value(first);
-            match (rule.connective, and_product, or_probsum) {
-                (Connective::And, false, _) => rest.iter().for_each(|u| acc = min(acc, value(u))),
-                (Connective::And, true, _) => rest.iter().for_each(|u| acc *= value(u)),
-                (Connective::Or, _, false) => rest.iter().for_each(|u| acc = max(acc, value(u))),
-                (Connective::Or, _, true) => rest.iter().for_each(|u| {
+            let value = |&k: &u32| flat.get(k as usize).copied().unwrap_or(neutral);
+            let mut acc = neutral;
+            match (t.connective, and_product, or_probsum) {
+                (Connective::And, false, _) => used.iter().for_each(|u| acc = min(acc, value(u))),
+                (Connective::And, true, _) => used.iter().for_each(|u| acc *= value(u)),
+                (Connective::Or, _, false) => used.iter().for_each(|u| acc = max(acc, value(u))),
+                (Connective::Or, _, true) => used.iter().for_each(|u| {
                     let m = value(u);
                     acc = acc + m - acc * m;
                 }),
             }
-            let w = acc * rule.weight;
+            let w = acc * t.weight;
             if w > zero {
-                firing.push(r, w);
+                if let Some(slot) = firing.entries.get_mut(fired) {
+                    *slot = (r, w);
+                    fired += 1;
+                }
                 if sugeno {
                     let each = num
                         .iter_mut()
                         .zip(den.iter_mut())
-                        .zip(centres.iter().zip(n_centres))
-                        .zip(rule.consequents.iter().zip(rule.offsets.iter()))
-                        .take(self.n_outputs);
-                    for (((nu, de), (row, n)), (cons, &off)) in each {
-                        let z = cons.and_then(|s| row.get(..n)?.get(s as usize));
-                        if let Some(&z) = z {
-                            *nu += w * (z + off);
+                        .zip(t.has.iter().zip(&t.z));
+                    for ((nu, de), (&has, &z)) in each {
+                        if has {
+                            *nu += w * z;
                             *de += w;
                         }
                     }
                 }
             }
         }
+        firing.len = fired;
 
         for (o, (v, var)) in out
             .values
