@@ -172,8 +172,47 @@ fn sugeno_weighted_average_by_hand() {
     close(f.rule_output_centre(1, u).unwrap(), 0.5);
 }
 
+/// Every rule's strength from its public record, antecedent by antecedent as
+/// written (the first one's μ, then the connective with each further one):
+/// the reference of the evaluation's packed rule loop.
+fn reference_strengths(f: &Fis, x: &[f64]) -> ([(usize, f64); 128], usize) {
+    let ops = *f.operators();
+    let mut out = [(0, 0.0); 128];
+    let mut n = 0;
+    for r in 0..f.n_rules() {
+        let rule = f.rule(r).unwrap();
+        let mut acc: Option<f64> = None;
+        for (i, a) in rule.antecedents().iter().enumerate() {
+            let (s, not) = match *a {
+                Antecedent::Any => continue,
+                Antecedent::Is(s) => (s, false),
+                Antecedent::IsNot(s) => (s, true),
+            };
+            let var = f.input(i).unwrap();
+            let (lo, hi) = var.range();
+            let xi = (x[i] * var.gain()).clamp(lo, hi);
+            let m = var.sets()[usize::from(s)].membership(xi);
+            let m = if not { 1.0 - m } else { m };
+            acc = Some(match (acc, rule.connective(), ops.and, ops.or) {
+                (None, ..) => m,
+                (Some(a), Connective::And, AndOp::Min, _) => min(a, m),
+                (Some(a), Connective::And, AndOp::Product, _) => a * m,
+                (Some(a), Connective::Or, _, OrOp::Max) => max(a, m),
+                (Some(a), Connective::Or, _, OrOp::ProbSum) => a + m - a * m,
+            });
+        }
+        let w = acc.unwrap() * rule.weight();
+        if w > 0.0 {
+            out[n] = (r, w);
+            n += 1;
+        }
+    }
+    (out, n)
+}
+
 /// Sugeno's sums formed as the rules fire equal those over the firing record to the
-/// bit: random systems (2 inputs, 2 outputs, every and/or, negated antecedents, rules
+/// bit, and the firing record's strengths those of [`reference_strengths`]: random
+/// systems whose consequents move between evaluations (2 inputs, 2 outputs, every and/or, negated antecedents, rules
 /// without a consequent on an output, weights, rule offsets), random inputs.
 #[test]
 fn sugeno_fused_sums_equal_the_firing_record_s() {
@@ -243,9 +282,26 @@ fn sugeno_fused_sums_equal_the_firing_record_s() {
             }
         }
         let mut firing = FisFiring::new();
-        for _ in 0..20 {
+        for step in 0..20 {
+            // the consequents move between evaluations, as the adaptive laws move them
+            match step % 5 {
+                1 => f
+                    .shift_output_set(step % 2, step % 3, 0.2 * next() - 0.1)
+                    .unwrap(),
+                2 => f.set_rule_offset(step % 16, 0, 0.3 * next()).unwrap(),
+                3 => f.shift_rule_output(step % 16, 1, 0.1 * next()).unwrap(),
+                4 => f
+                    .set_output_set(1, step % 3, Mf::constant(2.0 * next() - 1.0).unwrap())
+                    .unwrap(),
+                _ => {}
+            }
             let x = [2.4 * next() - 1.2, 2.4 * next() - 1.2];
             let y = f.evaluate(&x, &mut firing);
+            let (expect_firing, n) = reference_strengths(&f, &x);
+            assert_eq!(firing.as_slice().len(), n, "case {case}");
+            for (&(r, w), &(re, we)) in firing.as_slice().iter().zip(&expect_firing[..n]) {
+                assert_eq!((r, w.to_bits()), (re, we.to_bits()), "case {case} rule {r}");
+            }
             for o in 0..2 {
                 let var = f.output(o).unwrap();
                 let expect = f
