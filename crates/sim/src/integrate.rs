@@ -12,6 +12,19 @@ pub fn rk4<const S: usize>(
     h: f64,
 ) -> SVector<f64, S> {
     let k1 = f(t, x);
+    rk4_from(k1, f, t, x, h)
+}
+
+/// [`rk4`] with its first stage `k1 = f(t, x)` given (computed by the
+/// caller, which had what it takes at hand): the same operations.
+#[inline]
+pub fn rk4_from<const S: usize>(
+    k1: SVector<f64, S>,
+    f: &mut impl FnMut(f64, &SVector<f64, S>) -> SVector<f64, S>,
+    t: f64,
+    x: &SVector<f64, S>,
+    h: f64,
+) -> SVector<f64, S> {
     let k2 = f(t + 0.5 * h, &(x + k1 * (0.5 * h)));
     let k3 = f(t + 0.5 * h, &(x + k2 * (0.5 * h)));
     let k4 = f(t + h, &(x + k3 * h));

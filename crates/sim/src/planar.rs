@@ -14,10 +14,10 @@
 
 use forcectl_core::model::{Manipulator, Planar2Link, Planar2Trig};
 use forcectl_core::plant::{Command, GroundTruth, Measurement, Plant, Truth as PlantTruth, Wrench};
-use nalgebra::{Vector2, Vector3, Vector4};
+use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
 
 use crate::contact::FrictionStep;
-use crate::integrate::rk4;
+use crate::integrate::rk4_from;
 use crate::sensor::ForceSensor;
 use crate::servo::{Drive, PositionServo};
 use crate::surface::{ContactState, Environment};
@@ -164,9 +164,16 @@ impl PlanarArmWorld {
         if self.env.is_none() || !self.surface_present {
             return ContactState::default();
         }
-        let trig = Planar2Trig::new(&Vector2::new(s[0], s[1]));
-        let p = self.arm.position_at(&trig);
-        let v = self.arm.jacobian_at(&trig) * Vector2::new(s[2], s[3]);
+        self.contact_at_trig(t, &Planar2Trig::new(&Vector2::new(s[0], s[1])), s)
+    }
+
+    /// [`contact_at`](Self::contact_at) with the sines and cosines of `s`'s angles.
+    fn contact_at_trig(&self, t: f64, trig: &Planar2Trig<f64>, s: &Vector4<f64>) -> ContactState {
+        if self.env.is_none() || !self.surface_present {
+            return ContactState::default();
+        }
+        let p = self.arm.position_at(trig);
+        let v = self.arm.jacobian_at(trig) * Vector2::new(s[2], s[3]);
         self.contact_with(t, &p, &v)
     }
 
@@ -185,15 +192,21 @@ impl PlanarArmWorld {
     /// 0 without a surface or with a singular `M`). The friction's gains per sub-step come from it (see
     /// [`crate::contact::Friction::bristle_gains`] and
     /// [`crate::contact::Friction::force_within`]).
-    fn mobility(&self, trig: &Planar2Trig<f64>) -> f64 {
+    /// `chol`: the Cholesky factor of `M` at `trig` (`None` if `M` is singular).
+    fn mobility(&self, trig: &Planar2Trig<f64>, chol: Option<&Chol2>) -> f64 {
         if self.env.is_none() || !self.surface_present {
             return 0.0;
         }
-        let Some(chol) = self.arm.mass_matrix_at(trig).cholesky() else {
+        let Some(chol) = chol else {
             return 0.0;
         };
         let j = self.arm.jacobian_at(trig);
-        let trace = (j * chol.solve(&j.transpose())).trace();
+        let jt = j.transpose();
+        let x = Matrix2::from_columns(&[
+            chol.solve(&jt.column(0).into()),
+            chol.solve(&jt.column(1).into()),
+        ]);
+        let trace = (j * x).trace();
         if trace > 0.0 && trace.is_finite() {
             trace
         } else {
@@ -203,10 +216,6 @@ impl PlanarArmWorld {
 
     /// Commits the friction's stiction state at time `t`, state `s`: the
     /// next sub-step starts from the bristle's deflection there.
-    fn commit_friction(&mut self, t: f64, s: &Vector4<f64>) {
-        self.commit_friction_at(t, &Planar2Trig::new(&Vector2::new(s[0], s[1])), s);
-    }
-
     /// [`commit_friction`](Self::commit_friction) with the sines and cosines of `s`'s angles.
     fn commit_friction_at(&mut self, t: f64, trig: &Planar2Trig<f64>, s: &Vector4<f64>) {
         let Some(env) = &self.env else { return };
@@ -223,10 +232,25 @@ impl PlanarArmWorld {
 
     /// `[q̇; q̈]` of eq. (1) at state `s`, time `t`, under torque `tau`.
     pub fn derivative(&self, t: f64, s: &Vector4<f64>, tau: &Vector2<f64>) -> Vector4<f64> {
-        let q = Vector2::new(s[0], s[1]);
-        let qd = Vector2::new(s[2], s[3]);
         // every term at this q from one set of sines and cosines
-        let trig = Planar2Trig::new(&q);
+        let trig = Planar2Trig::new(&Vector2::new(s[0], s[1]));
+        let chol = Chol2::new(&self.arm.mass_matrix_at(&trig));
+        self.derivative_at(t, s, tau, &trig, chol.as_ref())
+    }
+
+    /// [`derivative`](Self::derivative) with the sines and cosines of `s`'s
+    /// angles and the Cholesky factor of `M` there (`None`: singular), which
+    /// the sub-step's start has computed already.
+    fn derivative_at(
+        &self,
+        t: f64,
+        s: &Vector4<f64>,
+        tau: &Vector2<f64>,
+        trig: &Planar2Trig<f64>,
+        chol: Option<&Chol2>,
+    ) -> Vector4<f64> {
+        let qd = Vector2::new(s[2], s[3]);
+        let trig = *trig;
         let j = self.arm.jacobian_at(&trig);
         let f_e = self
             .contact_with(t, &self.arm.position_at(&trig), &(j * qd))
@@ -236,11 +260,7 @@ impl PlanarArmWorld {
             - self.arm.coriolis_at(&trig, &qd)
             - self.arm.gravity_at(&trig)
             - self.friction.torque(&qd);
-        let m = self.arm.mass_matrix_at(&trig);
-        let qdd = m
-            .cholesky()
-            .map(|ch| ch.solve(&rhs))
-            .unwrap_or_else(Vector2::zeros);
+        let qdd = chol.map_or_else(Vector2::zeros, |ch| ch.solve(&rhs));
         Vector4::new(qd[0], qd[1], qdd[0], qdd[1])
     }
 
@@ -253,14 +273,18 @@ impl PlanarArmWorld {
         for i in 0..self.substeps {
             let t = t0 + i as f64 * h;
             let (q, qd) = (Vector2::new(s[0], s[1]), Vector2::new(s[2], s[3]));
+            // the sub-step's start: its sines and cosines and M's factor serve
+            // the friction's commit, the mobility and RK4's first stage
             let trig = Planar2Trig::new(&q);
+            let chol = Chol2::new(&self.arm.mass_matrix_at(&trig));
             self.commit_friction_at(t, &trig, &s);
-            let mobility = self.mobility(&trig);
+            let mobility = self.mobility(&trig, chol.as_ref());
             self.stick.begin(mobility, h);
             let arm = &self.arm;
             let tau = self.drive.torque(&q, &qd, |q| arm.gravity(q), h);
             tau_sum += tau;
-            s = rk4(&mut |t, x| self.derivative(t, x, &tau), t, &s, h);
+            let k1 = self.derivative_at(t, &s, &tau, &trig, chol.as_ref());
+            s = rk4_from(k1, &mut |t, x| self.derivative(t, x, &tau), t, &s, h);
         }
         if let Command::Position(_) = self.drive.command() {
             self.torque = tau_sum / self.substeps as f64;
@@ -268,13 +292,20 @@ impl PlanarArmWorld {
         self.drive.settle(&Vector2::new(s[0], s[1]));
         self.state = s;
         self.time = t0 + dt;
-        self.commit_friction(self.time, &s);
-        self.resample();
+        let trig = Planar2Trig::new(&Vector2::new(s[0], s[1]));
+        self.commit_friction_at(self.time, &trig, &s);
+        self.resample_at(&trig);
     }
 
     /// Reads the sensor at the current instant.
     fn resample(&mut self) {
-        let c = self.contact_at(self.time, &self.state);
+        let s = self.state;
+        self.resample_at(&Planar2Trig::new(&Vector2::new(s[0], s[1])));
+    }
+
+    /// [`resample`](Self::resample) with the sines and cosines of the state's angles.
+    fn resample_at(&mut self, trig: &Planar2Trig<f64>) {
+        let c = self.contact_at_trig(self.time, trig, &self.state);
         let f = self.sensor.reading().select(c.force, c.normal_part);
         self.measured = self.sensor.sample_at(self.time, &f);
     }
@@ -297,6 +328,49 @@ impl PlanarArmWorld {
     pub fn energy(&self) -> f64 {
         let q = self.q();
         self.arm.kinetic_energy(&q, &self.qd()) + self.arm.potential_energy(&q)
+    }
+}
+
+/// The Cholesky factor `L` of a 2×2 symmetric positive definite matrix and
+/// solves with it: nalgebra's `Cholesky` and `solve` for a 2×2, operation for
+/// operation (the same values to the bit, a test checks), without its
+/// generic loops over views (a tenth of the planar arm's simulation).
+#[derive(Debug, Clone, Copy)]
+struct Chol2 {
+    l00: f64,
+    l10: f64,
+    l11: f64,
+}
+
+impl Chol2 {
+    /// The factor of `m` (its lower triangle read), or `None` where a pivot
+    /// is zero, negative or NaN, as nalgebra's `cholesky()`.
+    #[inline]
+    fn new(m: &Matrix2<f64>) -> Option<Self> {
+        let root = |v: f64| {
+            if v > 0.0 {
+                Some(v.sqrt())
+            } else {
+                None
+            }
+        };
+        let l00 = root(m[(0, 0)])?;
+        let l10 = m[(1, 0)] / l00;
+        // nalgebra's axpy: factor·x + 1·y with factor = −l10
+        let l11 = root(-l10 * l10 + m[(1, 1)])?;
+        Some(Self { l00, l10, l11 })
+    }
+
+    /// `x` with `L Lᵀ x = b`: forward substitution (each solved entry
+    /// taken off the rest by axpy), then backward with `Lᵀ` (each entry less
+    /// the dot product of the entries below, summed from 0 as nalgebra's dot).
+    #[inline]
+    fn solve(&self, b: &Vector2<f64>) -> Vector2<f64> {
+        let y0 = b[0] / self.l00;
+        let y1 = (-y0 * self.l10 + b[1]) / self.l11;
+        let x1 = (y1 - 0.0) / self.l11;
+        let x0 = (y0 - (0.0 + self.l10 * x1)) / self.l00;
+        Vector2::new(x0, x1)
     }
 }
 
@@ -355,6 +429,57 @@ impl EnvironmentFaults for PlanarArmWorld {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `Chol2` gives nalgebra's factor and solutions to the bit, and refuses
+    /// the matrices nalgebra refuses: random symmetric matrices over several
+    /// scales (most positive definite), zero and negative pivots, NaN.
+    #[test]
+    fn chol2_is_nalgebra_s_cholesky_to_the_bit() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Uniform};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
+        let mut uniform = |lo: f64, hi: f64| Uniform::new(lo, hi).unwrap().sample(&mut rng);
+        let mut cases: Vec<Matrix2<f64>> = vec![
+            Matrix2::new(0.0, 0.0, 0.0, 1.0),
+            Matrix2::new(-0.0, 0.0, 0.0, 1.0),
+            Matrix2::new(-1.0, 0.0, 0.0, 1.0),
+            Matrix2::new(1.0, 1.0, 1.0, 1.0),
+            Matrix2::new(1.0, 2.0, 2.0, 1.0),
+            Matrix2::new(f64::NAN, 0.0, 0.0, 1.0),
+            Matrix2::new(1.0, f64::NAN, f64::NAN, 1.0),
+        ];
+        for _ in 0..2000 {
+            let scale = 10f64.powf(uniform(-6.0, 6.0).round());
+            let a = Matrix2::from_fn(|_, _| uniform(-1.0, 1.0) * scale);
+            cases.push(a * a.transpose() + Matrix2::identity() * (scale * scale * 1e-3));
+            cases.push(a + a.transpose());
+        }
+        let bits = |v: &Vector2<f64>| [v[0].to_bits(), v[1].to_bits()];
+        for m in &cases {
+            let want = m.cholesky();
+            let got = Chol2::new(m);
+            assert_eq!(want.is_some(), got.is_some(), "{m}");
+            let (Some(want), Some(got)) = (want, got) else {
+                continue;
+            };
+            let l = want.l();
+            assert_eq!(
+                [got.l00, got.l10, got.l11].map(f64::to_bits),
+                [l[(0, 0)], l[(1, 0)], l[(1, 1)]].map(f64::to_bits),
+                "{m}"
+            );
+            for _ in 0..4 {
+                let b = Vector2::new(uniform(-1e3, 1e3), uniform(-1e3, 1e3));
+                assert_eq!(bits(&got.solve(&b)), bits(&want.solve(&b)), "{m} {b}");
+            }
+            let jt = Matrix2::from_fn(|_, _| uniform(-1.0, 1.0));
+            let x = want.solve(&jt);
+            for c in 0..2 {
+                let col: Vector2<f64> = jt.column(c).into();
+                assert_eq!(bits(&got.solve(&col)), bits(&x.column(c).into()), "{m}");
+            }
+        }
+    }
     use crate::contact::{Friction, NormalLaw};
     use crate::profile::Profile;
     use crate::sensor::Reading;
