@@ -15,7 +15,7 @@
 //! `apply` takes [`Command::Torque`], or [`Command::Position`] tracked by
 //! the chain's position loop ([`ChainWorld::with_servo`]).
 
-use forcectl_core::chain::{Chain, Pose};
+use forcectl_core::chain::{Chain, Configuration, Pose};
 use forcectl_core::plant::{Command, GroundTruth, Measurement, Plant, Truth, Wrench};
 use nalgebra::{Cholesky, Const, Rotation3, SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
 
@@ -26,6 +26,9 @@ use crate::profile::Profile;
 use crate::sensor::ForceSensor;
 use crate::servo::{Drive, PositionServo};
 use crate::EnvironmentFaults;
+
+/// The tip's pose and Jacobian at one `q` ([`Chain::tip_jacobian`]).
+type TipJacobian<const N: usize> = (Pose<f64>, SMatrix<f64, 6, N>);
 
 /// A workpiece with its contact behaviour.
 #[derive(Debug, Clone, PartialEq)]
@@ -353,14 +356,18 @@ impl<const N: usize> ChainWorld<N> {
     /// one over the tool's lightest effective mass). The friction's gains per sub-step
     /// come from it ([`Friction::bristle_gains`], [`Friction::force_within`]).
     /// 0 in free motion or with a singular `M`.
-    fn mobility(&self, q: &SVector<f64, N>, chol: Option<&Cholesky<f64, Const<N>>>) -> f64 {
+    /// `tip`: the tip's pose and Jacobian at `q` ([`Chain::tip_jacobian`]).
+    fn mobility(
+        &self,
+        tip: Option<&TipJacobian<N>>,
+        chol: Option<&Cholesky<f64, Const<N>>>,
+    ) -> f64 {
         if !self.in_world() {
             return 0.0;
         }
-        let Some(chol) = chol else {
+        let (Some(chol), Some((_, j))) = (chol, tip) else {
             return 0.0;
         };
-        let (_, j) = self.chain.tip_jacobian(q);
         let jv = j.fixed_rows::<3>(0).into_owned();
         let minv_jt = chol.solve(&jv.transpose());
         let trace = (jv * minv_jt).trace();
@@ -374,9 +381,11 @@ impl<const N: usize> ChainWorld<N> {
     /// Commits the friction's stiction state at time `t`, `(q, q̇)`: the
     /// next sub-step starts from the bristle's deflection there. The anchor
     /// follows the tool out of contact too.
-    fn commit_friction(&mut self, t: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>) {
-        let Some(w) = &self.workpiece else { return };
-        let (tip, j) = self.chain.tip_jacobian(q);
+    /// `tip`: the tip's pose and Jacobian at `q` (`None`: no workpiece).
+    fn commit_friction(&mut self, t: f64, tip: Option<&TipJacobian<N>>, qd: &SVector<f64, N>) {
+        let (Some(w), Some((tip, j))) = (&self.workpiece, tip) else {
+            return;
+        };
         let local = w.local_point(t, &tip.pos);
         let stiction = self
             .contact_of(t, &tip.pos, &(j * qd))
@@ -511,17 +520,38 @@ impl<const N: usize> ChainWorld<N> {
         qd: &SVector<f64, N>,
         tau: &SVector<f64, N>,
     ) -> (SVector<f64, N>, SVector<f64, N>) {
+        self.derivative_with(time, q, qd, tau, None)
+    }
+
+    /// [`derivative_at`](Self::derivative_at) with the tip's pose and Jacobian
+    /// at `q` and the chain's [`Configuration`] there, which the sub-step's
+    /// start has computed already (the same operations).
+    fn derivative_with(
+        &self,
+        time: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+        at: Option<(Option<&TipJacobian<N>>, &Configuration<f64, N>)>,
+    ) -> (SVector<f64, N>, SVector<f64, N>) {
         let mut t = tau - self.joint_loss(qd);
-        if let Some((c, j)) = self.contact_and_jacobian(time, q, qd) {
+        let contact = match at {
+            Some((tip, _)) => tip.and_then(|(tip, j)| {
+                let c = self.contact_of(time, &tip.pos, &(j * qd))?;
+                Some((c, *j))
+            }),
+            None => self.contact_and_jacobian(time, q, qd),
+        };
+        if let Some((c, j)) = contact {
             if c.normal_force > 0.0 {
                 t -= j.fixed_rows::<3>(0).transpose() * c.force;
             }
         }
-        let qdd = self
-            .chain
-            .forward_dynamics(q, qd, &t)
-            .unwrap_or_else(SVector::zeros);
-        (*qd, qdd)
+        let qdd = match at {
+            Some((_, conf)) => self.chain.forward_dynamics_at(conf, qd, &t),
+            None => self.chain.forward_dynamics(q, qd, &t),
+        };
+        (*qd, qdd.unwrap_or_else(SVector::zeros))
     }
 
     /// Integrates over `dt` with the current command (RK4, `substeps` steps).
@@ -531,20 +561,23 @@ impl<const N: usize> ChainWorld<N> {
         let mut tau_sum = SVector::<f64, N>::zeros();
         for i in 0..self.substeps {
             let t0 = self.time + i as f64 * h;
-            self.commit_friction(t0, &q, &qd);
-            // M at the sub-step's start, once: the contact friction's and the
-            // joints' bounds for the sub-step
+            // the sub-step's start, once: the tip's pose and Jacobian for the
+            // friction's commit, the mobility and RK4's first stage; M for the
+            // contact friction's and the joints' bounds and the first stage
+            let tip = self.tip_if_workpiece(&q);
+            let conf = self.chain.configuration(&q);
+            self.commit_friction(t0, tip.as_ref(), &qd);
             let chol = if self.in_world() || self.joint_losses {
-                self.chain.mass_matrix(&q).cholesky()
+                conf.mass_matrix().cholesky()
             } else {
                 None
             };
-            let mobility = self.mobility(&q, chol.as_ref());
+            let mobility = self.mobility(tip.as_ref(), chol.as_ref());
             self.stick.begin(mobility, h);
             self.joint_eps = self.joint_smoothing(chol.as_ref(), h);
             let tau = self.command_torque(&q, &qd, h);
             tau_sum += tau;
-            let (k1q, k1v) = self.derivative_at(t0, &q, &qd, &tau);
+            let (k1q, k1v) = self.derivative_with(t0, &q, &qd, &tau, Some((tip.as_ref(), &conf)));
             let (k2q, k2v) = self.derivative_at(
                 t0 + 0.5 * h,
                 &(q + k1q * (0.5 * h)),
@@ -566,14 +599,28 @@ impl<const N: usize> ChainWorld<N> {
         self.torque = tau_sum / self.substeps as f64;
         self.drive.settle(&q);
         self.time += dt;
-        self.commit_friction(self.time, &q, &qd);
-        self.resample();
+        let tip = self.tip_if_workpiece(&q);
+        self.commit_friction(self.time, tip.as_ref(), &qd);
+        self.resample_with(tip.as_ref());
+    }
+
+    /// The tip's pose and Jacobian at `q` where a workpiece exists (present
+    /// or removed by a fault): what the friction's commit needs.
+    fn tip_if_workpiece(&self, q: &SVector<f64, N>) -> Option<TipJacobian<N>> {
+        self.workpiece.as_ref().map(|_| self.chain.tip_jacobian(q))
     }
 
     fn resample(&mut self) {
+        let tip = self.tip_if_workpiece(&self.q);
+        self.resample_with(tip.as_ref());
+    }
+
+    /// `tip`: the tip's pose and Jacobian at the current `q` (`None`: no workpiece).
+    fn resample_with(&mut self, tip: Option<&TipJacobian<N>>) {
         let reading = self.sensor.reading();
-        let f = self
-            .contact_at(self.time, &self.q, &self.qd)
+        let qd = self.qd;
+        let f = tip
+            .and_then(|(tip, j)| self.contact_of(self.time, &tip.pos, &(j * qd)))
             .map(|c| reading.select(c.force, c.proximity.normal * c.normal_force))
             .unwrap_or_else(Vector3::zeros);
         let wrench = Vector6::new(f[0], f[1], f[2], 0.0, 0.0, 0.0);

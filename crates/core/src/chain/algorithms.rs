@@ -9,6 +9,21 @@ use super::{Chain, Joint, JointKind};
 use crate::linalg::{at, put};
 use crate::real::{c, Real};
 
+/// The link poses and the mass matrix of a [`Chain`] at one `q`
+/// ([`Chain::configuration`]), for [`Chain::forward_dynamics_at`].
+#[derive(Debug, Clone, Copy)]
+pub struct Configuration<T: Real, const N: usize> {
+    x: [Pose<T>; N],
+    m: SMatrix<T, N, N>,
+}
+
+impl<T: Real, const N: usize> Configuration<T, N> {
+    /// `M(q)`, as [`Chain::mass_matrix`] gives it.
+    pub fn mass_matrix(&self) -> &SMatrix<T, N, N> {
+        &self.m
+    }
+}
+
 /// A joint and its body as the dynamics use them, made once by
 /// [`Chain::new`]: each body's frame turned about its origin so that its
 /// joint's axis is the z axis (frame `i'` = frame `i` turned by `A_i`,
@@ -498,11 +513,29 @@ impl<T: Real, const N: usize> Chain<T, N> {
         qd: &SVector<T, N>,
         tau: &SVector<T, N>,
     ) -> Option<SVector<T, N>> {
+        self.forward_dynamics_at(&self.configuration(q), qd, tau)
+    }
+
+    /// What the dynamics at one `q` share, computed once: the link poses and
+    /// `M(q)` (for a caller that needs `M` and the forward dynamics at the
+    /// same `q`, as a simulator's sub-step does at its start).
+    pub fn configuration(&self, q: &SVector<T, N>) -> Configuration<T, N> {
         // the joint poses once for both
         let x = self.link_poses(q);
         let m = self.mass_matrix_from(&x);
-        let rhs = tau - self.rnea_from(&x, qd, &SVector::zeros(), self.gravity);
-        cholesky_solve(&m, &rhs, self.dof)
+        Configuration { x, m }
+    }
+
+    /// [`forward_dynamics`](Self::forward_dynamics) at a [`Configuration`]
+    /// of this chain: the same operations, to the bit.
+    pub fn forward_dynamics_at(
+        &self,
+        at: &Configuration<T, N>,
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> Option<SVector<T, N>> {
+        let rhs = tau - self.rnea_from(&at.x, qd, &SVector::zeros(), self.gravity);
+        cholesky_solve(&at.m, &rhs, self.dof)
     }
 
     /// `J̇(q, q̇)·q̇` at the tip, base frame (rows as in [`jacobian`](Self::jacobian)):

@@ -28,6 +28,7 @@
 //! ```
 
 mod algorithms;
+pub use algorithms::Configuration;
 pub mod spatial;
 mod task;
 
