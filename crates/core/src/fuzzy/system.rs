@@ -795,48 +795,21 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
         let terms = self.terms.get(..self.n_rules).unwrap_or(&[]);
         let flat = table.as_flattened().as_flattened();
         let n_in = self.n_inputs;
-        let mut fired = 0usize;
-        for (r, t) in terms.iter().enumerate() {
-            let used = t.list.get(..n_in).unwrap_or(&[]);
-            // `acc` starts at the neutral element, which an input without
-            // antecedent (index `ANY`, past the table) also reads as
-            let neutral = if t.connective == Connective::And {
-                one
-            } else {
-                zero
-            };
-            let value = |&k: &u32| flat.get(k as usize).copied().unwrap_or(neutral);
-            let mut acc = neutral;
-            match (t.connective, and_product, or_probsum) {
-                (Connective::And, false, _) => used.iter().for_each(|u| acc = min(acc, value(u))),
-                (Connective::And, true, _) => used.iter().for_each(|u| acc *= value(u)),
-                (Connective::Or, _, false) => used.iter().for_each(|u| acc = max(acc, value(u))),
-                (Connective::Or, _, true) => used.iter().for_each(|u| {
-                    let m = value(u);
-                    acc = acc + m - acc * m;
-                }),
-            }
-            let w = acc * t.weight;
-            if w > zero {
-                if let Some(slot) = firing.entries.get_mut(fired) {
-                    *slot = (r, w);
-                    fired += 1;
-                }
-                if sugeno {
-                    let each = num
-                        .iter_mut()
-                        .zip(den.iter_mut())
-                        .zip(t.has.iter().zip(&t.z));
-                    for ((nu, de), (&has, &z)) in each {
-                        if has {
-                            *nu += w * z;
-                            *de += w;
-                        }
-                    }
-                }
-            }
-        }
-        firing.len = fired;
+        // the loop compiled for the usual input counts, so that its inner
+        // loop has a fixed length (the same operations in the same order)
+        let ctx = RuleLoop {
+            flat,
+            and_product,
+            or_probsum,
+            sugeno,
+        };
+        firing.len = match n_in {
+            1 => ctx.run::<1, NI, NO, NR>(terms, firing, &mut num, &mut den),
+            2 => ctx.run::<2, NI, NO, NR>(terms, firing, &mut num, &mut den),
+            3 => ctx.run::<3, NI, NO, NR>(terms, firing, &mut num, &mut den),
+            4 => ctx.run::<4, NI, NO, NR>(terms, firing, &mut num, &mut den),
+            _ => ctx.run_n(n_in, terms, firing, &mut num, &mut den),
+        };
 
         for (o, (v, var)) in out
             .values
@@ -894,6 +867,109 @@ impl<T: Real, const NI: usize, const NO: usize, const NS: usize, const NR: usize
             Some(num / den)
         } else {
             None
+        }
+    }
+}
+
+/// The rule loop of [`FuzzySystem::evaluate`]: each rule's strength from
+/// the membership table, recorded when positive, and (Sugeno) added to each
+/// output's `Σ w_r·z_r` and `Σ w_r`. Returns how many rules fired.
+struct RuleLoop<'a, T> {
+    flat: &'a [T],
+    and_product: bool,
+    or_probsum: bool,
+    sugeno: bool,
+}
+
+impl<T: Real> RuleLoop<'_, T> {
+    /// The loop for systems of `K` inputs (`K ≤ NI`).
+    #[inline(always)]
+    fn run<const K: usize, const NI: usize, const NO: usize, const NR: usize>(
+        &self,
+        terms: &[Terms<T, NI, NO>],
+        firing: &mut Firing<T, NR>,
+        num: &mut [T; NO],
+        den: &mut [T; NO],
+    ) -> usize {
+        if K > NI {
+            return self.run_n(K, terms, firing, num, den);
+        }
+        let mut fired = 0usize;
+        for (r, t) in terms.iter().enumerate() {
+            // always `Some` (K ≤ NI)
+            let used = t.list.first_chunk::<K>().map_or(&[][..], |u| &u[..]);
+            self.rule(r, t, used, firing, &mut fired, num, den);
+        }
+        fired
+    }
+
+    /// The loop for any number of inputs.
+    #[inline(never)]
+    fn run_n<const NI: usize, const NO: usize, const NR: usize>(
+        &self,
+        n_in: usize,
+        terms: &[Terms<T, NI, NO>],
+        firing: &mut Firing<T, NR>,
+        num: &mut [T; NO],
+        den: &mut [T; NO],
+    ) -> usize {
+        let mut fired = 0usize;
+        for (r, t) in terms.iter().enumerate() {
+            let used = t.list.get(..n_in).unwrap_or(&[]);
+            self.rule(r, t, used, firing, &mut fired, num, den);
+        }
+        fired
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn rule<const NI: usize, const NO: usize, const NR: usize>(
+        &self,
+        r: usize,
+        t: &Terms<T, NI, NO>,
+        used: &[u32],
+        firing: &mut Firing<T, NR>,
+        fired: &mut usize,
+        num: &mut [T; NO],
+        den: &mut [T; NO],
+    ) {
+        let (one, zero) = (T::one(), T::zero());
+        // `acc` starts at the neutral element, which an input without
+        // antecedent (index `ANY`, past the table) also reads as
+        let neutral = if t.connective == Connective::And {
+            one
+        } else {
+            zero
+        };
+        let value = |&k: &u32| self.flat.get(k as usize).copied().unwrap_or(neutral);
+        let mut acc = neutral;
+        match (t.connective, self.and_product, self.or_probsum) {
+            (Connective::And, false, _) => used.iter().for_each(|u| acc = min(acc, value(u))),
+            (Connective::And, true, _) => used.iter().for_each(|u| acc *= value(u)),
+            (Connective::Or, _, false) => used.iter().for_each(|u| acc = max(acc, value(u))),
+            (Connective::Or, _, true) => used.iter().for_each(|u| {
+                let m = value(u);
+                acc = acc + m - acc * m;
+            }),
+        }
+        let w = acc * t.weight;
+        if w > zero {
+            if let Some(slot) = firing.entries.get_mut(*fired) {
+                *slot = (r, w);
+                *fired += 1;
+            }
+            if self.sugeno {
+                let each = num
+                    .iter_mut()
+                    .zip(den.iter_mut())
+                    .zip(t.has.iter().zip(&t.z));
+                for ((nu, de), (&has, &z)) in each {
+                    if has {
+                        *nu += w * z;
+                        *de += w;
+                    }
+                }
+            }
         }
     }
 }

@@ -212,7 +212,7 @@ fn reference_strengths(f: &Fis, x: &[f64]) -> ([(usize, f64); 128], usize) {
 
 /// Sugeno's sums formed as the rules fire equal those over the firing record to the
 /// bit, and the firing record's strengths those of [`reference_strengths`]: random
-/// systems whose consequents move between evaluations (2 inputs, 2 outputs, every and/or, negated antecedents, rules
+/// systems whose consequents move between evaluations (1 to 4 inputs, 2 outputs, every and/or, negated antecedents, rules
 /// without a consequent on an output, weights, rule offsets), random inputs.
 #[test]
 fn sugeno_fused_sums_equal_the_firing_record_s() {
@@ -236,7 +236,9 @@ fn sugeno_fused_sums_equal_the_firing_record_s() {
             OrOp::ProbSum
         };
         let mut f = Fis::new(Kind::Sugeno, ops).unwrap();
-        for _ in 0..2 {
+        // 1 to 4 inputs (the rule loop is compiled per input count)
+        let n_in = 1 + case % 4;
+        for _ in 0..n_in {
             let i = f.add_input(-1.0, 1.0, 1.0 + next()).unwrap();
             for k in 0..4 {
                 let m = -1.0 + 2.0 * k as f64 / 3.0;
@@ -269,8 +271,14 @@ fn sugeno_fused_sums_equal_the_firing_record_s() {
             } else {
                 rule.when(0, r % 4).unwrap()
             };
-            if r % 3 != 0 {
-                rule = rule.when(1, (r / 4) % 4).unwrap();
+            for i in 1..n_in {
+                if (r + i) % 3 != 0 {
+                    rule = if (r + i) % 7 == 0 {
+                        rule.when_not(i, (r / 4 + i) % 4).unwrap()
+                    } else {
+                        rule.when(i, (r / 4 + i) % 4).unwrap()
+                    };
+                }
             }
             rule = rule.then(0, r % 3).unwrap();
             if r % 4 != 1 {
@@ -295,7 +303,7 @@ fn sugeno_fused_sums_equal_the_firing_record_s() {
                     .unwrap(),
                 _ => {}
             }
-            let x = [2.4 * next() - 1.2, 2.4 * next() - 1.2];
+            let x: [f64; 4] = core::array::from_fn(|_| 2.4 * next() - 1.2);
             let y = f.evaluate(&x, &mut firing);
             let (expect_firing, n) = reference_strengths(&f, &x);
             assert_eq!(firing.as_slice().len(), n, "case {case}");
