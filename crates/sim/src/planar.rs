@@ -334,7 +334,7 @@ impl PlanarArmWorld {
 /// The Cholesky factor `L` of a 2×2 symmetric positive definite matrix and
 /// solves with it: nalgebra's `Cholesky` and `solve` for a 2×2, operation for
 /// operation (the same values to the bit, a test checks), without its
-/// generic loops over views (a tenth of the planar arm's simulation).
+/// generic loops over views (8 % of the loop thread of the ICFT experiment before).
 #[derive(Debug, Clone, Copy)]
 struct Chol2 {
     l00: f64,
