@@ -520,37 +520,35 @@ impl<const N: usize> ChainWorld<N> {
         qd: &SVector<f64, N>,
         tau: &SVector<f64, N>,
     ) -> (SVector<f64, N>, SVector<f64, N>) {
-        self.derivative_with(time, q, qd, tau, None)
+        // one sine and cosine per joint for the contact's kinematics and the dynamics
+        let conf = self.chain.configuration(q);
+        let tip = self.in_world().then(|| self.chain.tip_jacobian_at(&conf));
+        self.derivative_with(time, qd, tau, tip.as_ref(), &conf)
     }
 
-    /// [`derivative_at`](Self::derivative_at) with the tip's pose and Jacobian
-    /// at `q` and the chain's [`Configuration`] there, which the sub-step's
-    /// start has computed already (the same operations).
+    /// [`derivative_at`](Self::derivative_at) from the chain's
+    /// [`Configuration`] at `q` and the tip's pose and Jacobian there (`None`:
+    /// no workpiece in the world), which the sub-step's start shares with
+    /// the friction's commit and the mobility (the same operations).
     fn derivative_with(
         &self,
         time: f64,
-        q: &SVector<f64, N>,
         qd: &SVector<f64, N>,
         tau: &SVector<f64, N>,
-        at: Option<(Option<&TipJacobian<N>>, &Configuration<f64, N>)>,
+        tip: Option<&TipJacobian<N>>,
+        conf: &Configuration<f64, N>,
     ) -> (SVector<f64, N>, SVector<f64, N>) {
         let mut t = tau - self.joint_loss(qd);
-        let contact = match at {
-            Some((tip, _)) => tip.and_then(|(tip, j)| {
-                let c = self.contact_of(time, &tip.pos, &(j * qd))?;
-                Some((c, *j))
-            }),
-            None => self.contact_and_jacobian(time, q, qd),
-        };
+        let contact = tip.and_then(|(tip, j)| {
+            let c = self.contact_of(time, &tip.pos, &(j * qd))?;
+            Some((c, j))
+        });
         if let Some((c, j)) = contact {
             if c.normal_force > 0.0 {
                 t -= j.fixed_rows::<3>(0).transpose() * c.force;
             }
         }
-        let qdd = match at {
-            Some((_, conf)) => self.chain.forward_dynamics_at(conf, qd, &t),
-            None => self.chain.forward_dynamics(q, qd, &t),
-        };
+        let qdd = self.chain.forward_dynamics_at(conf, qd, &t);
         (*qd, qdd.unwrap_or_else(SVector::zeros))
     }
 
@@ -564,8 +562,11 @@ impl<const N: usize> ChainWorld<N> {
             // the sub-step's start, once: the tip's pose and Jacobian for the
             // friction's commit, the mobility and RK4's first stage; M for the
             // contact friction's and the joints' bounds and the first stage
-            let tip = self.tip_if_workpiece(&q);
             let conf = self.chain.configuration(&q);
+            let tip = self
+                .workpiece
+                .as_ref()
+                .map(|_| self.chain.tip_jacobian_at(&conf));
             self.commit_friction(t0, tip.as_ref(), &qd);
             let chol = if self.in_world() || self.joint_losses {
                 conf.mass_matrix().cholesky()
@@ -577,7 +578,7 @@ impl<const N: usize> ChainWorld<N> {
             self.joint_eps = self.joint_smoothing(chol.as_ref(), h);
             let tau = self.command_torque(&q, &qd, h);
             tau_sum += tau;
-            let (k1q, k1v) = self.derivative_with(t0, &q, &qd, &tau, Some((tip.as_ref(), &conf)));
+            let (k1q, k1v) = self.derivative_with(t0, &qd, &tau, tip.as_ref(), &conf);
             let (k2q, k2v) = self.derivative_at(
                 t0 + 0.5 * h,
                 &(q + k1q * (0.5 * h)),

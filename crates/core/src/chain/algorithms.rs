@@ -13,6 +13,9 @@ use crate::real::{c, Real};
 /// ([`Chain::configuration`]), for [`Chain::forward_dynamics_at`].
 #[derive(Debug, Clone, Copy)]
 pub struct Configuration<T: Real, const N: usize> {
+    q: SVector<T, N>,
+    /// `(sin q_i, cos q_i)` of the revolute joints (`(0, 1)` for the others).
+    sc: [(T, T); N],
     x: [Pose<T>; N],
     m: SMatrix<T, N, N>,
 }
@@ -109,6 +112,18 @@ impl<T: Real> Link<T> {
     /// `placement · Rz(q)` (two columns turned) or `placement · Tz(q)`.
     #[inline(always)]
     fn pose(&self, q: T) -> Pose<T> {
+        let sc = if self.prismatic {
+            (T::zero(), T::one())
+        } else {
+            q.sin_cos()
+        };
+        self.pose_sc(q, sc)
+    }
+
+    /// [`pose`](Self::pose) with `(sin q, cos q)` given (read by a revolute
+    /// joint only): the same operations.
+    #[inline(always)]
+    fn pose_sc(&self, q: T, (s, co): (T, T)) -> Pose<T> {
         let r = &self.placement.rot;
         let (c0, c1, c2) = (
             r.column(0).into_owned(),
@@ -121,7 +136,6 @@ impl<T: Real> Link<T> {
                 pos: self.placement.pos + c2 * q,
             }
         } else {
-            let (s, co) = q.sin_cos();
             Pose {
                 rot: Matrix3::from_columns(&[c0 * co + c1 * s, c1 * co - c0 * s, c2]),
                 pos: self.placement.pos,
@@ -228,7 +242,12 @@ impl<T: Real, const N: usize> Chain<T, N> {
     /// The pose of every body frame in the base frame (entries past `dof`
     /// repeat the last body).
     pub fn body_poses(&self, q: &SVector<T, N>) -> [Pose<T>; N] {
-        let mut x = self.local_poses(q);
+        self.body_poses_from(self.local_poses(q))
+    }
+
+    /// [`body_poses`](Self::body_poses) from the local poses.
+    #[inline]
+    fn body_poses_from(&self, mut x: [Pose<T>; N]) -> [Pose<T>; N] {
         let mut acc = Pose::identity();
         for (i, xi) in x.iter_mut().enumerate() {
             if i < self.dof {
@@ -259,7 +278,12 @@ impl<T: Real, const N: usize> Chain<T, N> {
     /// The tip pose and the [`jacobian`](Self::jacobian) together, from one
     /// pass over the joints (what a contact simulation needs each step).
     pub fn tip_jacobian(&self, q: &SVector<T, N>) -> (Pose<T>, SMatrix<T, 6, N>) {
-        let poses = self.body_poses(q);
+        self.tip_jacobian_from(self.body_poses(q))
+    }
+
+    /// [`tip_jacobian`](Self::tip_jacobian) from the body poses.
+    #[inline]
+    fn tip_jacobian_from(&self, poses: [Pose<T>; N]) -> (Pose<T>, SMatrix<T, 6, N>) {
         let tip = match self.dof.checked_sub(1).and_then(|last| poses.get(last)) {
             Some(last) => last.compose(&self.tip),
             None => self.tip,
@@ -520,10 +544,30 @@ impl<T: Real, const N: usize> Chain<T, N> {
     /// `M(q)` (for a caller that needs `M` and the forward dynamics at the
     /// same `q`, as a simulator's sub-step does at its start).
     pub fn configuration(&self, q: &SVector<T, N>) -> Configuration<T, N> {
-        // the joint poses once for both
-        let x = self.link_poses(q);
+        // one sine and cosine per joint, for the link poses here and the
+        // joint poses of `tip_jacobian_at`
+        let mut sc = [(T::zero(), T::one()); N];
+        for ((slot, l), &qi) in sc.iter_mut().zip(self.links()).zip(q.iter()) {
+            if !l.prismatic {
+                *slot = qi.sin_cos();
+            }
+        }
+        let mut x = [Pose::identity(); N];
+        for (((xi, l), &qi), &sci) in x.iter_mut().zip(self.links()).zip(q.iter()).zip(&sc) {
+            *xi = l.pose_sc(qi, sci);
+        }
         let m = self.mass_matrix_from(&x);
-        Configuration { x, m }
+        Configuration { q: *q, sc, x, m }
+    }
+
+    /// [`tip_jacobian`](Self::tip_jacobian) at a [`Configuration`] of this
+    /// chain, from its sines and cosines: the same operations, to the bit.
+    pub fn tip_jacobian_at(&self, at: &Configuration<T, N>) -> (Pose<T>, SMatrix<T, 6, N>) {
+        let mut x = [Pose::identity(); N];
+        for (((xi, j), &qi), &sci) in x.iter_mut().zip(self.joints()).zip(at.q.iter()).zip(&at.sc) {
+            *xi = j.pose_sc(qi, sci);
+        }
+        self.tip_jacobian_from(self.body_poses_from(x))
     }
 
     /// [`forward_dynamics`](Self::forward_dynamics) at a [`Configuration`]
@@ -709,6 +753,43 @@ mod tests {
             SVector::from_fn(|i, _| 0.7 * (i as f64 * 1.3).cos()),
             SVector::from_fn(|i, _| -0.4 + 0.2 * i as f64),
         )
+    }
+
+    /// A [`Configuration`]'s mass matrix, tip Jacobian and forward dynamics
+    /// are those computed from `q` alone, to the bit (one sine and cosine per
+    /// joint shared by the joint and the link poses), the prismatic joint
+    /// included, at states across several turns; and with fewer joints than
+    /// the capacity.
+    #[test]
+    fn a_configuration_gives_what_q_gives_to_the_bit() {
+        let ch = chain7();
+        let (_, qd, tau) = state();
+        let same = |a: &[f64], b: &[f64]| {
+            assert_eq!(a.len(), b.len());
+            for (x, y) in a.iter().zip(b) {
+                assert_eq!(x.to_bits(), y.to_bits(), "{x} != {y}");
+            }
+        };
+        for k in 0..50 {
+            let q = SVector::<f64, 7>::from_fn(|i, _| 7.0 * ((k * 7 + i) as f64 * 0.37).sin());
+            let at = ch.configuration(&q);
+            same(at.mass_matrix().as_slice(), ch.mass_matrix(&q).as_slice());
+            let (tip_a, j_a) = ch.tip_jacobian_at(&at);
+            let (tip_q, j_q) = ch.tip_jacobian(&q);
+            same(j_a.as_slice(), j_q.as_slice());
+            same(tip_a.pos.as_slice(), tip_q.pos.as_slice());
+            same(tip_a.rot.as_slice(), tip_q.rot.as_slice());
+            let fd_a = ch.forward_dynamics_at(&at, &qd, &tau).unwrap();
+            let fd_q = ch.forward_dynamics(&q, &qd, &tau).unwrap();
+            same(fd_a.as_slice(), fd_q.as_slice());
+        }
+        // four of seven joints in a chain of capacity 7
+        let short = Chain::<f64, 7>::new(&ch.joints()[..4], Pose::identity()).unwrap();
+        let q = SVector::<f64, 7>::from_fn(|i, _| 0.4 * i as f64 - 1.0);
+        let (tip_a, j_a) = short.tip_jacobian_at(&short.configuration(&q));
+        let (tip_q, j_q) = short.tip_jacobian(&q);
+        same(j_a.as_slice(), j_q.as_slice());
+        same(tip_a.pos.as_slice(), tip_q.pos.as_slice());
     }
 
     #[test]

@@ -176,8 +176,21 @@ impl<T: Real> Joint<T> {
     /// The body frame in the previous body's frame at joint position `q`.
     #[inline]
     pub fn pose(&self, q: T) -> Pose<T> {
+        let sc = match self.kind {
+            JointKind::Revolute => q.sin_cos(),
+            JointKind::Prismatic => (T::zero(), T::one()),
+        };
+        self.pose_sc(q, sc)
+    }
+
+    /// [`pose`](Self::pose) with `(sin q, cos q)` given (read by a revolute
+    /// joint only): the same operations.
+    #[inline]
+    pub(crate) fn pose_sc(&self, q: T, (s, co): (T, T)) -> Pose<T> {
         match self.kind {
-            JointKind::Revolute => self.placement.compose(&self.motion(q)),
+            JointKind::Revolute => self
+                .placement
+                .compose(&Pose::rotation(spatial::rodrigues_sc(&self.axis, s, co))),
             JointKind::Prismatic => Pose {
                 rot: self.placement.rot,
                 pos: self.placement.pos + self.placement.rot * (self.axis * q),

@@ -139,6 +139,12 @@ impl<T: Real> Pose<T> {
 #[inline]
 pub fn rodrigues<T: Real>(k: &Vector3<T>, angle: T) -> Matrix3<T> {
     let (s, co) = angle.sin_cos();
+    rodrigues_sc(k, s, co)
+}
+
+/// [`rodrigues`] from the angle's sine and cosine.
+#[inline]
+pub(crate) fn rodrigues_sc<T: Real>(k: &Vector3<T>, s: T, co: T) -> Matrix3<T> {
     let v = T::one() - co;
     let (x, y, z) = (k.x, k.y, k.z);
     Matrix3::new(
