@@ -395,8 +395,8 @@ impl Tape<'_> {
     fn field(&mut self, kind: u8, name: &str) {
         // names are short identifiers; one longer than 65535 bytes is cut there
         let name = &name.as_bytes()[..name.len().min(u16::MAX as usize)];
-        self.0.push(kind);
-        self.0.extend_from_slice(&(name.len() as u16).to_le_bytes());
+        let [l0, l1] = (name.len() as u16).to_le_bytes();
+        self.0.extend_from_slice(&[kind, l0, l1]);
         self.0.extend_from_slice(name);
     }
 
@@ -419,9 +419,9 @@ impl Visitor<f64> for Tape<'_> {
     fn reals(&mut self, name: &str, _: &str, values: &[f64]) {
         self.field(REALS, name);
         self.len(values.len());
-        for v in values {
-            self.0.extend_from_slice(&v.to_le_bytes());
-        }
+        // one capacity check for the whole list, then the copies
+        self.0.reserve(8 * values.len());
+        self.0.extend(values.iter().flat_map(|v| v.to_le_bytes()));
     }
     fn flag(&mut self, name: &str, _: &str, value: bool) {
         self.field(FLAG, name);

@@ -20,7 +20,7 @@ use crate::contact::FrictionStep;
 use crate::integrate::rk4_from;
 use crate::sensor::ForceSensor;
 use crate::servo::{Drive, PositionServo};
-use crate::surface::{ContactState, Environment};
+use crate::surface::{ContactState, Environment, EnvironmentAt};
 use crate::EnvironmentFaults;
 
 /// Joint friction `d(q̇) = viscous·q̇ + coulomb·tanh(q̇/smoothing)`.
@@ -164,24 +164,43 @@ impl PlanarArmWorld {
         if self.env.is_none() || !self.surface_present {
             return ContactState::default();
         }
-        self.contact_at_trig(t, &Planar2Trig::new(&Vector2::new(s[0], s[1])), s)
+        let trig = Planar2Trig::new(&Vector2::new(s[0], s[1]));
+        self.contact_at_trig(&trig, s, self.env_at(t).as_ref())
     }
 
-    /// [`contact_at`](Self::contact_at) with the sines and cosines of `s`'s angles.
-    fn contact_at_trig(&self, t: f64, trig: &Planar2Trig<f64>, s: &Vector4<f64>) -> ContactState {
+    /// [`contact_at`](Self::contact_at) with the sines and cosines of `s`'s
+    /// angles and the environment at that time ([`env_at`](Self::env_at)).
+    fn contact_at_trig(
+        &self,
+        trig: &Planar2Trig<f64>,
+        s: &Vector4<f64>,
+        env: Option<&EnvironmentAt>,
+    ) -> ContactState {
         if self.env.is_none() || !self.surface_present {
             return ContactState::default();
         }
         let p = self.arm.position_at(trig);
         let v = self.arm.jacobian_at(trig) * Vector2::new(s[2], s[3]);
-        self.contact_with(t, &p, &v)
+        self.contact_with(env, &p, &v)
     }
 
-    /// The contact with the tool point at `p`, moving at `v`.
-    fn contact_with(&self, t: f64, p: &Vector2<f64>, v: &Vector2<f64>) -> ContactState {
-        match &self.env {
-            Some(env) if self.surface_present => {
-                env.contact_within(t, p, v, self.stiffness_factor, &self.stick)
+    /// The environment's time-varying parts at time `t` (`None` without one),
+    /// shared by the contacts evaluated at one time.
+    fn env_at(&self, t: f64) -> Option<EnvironmentAt> {
+        self.env.as_ref().map(|env| env.at(t))
+    }
+
+    /// The contact with the tool point at `p`, moving at `v`, in the
+    /// environment `at` one time ([`env_at`](Self::env_at)).
+    fn contact_with(
+        &self,
+        at: Option<&EnvironmentAt>,
+        p: &Vector2<f64>,
+        v: &Vector2<f64>,
+    ) -> ContactState {
+        match (&self.env, at) {
+            (Some(env), Some(at)) if self.surface_present => {
+                env.contact_within_at(at, p, v, self.stiffness_factor, &self.stick)
             }
             _ => ContactState::default(),
         }
@@ -214,16 +233,21 @@ impl PlanarArmWorld {
         }
     }
 
-    /// Commits the friction's stiction state at time `t`, state `s`: the
+    /// Commits the friction's stiction state at state `s` (`trig`: the sines
+    /// and cosines of its angles; `at`: the environment at its time): the
     /// next sub-step starts from the bristle's deflection there.
-    /// [`commit_friction`](Self::commit_friction) with the sines and cosines of `s`'s angles.
-    fn commit_friction_at(&mut self, t: f64, trig: &Planar2Trig<f64>, s: &Vector4<f64>) {
+    fn commit_friction_at(
+        &mut self,
+        at: Option<&EnvironmentAt>,
+        trig: &Planar2Trig<f64>,
+        s: &Vector4<f64>,
+    ) {
         let Some(env) = &self.env else { return };
         let p = self.arm.position_at(trig);
         // the anchor follows the tool out of contact too (a fault may remove the surface)
         let along = (p - env.line.origin).dot(&env.line.tangent);
         let v = self.arm.jacobian_at(trig) * Vector2::new(s[2], s[3]);
-        let stiction = self.contact_with(t, &p, &v).stiction;
+        let stiction = self.contact_with(at, &p, &v).stiction;
         self.stick.commit(
             nalgebra::Vector1::new(along),
             nalgebra::Vector1::new(stiction),
@@ -232,18 +256,29 @@ impl PlanarArmWorld {
 
     /// `[q̇; q̈]` of eq. (1) at state `s`, time `t`, under torque `tau`.
     pub fn derivative(&self, t: f64, s: &Vector4<f64>, tau: &Vector2<f64>) -> Vector4<f64> {
+        self.derivative_in(self.env_at(t).as_ref(), s, tau)
+    }
+
+    /// [`derivative`](Self::derivative) in the environment `env` at one time
+    /// ([`env_at`](Self::env_at)).
+    fn derivative_in(
+        &self,
+        env: Option<&EnvironmentAt>,
+        s: &Vector4<f64>,
+        tau: &Vector2<f64>,
+    ) -> Vector4<f64> {
         // every term at this q from one set of sines and cosines
         let trig = Planar2Trig::new(&Vector2::new(s[0], s[1]));
         let chol = Chol2::new(&self.arm.mass_matrix_at(&trig));
-        self.derivative_at(t, s, tau, &trig, chol.as_ref())
+        self.derivative_at(env, s, tau, &trig, chol.as_ref())
     }
 
-    /// [`derivative`](Self::derivative) with the sines and cosines of `s`'s
-    /// angles and the Cholesky factor of `M` there (`None`: singular), which
-    /// the sub-step's start has computed already.
+    /// [`derivative_in`](Self::derivative_in) with the sines and cosines of
+    /// `s`'s angles and the Cholesky factor of `M` there (`None`: singular),
+    /// which the sub-step's start has computed already.
     fn derivative_at(
         &self,
-        t: f64,
+        env: Option<&EnvironmentAt>,
         s: &Vector4<f64>,
         tau: &Vector2<f64>,
         trig: &Planar2Trig<f64>,
@@ -253,7 +288,7 @@ impl PlanarArmWorld {
         let trig = *trig;
         let j = self.arm.jacobian_at(&trig);
         let f_e = self
-            .contact_with(t, &self.arm.position_at(&trig), &(j * qd))
+            .contact_with(env, &self.arm.position_at(&trig), &(j * qd))
             .force;
         let rhs = tau
             - j.transpose() * f_e
@@ -270,6 +305,18 @@ impl PlanarArmWorld {
         let mut s = self.state;
         let t0 = self.time;
         let mut tau_sum = Vector2::zeros();
+        // the environment at the last time asked for: RK4's middle stages share
+        // their time, and a sub-step's last stage and the next one's start, or
+        // the period's end, share theirs whenever they round alike
+        let mut last: Option<(u64, Option<EnvironmentAt>)> = None;
+        let mut env_at = |world: &Self, t: f64| match last {
+            Some((bits, env)) if bits == t.to_bits() => env,
+            _ => {
+                let env = world.env_at(t);
+                last = Some((t.to_bits(), env));
+                env
+            }
+        };
         for i in 0..self.substeps {
             let t = t0 + i as f64 * h;
             let (q, qd) = (Vector2::new(s[0], s[1]), Vector2::new(s[2], s[3]));
@@ -277,14 +324,18 @@ impl PlanarArmWorld {
             // the friction's commit, the mobility and RK4's first stage
             let trig = Planar2Trig::new(&q);
             let chol = Chol2::new(&self.arm.mass_matrix_at(&trig));
-            self.commit_friction_at(t, &trig, &s);
+            let env = env_at(self, t);
+            self.commit_friction_at(env.as_ref(), &trig, &s);
             let mobility = self.mobility(&trig, chol.as_ref());
             self.stick.begin(mobility, h);
             let arm = &self.arm;
             let tau = self.drive.torque(&q, &qd, |q| arm.gravity(q), h);
             tau_sum += tau;
-            let k1 = self.derivative_at(t, &s, &tau, &trig, chol.as_ref());
-            s = rk4_from(k1, &mut |t, x| self.derivative(t, x, &tau), t, &s, h);
+            let k1 = self.derivative_at(env.as_ref(), &s, &tau, &trig, chol.as_ref());
+            let world = &*self;
+            let mut f =
+                |t: f64, x: &Vector4<f64>| world.derivative_in(env_at(world, t).as_ref(), x, &tau);
+            s = rk4_from(k1, &mut f, t, &s, h);
         }
         if let Command::Position(_) = self.drive.command() {
             self.torque = tau_sum / self.substeps as f64;
@@ -293,19 +344,21 @@ impl PlanarArmWorld {
         self.state = s;
         self.time = t0 + dt;
         let trig = Planar2Trig::new(&Vector2::new(s[0], s[1]));
-        self.commit_friction_at(self.time, &trig, &s);
-        self.resample_at(&trig);
+        let env = env_at(self, self.time);
+        self.commit_friction_at(env.as_ref(), &trig, &s);
+        self.resample_at(&trig, env.as_ref());
     }
 
     /// Reads the sensor at the current instant.
     fn resample(&mut self) {
         let s = self.state;
-        self.resample_at(&Planar2Trig::new(&Vector2::new(s[0], s[1])));
+        let env = self.env_at(self.time);
+        self.resample_at(&Planar2Trig::new(&Vector2::new(s[0], s[1])), env.as_ref());
     }
 
     /// [`resample`](Self::resample) with the sines and cosines of the state's angles.
-    fn resample_at(&mut self, trig: &Planar2Trig<f64>) {
-        let c = self.contact_at_trig(self.time, trig, &self.state);
+    fn resample_at(&mut self, trig: &Planar2Trig<f64>, env: Option<&EnvironmentAt>) {
+        let c = self.contact_at_trig(trig, &self.state, env);
         let f = self.sensor.reading().select(c.force, c.normal_part);
         self.measured = self.sensor.sample_at(self.time, &f);
     }

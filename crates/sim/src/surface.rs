@@ -94,6 +94,17 @@ pub struct ContactState {
     pub tangent_position: f64,
 }
 
+/// What [`Environment::at`] gives: its time-varying parts at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvironmentAt {
+    /// The surface's offset along its normal, m.
+    pub offset: f64,
+    /// Its rate, m/s.
+    pub offset_rate: f64,
+    /// The contact stiffness before any fault's factor, N/m.
+    pub stiffness: f64,
+}
+
 impl Environment {
     /// The contact at tool position `p` and velocity `v`, time `t`.
     pub fn contact(&self, t: f64, p: &Vector2<f64>, v: &Vector2<f64>) -> ContactState {
@@ -123,13 +134,35 @@ impl Environment {
         factor: f64,
         step: &FrictionStep<1>,
     ) -> ContactState {
-        let n = self.line.normal;
-        let offset = self.offset.eval(t);
+        self.contact_within_at(&self.at(t), p, v, factor, step)
+    }
+
+    /// The environment's time-varying parts at time `t`: the surface's
+    /// offset and its rate (a central difference over ±1 µs), the stiffness.
+    pub fn at(&self, t: f64) -> EnvironmentAt {
         let h = 1e-6;
-        let offset_rate = (self.offset.eval(t + h) - self.offset.eval(t - h)) / (2.0 * h);
-        let penetration = (p - self.line.origin).dot(&n) - offset;
-        let penetration_rate = v.dot(&n) - offset_rate;
-        let k_e = (self.contact.stiffness.eval(t) * factor).max(0.0);
+        EnvironmentAt {
+            offset: self.offset.eval(t),
+            offset_rate: (self.offset.eval(t + h) - self.offset.eval(t - h)) / (2.0 * h),
+            stiffness: self.contact.stiffness.eval(t),
+        }
+    }
+
+    /// [`contact_within`](Self::contact_within) at an instant whose
+    /// time-varying parts [`at`](Self::at) gave (a world's sub-step shares
+    /// them between the evaluations at one time): the same operations.
+    pub fn contact_within_at(
+        &self,
+        at: &EnvironmentAt,
+        p: &Vector2<f64>,
+        v: &Vector2<f64>,
+        factor: f64,
+        step: &FrictionStep<1>,
+    ) -> ContactState {
+        let n = self.line.normal;
+        let penetration = (p - self.line.origin).dot(&n) - at.offset;
+        let penetration_rate = v.dot(&n) - at.offset_rate;
+        let k_e = (at.stiffness * factor).max(0.0);
         let f_n = self.contact.law.force(k_e, penetration, penetration_rate);
         let sliding = v.dot(&self.line.tangent);
         let along = (p - self.line.origin).dot(&self.line.tangent);
