@@ -43,6 +43,7 @@ use forcectl_core::record::{Record, Visitor};
 use crate::foxglove;
 use crate::json::{schema, Json};
 use crate::topics::Topic;
+use crate::view;
 use crate::{LogError, LogWriter, Sink, TopicId};
 
 /// Messages a [`BackgroundSink`] queues by default before the caller waits:
@@ -69,6 +70,13 @@ enum Job {
     Record { id: TopicId, t: u64, tape: Vec<u8> },
     /// A message already encoded as JSON.
     Json { id: TopicId, t: u64, json: Vec<u8> },
+    /// The 3D view's numbers (`view::encode`): its messages are built and
+    /// encoded on the log's thread.
+    View {
+        tf: TopicId,
+        scene: TopicId,
+        tape: Vec<u8>,
+    },
     /// A metadata record.
     Metadata {
         name: String,
@@ -280,6 +288,19 @@ impl Sink for BackgroundSink {
         })
     }
 
+    fn write_view(
+        &mut self,
+        tf: TopicId,
+        scene: TopicId,
+        v: &view::View<'_>,
+    ) -> Result<(), LogError> {
+        self.check(tf)?;
+        self.check(scene)?;
+        let mut tape = self.buffer();
+        view::encode(v, &mut tape);
+        self.send(Job::View { tf, scene, tape })
+    }
+
     fn metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<(), LogError> {
         self.send(Job::Metadata {
             name: name.to_owned(),
@@ -367,6 +388,21 @@ fn serve_batch<W: Write + Seek>(
             Job::Json { id, t, json } => {
                 w.write_encoded(id, t, &json)?;
                 back(json);
+            }
+            Job::View { tf, scene, tape } => {
+                // the tape is this module's own: it always reads back
+                let written = view::decode(&tape, |v| {
+                    let ns = view::log_time_ns(v.t);
+                    view::messages(v, |part, msg| {
+                        let id = match part {
+                            view::Part::Transforms => tf,
+                            view::Part::Scene => scene,
+                        };
+                        w.write(id, ns, msg)
+                    })
+                });
+                back(tape);
+                written.unwrap_or(Ok(()))?;
             }
             Job::Metadata { name, entries } => w.write_metadata(&name, &entries)?,
         }

@@ -27,6 +27,7 @@ pub mod json;
 mod reader;
 mod sink;
 pub mod topics;
+pub mod view;
 mod writer;
 
 pub use background::{BackgroundSink, DEFAULT_QUEUE, MAX_BATCH};

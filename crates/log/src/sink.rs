@@ -8,6 +8,7 @@ use forcectl_core::record::Record;
 use crate::foxglove;
 use crate::json::{schema, Json};
 use crate::topics::Topic;
+use crate::view;
 use crate::{LogError, LogWriter, TopicId};
 
 /// A destination for typed messages: an MCAP file ([`LogWriter`]), or
@@ -37,6 +38,24 @@ pub trait Sink: Send {
         log_time_ns: u64,
         msg: &foxglove::Message<'_>,
     ) -> Result<(), LogError>;
+    /// Writes the 3D view's `/tf` and `/scene` messages (topics `tf` and
+    /// `scene`, added with [`add_foxglove`](Self::add_foxglove)) at the
+    /// view's time: see [`view::messages`].
+    fn write_view(
+        &mut self,
+        tf: TopicId,
+        scene: TopicId,
+        v: &view::View<'_>,
+    ) -> Result<(), LogError> {
+        let ns = view::log_time_ns(v.t);
+        view::messages(v, |part, msg| {
+            let id = match part {
+                view::Part::Transforms => tf,
+                view::Part::Scene => scene,
+            };
+            self.write_foxglove(id, ns, msg)
+        })
+    }
     /// Writes a metadata record.
     fn metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<(), LogError>;
     /// Finishes the log (summary, footer, flush).
