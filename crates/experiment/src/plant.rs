@@ -41,46 +41,8 @@ pub trait Kinematics<const N: usize>: Send {
 }
 
 /// A surface drawn as a thin box whose face towards the robot is the
-/// surface, base frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SurfaceBox {
-    /// The box's centre, m.
-    pub centre: [f64; 3],
-    /// Its orientation `[x, y, z, w]`.
-    pub orientation: [f64; 4],
-    /// Its side lengths along its own axes, m.
-    pub size: [f64; 3],
-    /// The surface's normal into the material (the force the tool applies
-    /// points along it).
-    pub normal: [f64; 3],
-}
-
-impl SurfaceBox {
-    /// A `thickness`-thick box behind the face through `point` with
-    /// `normal` into the material; its local z is the normal, `width` ×
-    /// `height` its extent along `along` (local x) and z × x.
-    pub fn behind(
-        point: Vector3<f64>,
-        normal: Vector3<f64>,
-        along: Vector3<f64>,
-        width: f64,
-        height: f64,
-        thickness: f64,
-    ) -> Option<Self> {
-        let z = normal.try_normalize(1e-12)?;
-        let x = (along - z * along.dot(&z)).try_normalize(1e-12)?;
-        let y = z.cross(&x);
-        let rot = nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]);
-        let q = UnitQuaternion::from_rotation_matrix(&rot);
-        let c = point + z * (thickness / 2.0);
-        Some(Self {
-            centre: [c.x, c.y, c.z],
-            orientation: [q.i, q.j, q.k, q.w],
-            size: [width, height, thickness],
-            normal: [z.x, z.y, z.z],
-        })
-    }
-}
+/// surface, base frame (the 3D view's: see [`forcectl_log::view`]).
+pub use forcectl_log::view::SurfaceBox;
 
 /// A plant fault: the run stops with this reason (exit code 3).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

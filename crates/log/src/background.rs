@@ -392,14 +392,7 @@ fn serve_batch<W: Write + Seek>(
             Job::View { tf, scene, tape } => {
                 // the tape is this module's own: it always reads back
                 let written = view::decode(&tape, |v| {
-                    let ns = view::log_time_ns(v.t);
-                    view::messages(v, |part, msg| {
-                        let id = match part {
-                            view::Part::Transforms => tf,
-                            view::Part::Scene => scene,
-                        };
-                        w.write(id, ns, msg)
-                    })
+                    view::messages(v, tf, scene, |id, ns, msg| w.write(id, ns, msg))
                 });
                 back(tape);
                 written.unwrap_or(Ok(()))?;

@@ -47,14 +47,7 @@ pub trait Sink: Send {
         scene: TopicId,
         v: &view::View<'_>,
     ) -> Result<(), LogError> {
-        let ns = view::log_time_ns(v.t);
-        view::messages(v, |part, msg| {
-            let id = match part {
-                view::Part::Transforms => tf,
-                view::Part::Scene => scene,
-            };
-            self.write_foxglove(id, ns, msg)
-        })
+        view::messages(v, tf, scene, |id, ns, msg| self.write_foxglove(id, ns, msg))
     }
     /// Writes a metadata record.
     fn metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<(), LogError>;

@@ -8,6 +8,7 @@
 //! written.
 
 use crate::foxglove::*;
+use crate::TopicId;
 
 /// The most links the view draws.
 pub const MAX_LINKS: usize = 8;
@@ -28,44 +29,63 @@ pub struct View<'a> {
     /// The tool's orientation, for chains.
     pub tool_orientation: Option<[f64; 4]>,
     /// The surface.
-    pub surface: Option<ViewSurface>,
+    pub surface: Option<SurfaceBox>,
     /// The normal force the tool applies, N (drawn along the surface's
     /// normal from the tool point).
     pub normal_force: f64,
 }
 
-/// The surface as the view draws it: a box behind its face.
+/// A surface drawn as a thin box whose face towards the robot is the
+/// surface, base frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ViewSurface {
+pub struct SurfaceBox {
     /// The box's centre, m.
     pub centre: [f64; 3],
     /// Its orientation `[x, y, z, w]`.
     pub orientation: [f64; 4],
     /// Its side lengths along its own axes, m.
     pub size: [f64; 3],
-    /// The surface's normal into the material.
+    /// The surface's normal into the material (the force the tool applies
+    /// points along it).
     pub normal: [f64; 3],
 }
 
-/// Which of the view's two messages.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Part {
-    /// `/tf`.
-    Transforms,
-    /// `/scene`.
-    Scene,
+impl SurfaceBox {
+    /// A `thickness`-thick box behind the face through `point` with
+    /// `normal` into the material; its local z is the normal, `width` ×
+    /// `height` its extent along `along` (local x) and z × x.
+    pub fn behind(
+        point: forcectl_core::nalgebra::Vector3<f64>,
+        normal: forcectl_core::nalgebra::Vector3<f64>,
+        along: forcectl_core::nalgebra::Vector3<f64>,
+        width: f64,
+        height: f64,
+        thickness: f64,
+    ) -> Option<Self> {
+        let z = normal.try_normalize(1e-12)?;
+        let x = (along - z * along.dot(&z)).try_normalize(1e-12)?;
+        let y = z.cross(&x);
+        let rot = forcectl_core::nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]);
+        let q = forcectl_core::nalgebra::UnitQuaternion::from_rotation_matrix(&rot);
+        let c = point + z * (thickness / 2.0);
+        Some(Self {
+            centre: [c.x, c.y, c.z],
+            orientation: [q.i, q.j, q.k, q.w],
+            size: [width, height, thickness],
+            normal: [z.x, z.y, z.z],
+        })
+    }
 }
 
-/// The log time of a view at `t` seconds, ns.
-pub fn log_time_ns(t: f64) -> u64 {
-    (t * 1e9).round() as u64
-}
-
-/// Builds the view's messages and hands each to `emit`, `/tf` first.
+/// Builds the view's messages and hands each to `emit` with its topic (`tf`
+/// or `scene`) and log time (the view's time, ns), `/tf` first.
 pub fn messages<E>(
     v: &View<'_>,
-    mut emit: impl FnMut(Part, &Message<'_>) -> Result<(), E>,
+    tf: TopicId,
+    scene: TopicId,
+    mut emit: impl FnMut(TopicId, u64, &Message<'_>) -> Result<(), E>,
 ) -> Result<(), E> {
+    let ns = (v.t * 1e9).round() as u64;
     let stamp = Time::from_secs(v.t);
     let n = v.links.len().min(v.joints.len()).min(MAX_LINKS);
     let frame = |child: &'static str, p: [f64; 3], q: [f64; 4]| FrameTransform {
@@ -86,7 +106,7 @@ pub fn messages<E>(
     let msg = Message::FrameTransforms(FrameTransforms {
         transforms: &transforms[..=n],
     });
-    emit(Part::Transforms, &msg)?;
+    emit(tf, ns, &msg)?;
     // the arm: base, every joint, the tool
     let mut points = [Vector3::default(); MAX_LINKS + 2];
     for (p, l) in points[1..].iter_mut().zip(&v.links[..n]) {
@@ -178,7 +198,7 @@ pub fn messages<E>(
         deletions: &[],
         entities: &entities[..count],
     });
-    emit(Part::Scene, &msg)
+    emit(scene, ns, &msg)
 }
 
 /// A view's numbers (and the first [`MAX_LINKS`] joints' names) on a tape,
@@ -276,7 +296,7 @@ pub(crate) fn decode<R>(tape: &[u8], f: impl FnOnce(&View<'_>) -> R) -> Option<R
         None
     };
     let surface = if r.flag()? {
-        Some(ViewSurface {
+        Some(SurfaceBox {
             centre: r.reals()?,
             orientation: r.reals()?,
             size: r.reals()?,
@@ -301,10 +321,10 @@ pub(crate) fn decode<R>(tape: &[u8], f: impl FnOnce(&View<'_>) -> R) -> Option<R
 mod tests {
     use super::*;
 
-    fn json(v: &View<'_>) -> Vec<Vec<u8>> {
+    fn json(v: &View<'_>) -> Vec<(TopicId, u64, Vec<u8>)> {
         let mut out = Vec::new();
-        messages(v, |_, msg| {
-            out.push(serde_json::to_vec(msg).unwrap());
+        messages(v, TopicId(0), TopicId(1), |id, ns, msg| {
+            out.push((id, ns, serde_json::to_vec(msg).unwrap()));
             Ok::<(), ()>(())
         })
         .unwrap();
@@ -337,7 +357,7 @@ mod tests {
                 )
             })
             .collect();
-        let surface = ViewSurface {
+        let surface = SurfaceBox {
             centre: [0.5, 0.0, -0.01],
             orientation: [0.0, 0.0, 0.0, 1.0],
             size: [0.4, 0.4, 0.02],

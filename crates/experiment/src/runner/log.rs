@@ -8,8 +8,6 @@ use forcectl_log::foxglove as fg;
 use forcectl_log::topics::{self, Topic};
 use forcectl_log::{LogError, Sink, TopicId};
 
-use crate::plant::SurfaceBox;
-
 /// The topics of a run, in the order of [`Slot`].
 const TOPICS: [Topic; 9] = [
     topics::JOINT_STATE,
@@ -57,17 +55,6 @@ pub struct RunLog {
 /// What the 3D view shows at one time (base frame, m): built into `/tf` and
 /// `/scene` by [`forcectl_log::view::messages`].
 pub use forcectl_log::view::View;
-
-impl From<SurfaceBox> for forcectl_log::view::ViewSurface {
-    fn from(s: SurfaceBox) -> Self {
-        Self {
-            centre: s.centre,
-            orientation: s.orientation,
-            size: s.size,
-            normal: s.normal,
-        }
-    }
-}
 
 impl RunLog {
     /// A log over `sink`, with the metadata records of the run.

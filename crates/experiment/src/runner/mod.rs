@@ -769,7 +769,7 @@ impl<const N: usize> Run for Session<N> {
                     links: links.as_ref().map_or(&[], |l| &l[..]),
                     tool: [position.x, position.y, position.z],
                     tool_orientation: orientation.map(|o| [o.i, o.j, o.k, o.w]),
-                    surface: self.p.kinematics.surface().map(Into::into),
+                    surface: self.p.kinematics.surface(),
                     normal_force: f_n,
                 })?;
             }
