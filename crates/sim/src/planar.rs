@@ -285,15 +285,14 @@ impl PlanarArmWorld {
         chol: Option<&Chol2>,
     ) -> Vector4<f64> {
         let qd = Vector2::new(s[2], s[3]);
-        let trig = *trig;
-        let j = self.arm.jacobian_at(&trig);
+        let j = self.arm.jacobian_at(trig);
         let f_e = self
-            .contact_with(env, &self.arm.position_at(&trig), &(j * qd))
+            .contact_with(env, &self.arm.position_at(trig), &(j * qd))
             .force;
         let rhs = tau
             - j.transpose() * f_e
-            - self.arm.coriolis_at(&trig, &qd)
-            - self.arm.gravity_at(&trig)
+            - self.arm.coriolis_at(trig, &qd)
+            - self.arm.gravity_at(trig)
             - self.friction.torque(&qd);
         let qdd = chol.map_or_else(Vector2::zeros, |ch| ch.solve(&rhs));
         Vector4::new(qd[0], qd[1], qdd[0], qdd[1])
