@@ -63,7 +63,7 @@ enum Job {
     Topic {
         name: String,
         schema_name: String,
-        schema: serde_json::Value,
+        schema: TopicSchema,
         reply: SyncSender<Result<TopicId, LogError>>,
     },
     /// A record's fields, as a [`Tape`].
@@ -82,6 +82,12 @@ enum Job {
         name: String,
         entries: BTreeMap<String, String>,
     },
+}
+
+/// A topic's JSON schema, to be encoded on the log's thread or already encoded.
+enum TopicSchema {
+    Value(serde_json::Value),
+    Encoded(&'static str),
 }
 
 /// A [`Sink`] that writes a [`LogWriter`]'s file on a thread of its own
@@ -210,7 +216,7 @@ impl BackgroundSink {
         &mut self,
         name: &str,
         schema_name: &str,
-        schema: serde_json::Value,
+        schema: TopicSchema,
     ) -> Result<TopicId, LogError> {
         let (reply, answer) = mpsc::sync_channel(1);
         self.send(Job::Topic {
@@ -238,7 +244,7 @@ impl Sink for BackgroundSink {
         self.topic(
             topic.name,
             topic.schema,
-            schema(topic.schema, topic.title, sample),
+            TopicSchema::Value(schema(topic.schema, topic.title, sample)),
         )
     }
 
@@ -263,7 +269,11 @@ impl Sink for BackgroundSink {
         topic: &'static str,
         kind: foxglove::Kind,
     ) -> Result<TopicId, LogError> {
-        self.topic(topic, kind.schema_name(), kind.schema())
+        self.topic(
+            topic,
+            kind.schema_name(),
+            TopicSchema::Encoded(kind.schema_json()),
+        )
     }
 
     fn write_foxglove(
@@ -379,7 +389,13 @@ fn serve_batch<W: Write + Seek>(
                 reply,
             } => {
                 // a conflicting topic is the caller's error; the log goes on
-                let _ = reply.send(w.add_topic(&name, &schema_name, &schema));
+                let added = match schema {
+                    TopicSchema::Value(v) => w.add_topic(&name, &schema_name, &v),
+                    TopicSchema::Encoded(json) => {
+                        w.add_topic_encoded(&name, &schema_name, json.as_bytes())
+                    }
+                };
+                let _ = reply.send(added);
             }
             Job::Record { id, t, tape } => {
                 w.write(id, t, &Json(&Replay::new(&tape, scratch)))?;

@@ -13,6 +13,11 @@ use serde::Serialize;
 pub const FRAME_TRANSFORMS_SCHEMA: &str = include_str!("../foxglove/FrameTransforms.json");
 /// `foxglove.SceneUpdate`'s JSON schema, as published.
 pub const SCENE_UPDATE_SCHEMA: &str = include_str!("../foxglove/SceneUpdate.json");
+/// [`FRAME_TRANSFORMS_SCHEMA`] as a log stores it: minified, keys sorted (serde_json's
+/// encoding of the published schema; a test keeps the two in step).
+pub const FRAME_TRANSFORMS_SCHEMA_MIN: &str = include_str!("../foxglove/FrameTransforms.min.json");
+/// [`SCENE_UPDATE_SCHEMA`] as a log stores it (see [`FRAME_TRANSFORMS_SCHEMA_MIN`]).
+pub const SCENE_UPDATE_SCHEMA_MIN: &str = include_str!("../foxglove/SceneUpdate.min.json");
 
 /// A Foxglove message type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,6 +34,16 @@ impl Kind {
         match self {
             Kind::FrameTransforms => "foxglove.FrameTransforms",
             Kind::SceneUpdate => "foxglove.SceneUpdate",
+        }
+    }
+
+    /// The schema as a log stores it, encoded: written as it is, with no parsing (the
+    /// published SceneUpdate schema is 50 kB of JSON, whose parsing and re-encoding took a
+    /// run's start about 2 ms).
+    pub fn schema_json(self) -> &'static str {
+        match self {
+            Kind::FrameTransforms => FRAME_TRANSFORMS_SCHEMA_MIN,
+            Kind::SceneUpdate => SCENE_UPDATE_SCHEMA_MIN,
         }
     }
 

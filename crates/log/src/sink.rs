@@ -79,7 +79,12 @@ impl<W: Write + Seek + Send> Sink for LogWriter<W> {
         topic: &'static str,
         kind: foxglove::Kind,
     ) -> Result<TopicId, LogError> {
-        LogWriter::add_topic(self, topic, kind.schema_name(), &kind.schema())
+        LogWriter::add_topic_encoded(
+            self,
+            topic,
+            kind.schema_name(),
+            kind.schema_json().as_bytes(),
+        )
     }
 
     fn write_foxglove(

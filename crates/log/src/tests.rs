@@ -779,3 +779,39 @@ fn dropped_background_sink_still_finishes_the_file() {
     assert!(!log.truncated);
     assert_eq!(log.messages["/every"].len(), 100);
 }
+
+/// The minified Foxglove schemas a log stores are serde_json's encoding of
+/// the published ones, byte for byte (so a log's schema records are what
+/// `add_topic` would write from the published schema). After updating a
+/// published schema, regenerate its `.min.json` with
+/// `python3 -c 'import json,sys; v=json.load(open(sys.argv[1])); print(json.dumps(v, separators=(",", ":"), sort_keys=True, ensure_ascii=False), end="")' X.json > X.min.json`.
+#[test]
+fn the_minified_foxglove_schemas_are_the_published_ones() {
+    for (kind, published) in [
+        (
+            foxglove::Kind::FrameTransforms,
+            foxglove::FRAME_TRANSFORMS_SCHEMA,
+        ),
+        (foxglove::Kind::SceneUpdate, foxglove::SCENE_UPDATE_SCHEMA),
+    ] {
+        let v: serde_json::Value = serde_json::from_str(published).expect("published JSON");
+        let encoded = serde_json::to_string(&v).expect("encodes");
+        assert!(
+            encoded == kind.schema_json(),
+            "{}: the .min.json differs from the published schema",
+            kind.schema_name()
+        );
+        assert_eq!(kind.schema(), v);
+    }
+    // and a writer stores them as add_topic would
+    let mut a = LogWriter::new(Cursor::new(Vec::new()), 4096).expect("writer");
+    let mut b = LogWriter::new(Cursor::new(Vec::new()), 4096).expect("writer");
+    let kind = foxglove::Kind::SceneUpdate;
+    a.add_topic("/scene", kind.schema_name(), &kind.schema())
+        .expect("topic");
+    Sink::add_foxglove(&mut b, "/scene", kind).expect("topic");
+    assert_eq!(
+        a.finish().expect("finish").into_inner(),
+        b.finish().expect("finish").into_inner()
+    );
+}

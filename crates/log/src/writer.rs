@@ -249,6 +249,18 @@ impl<W: Write + Seek> LogWriter<W> {
             topic: topic.to_owned(),
             source,
         })?;
+        self.add_topic_encoded(topic, schema_name, &schema)
+    }
+
+    /// [`add_topic`](Self::add_topic) with the JSON schema already encoded: `schema` is
+    /// written as given (the caller's promise that it is a JSON schema), and two schemas are
+    /// the same when their bytes are.
+    pub fn add_topic_encoded(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &[u8],
+    ) -> Result<TopicId, LogError> {
         if let Some(i) = self.topics.iter().position(|t| t.name == topic) {
             let t = &self.topics[i];
             if t.schema_name == schema_name && t.schema == schema {
@@ -263,7 +275,7 @@ impl<W: Write + Seek> LogWriter<W> {
             .map_err(|_| self.mcap_err(McapError::TooManyChannels))?;
         let schema_id = self
             .mcap
-            .add_schema(schema_name, SCHEMA_ENCODING, &schema)
+            .add_schema(schema_name, SCHEMA_ENCODING, schema)
             .map_err(|e| self.mcap_err(e))?;
         let channel_id = self
             .mcap
@@ -274,7 +286,7 @@ impl<W: Write + Seek> LogWriter<W> {
         self.topics.push(Topic {
             name: topic.to_owned(),
             schema_name: schema_name.to_owned(),
-            schema,
+            schema: schema.to_vec(),
             channel_id,
             next_sequence: 0,
         });
