@@ -18,8 +18,10 @@
 //!   topic), at [`Sink::finish`] and on drop.
 //! - Nothing is dropped: when the queue is full (the disk or the
 //!   compression falls behind), the run's thread waits for room.
-//! - Buffers come back from the log's thread and are reused: no
-//!   allocation per message once the queue has turned over.
+//! - A batch's messages are written one after the other into one buffer
+//!   of the batch's own; emptied batches come back from the log's thread
+//!   and are reused: no allocation, and no exchange between the threads,
+//!   per message once the queue has turned over.
 //! - Errors: a topic id this sink did not hand out, or a message that
 //!   cannot be encoded, is an error of that call, as with [`LogWriter`]. An
 //!   error of the file (I/O, MCAP) stops the log's thread; the next call
@@ -66,22 +68,41 @@ enum Job {
         schema: TopicSchema,
         reply: SyncSender<Result<TopicId, LogError>>,
     },
-    /// A record's fields, as a [`Tape`].
-    Record { id: TopicId, t: u64, tape: Vec<u8> },
-    /// A message already encoded as JSON.
-    Json { id: TopicId, t: u64, json: Vec<u8> },
-    /// The 3D view's numbers (`view::encode`): its messages are built and
-    /// encoded on the log's thread.
+    /// A record's fields, as a [`Tape`]: the batch's next `len` bytes.
+    Record { id: TopicId, t: u64, len: usize },
+    /// A message already encoded as JSON: the batch's next `len` bytes.
+    Json { id: TopicId, t: u64, len: usize },
+    /// The 3D view's numbers (`view::encode`), the batch's next `len`
+    /// bytes: its messages are built and encoded on the log's thread.
     View {
         tf: TopicId,
         scene: TopicId,
-        tape: Vec<u8>,
+        len: usize,
     },
     /// A metadata record.
     Metadata {
         name: String,
         entries: BTreeMap<String, String>,
     },
+}
+
+/// Jobs handed over together, and the bytes of their messages one after
+/// the other (tapes and JSON, in the jobs' order): one buffer per batch, so
+/// a message costs the run's thread no buffer of its own and no exchange
+/// with the log's thread; the batch comes back emptied, its room kept.
+#[derive(Default)]
+struct Batch {
+    jobs: Vec<Job>,
+    bytes: Vec<u8>,
+}
+
+impl Batch {
+    fn with_capacity(jobs: usize) -> Self {
+        Self {
+            jobs: Vec::with_capacity(jobs),
+            bytes: Vec::with_capacity(256 * jobs),
+        }
+    }
 }
 
 /// A topic's JSON schema, to be encoded on the log's thread or already encoded.
@@ -93,15 +114,13 @@ enum TopicSchema {
 /// A [`Sink`] that writes a [`LogWriter`]'s file on a thread of its own
 /// (see the [module](self)).
 pub struct BackgroundSink {
-    jobs: Option<SyncSender<Vec<Job>>>,
+    jobs: Option<SyncSender<Batch>>,
     /// The batch being filled.
-    batch: Vec<Job>,
+    batch: Batch,
     /// Messages in a full batch.
     batch_len: usize,
-    /// Buffers the log's thread is done with.
-    spare: Receiver<Vec<u8>>,
     /// Batches the log's thread has emptied.
-    spare_batches: Receiver<Vec<Job>>,
+    spare_batches: Receiver<Batch>,
     thread: Option<JoinHandle<Result<(), LogError>>>,
     path: PathBuf,
     /// The topics handed out, by id.
@@ -121,36 +140,24 @@ impl BackgroundSink {
         let batch_len = (queue / 8).clamp(1, MAX_BATCH);
         let batches = queue.div_ceil(batch_len);
         let (jobs, inbox) = mpsc::sync_channel(batches);
-        // more room than buffers (and batches) can be out at once: returning one never waits
-        let (give_back, spare) = mpsc::sync_channel(batches * batch_len + batch_len + 4);
+        // more room than batches can be out at once: returning one never waits
         let (give_back_batches, spare_batches) = mpsc::sync_channel(batches + 4);
         let thread = std::thread::Builder::new()
             .name("forcectl-log".into())
-            .spawn(move || serve(writer, inbox, give_back, give_back_batches))
+            .spawn(move || serve(writer, inbox, give_back_batches))
             .map_err(|source| LogError::Io {
                 path: path.clone(),
                 source,
             })?;
         Ok(Self {
             jobs: Some(jobs),
-            batch: Vec::with_capacity(batch_len),
+            batch: Batch::with_capacity(batch_len),
             batch_len,
-            spare,
             spare_batches,
             thread: Some(thread),
             path,
             topics: Vec::new(),
         })
-    }
-
-    /// A buffer to fill: one back from the log's thread, or a new one.
-    fn buffer(&self) -> Vec<u8> {
-        let mut b = self
-            .spare
-            .try_recv()
-            .unwrap_or_else(|_| Vec::with_capacity(512));
-        b.clear();
-        b
     }
 
     fn check(&self, id: TopicId) -> Result<(), LogError> {
@@ -169,8 +176,8 @@ impl BackgroundSink {
         if self.jobs.is_none() {
             return Err(self.closed());
         }
-        self.batch.push(job);
-        if self.batch.len() >= self.batch_len {
+        self.batch.jobs.push(job);
+        if self.batch.jobs.len() >= self.batch_len {
             self.hand_over()?;
         }
         Ok(())
@@ -178,7 +185,7 @@ impl BackgroundSink {
 
     /// Hands the batch (if any) to the log's thread, waiting for room in the queue.
     fn hand_over(&mut self) -> Result<(), LogError> {
-        if self.batch.is_empty() {
+        if self.batch.jobs.is_empty() {
             return Ok(());
         }
         let Some(jobs) = &self.jobs else {
@@ -186,7 +193,7 @@ impl BackgroundSink {
         };
         let next = match self.spare_batches.try_recv() {
             Ok(b) => b,
-            Err(_) => Vec::with_capacity(self.batch_len),
+            Err(_) => Batch::with_capacity(self.batch_len),
         };
         let full = std::mem::replace(&mut self.batch, next);
         if jobs.send(full).is_err() {
@@ -255,12 +262,13 @@ impl Sink for BackgroundSink {
         msg: &dyn Record<f64>,
     ) -> Result<(), LogError> {
         self.check(id)?;
-        let mut tape = self.buffer();
-        msg.visit(&mut Tape(&mut tape));
+        let start = self.batch.bytes.len();
+        msg.visit(&mut Tape(&mut self.batch.bytes));
+        let len = self.batch.bytes.len() - start;
         self.send(Job::Record {
             id,
             t: log_time_ns,
-            tape,
+            len,
         })
     }
 
@@ -283,18 +291,20 @@ impl Sink for BackgroundSink {
         msg: &foxglove::Message<'_>,
     ) -> Result<(), LogError> {
         self.check(id)?;
-        let mut json = self.buffer();
-        if let Err(source) = serde_json::to_writer(&mut json, msg) {
+        let start = self.batch.bytes.len();
+        if let Err(source) = serde_json::to_writer(&mut self.batch.bytes, msg) {
+            self.batch.bytes.truncate(start);
             return Err(LogError::Encode {
                 path: self.path.clone(),
                 topic: self.topics.get(id.0 as usize).cloned().unwrap_or_default(),
                 source,
             });
         }
+        let len = self.batch.bytes.len() - start;
         self.send(Job::Json {
             id,
             t: log_time_ns,
-            json,
+            len,
         })
     }
 
@@ -306,9 +316,10 @@ impl Sink for BackgroundSink {
     ) -> Result<(), LogError> {
         self.check(tf)?;
         self.check(scene)?;
-        let mut tape = self.buffer();
-        view::encode(v, &mut tape);
-        self.send(Job::View { tf, scene, tape })
+        let start = self.batch.bytes.len();
+        view::encode(v, &mut self.batch.bytes);
+        let len = self.batch.bytes.len() - start;
+        self.send(Job::View { tf, scene, len })
     }
 
     fn metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<(), LogError> {
@@ -337,7 +348,7 @@ impl Drop for BackgroundSink {
         // what is left of the batch still goes in; an error has no one to go to, and a
         // panic of the log's thread is not resumed here (drop may run during unwinding)
         if let Some(jobs) = &self.jobs {
-            if !self.batch.is_empty() {
+            if !self.batch.jobs.is_empty() {
                 let _ = jobs.send(std::mem::take(&mut self.batch));
             }
         }
@@ -352,21 +363,19 @@ impl Drop for BackgroundSink {
 /// The log's thread: every job in order, then the summary and footer.
 fn serve<W: Write + Seek>(
     mut w: LogWriter<W>,
-    inbox: Receiver<Vec<Job>>,
-    give_back: SyncSender<Vec<u8>>,
-    give_back_batches: SyncSender<Vec<Job>>,
+    inbox: Receiver<Batch>,
+    give_back_batches: SyncSender<Batch>,
 ) -> Result<(), LogError> {
     let mut scratch = Scratch::default();
-    let back = |b: Vec<u8>| give_back_spare(&give_back, b);
     for mut batch in inbox {
-        serve_batch(&mut w, &mut batch, &mut scratch, &back)?;
+        serve_batch(&mut w, &mut batch, &mut scratch)?;
         give_back_spare(&give_back_batches, batch);
     }
     w.finish().map(|_| ())
 }
 
-/// Returns an emptied buffer or batch to the run's thread for reuse, never waiting: when
-/// its channel is full (or the sink is gone) the buffer is simply dropped.
+/// Returns an emptied batch to the run's thread for reuse, never waiting: when its channel
+/// is full (or the sink is gone) the batch is simply dropped.
 fn give_back_spare<T>(to: &SyncSender<T>, spare: T) {
     match to.try_send(spare) {
         Ok(()) | Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {}
@@ -376,11 +385,17 @@ fn give_back_spare<T>(to: &SyncSender<T>, spare: T) {
 /// The jobs of one batch, in order (the batch is left empty, its room kept).
 fn serve_batch<W: Write + Seek>(
     w: &mut LogWriter<W>,
-    batch: &mut Vec<Job>,
+    batch: &mut Batch,
     scratch: &mut Scratch,
-    back: &impl Fn(Vec<u8>),
 ) -> Result<(), LogError> {
-    for job in batch.drain(..) {
+    let mut bytes = &batch.bytes[..];
+    // the next `len` bytes of the batch (the sink wrote them in the jobs' order)
+    let mut next = |len: usize| {
+        let (this, rest) = bytes.split_at(len.min(bytes.len()));
+        bytes = rest;
+        this
+    };
+    for job in batch.jobs.drain(..) {
         match job {
             Job::Topic {
                 name,
@@ -397,25 +412,23 @@ fn serve_batch<W: Write + Seek>(
                 };
                 let _ = reply.send(added);
             }
-            Job::Record { id, t, tape } => {
-                w.write(id, t, &Json(&Replay::new(&tape, scratch)))?;
-                back(tape);
+            Job::Record { id, t, len } => {
+                w.write(id, t, &Json(&Replay::new(next(len), scratch)))?;
             }
-            Job::Json { id, t, json } => {
-                w.write_encoded(id, t, &json)?;
-                back(json);
+            Job::Json { id, t, len } => {
+                w.write_encoded(id, t, next(len))?;
             }
-            Job::View { tf, scene, tape } => {
+            Job::View { tf, scene, len } => {
                 // the tape is this module's own: it always reads back
-                let written = view::decode(&tape, |v| {
+                view::decode(next(len), |v| {
                     view::messages(v, tf, scene, |id, ns, msg| w.write(id, ns, msg))
-                });
-                back(tape);
-                written.unwrap_or(Ok(()))?;
+                })
+                .unwrap_or(Ok(()))?;
             }
             Job::Metadata { name, entries } => w.write_metadata(&name, &entries)?,
         }
     }
+    batch.bytes.clear();
     Ok(())
 }
 
