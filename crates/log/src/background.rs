@@ -14,19 +14,16 @@
 //! - Messages cross in batches (up to [`MAX_BATCH`]; an eighth of the
 //!   queue when that is less): one hand-over, and at most one wake-up of
 //!   the log's thread, per batch instead of per message. A batch leaves
-//!   when it is full, at [`Sink::finish`] and on drop.
-//! - Topics: the sink keeps the writer's list of topics (those the writer
-//!   had before it moved keep their ids), so it hands out the id the
-//!   writer gives a topic at once, without waiting for the log's thread.
+//!   when it is full, and before the caller waits for an answer (a new
+//!   topic), at [`Sink::finish`] and on drop.
 //! - Nothing is dropped: when the queue is full (the disk or the
 //!   compression falls behind), the run's thread waits for room.
 //! - A batch's messages are written one after the other into one buffer
 //!   of the batch's own; emptied batches come back from the log's thread
 //!   and are reused: no allocation, and no exchange between the threads,
 //!   per message once the queue has turned over.
-//! - Errors: a topic id this sink did not hand out, a topic added again
-//!   with another schema, or a message that cannot be encoded, is an error
-//!   of that call, as with [`LogWriter`]. An
+//! - Errors: a topic id this sink did not hand out, or a message that
+//!   cannot be encoded, is an error of that call, as with [`LogWriter`]. An
 //!   error of the file (I/O, MCAP) stops the log's thread; the next call
 //!   that hands a batch over (or [`Sink::finish`]) returns it, and every call after that
 //!   [`LogError::Closed`]. The log then ends with the last chunk handed to
@@ -37,13 +34,10 @@
 //! - Dropping the sink without [`Sink::finish`] finishes the log on its
 //!   thread and waits for it (errors are then lost).
 
-use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use std::path::PathBuf;
 use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
-
-use mcap::McapError;
 use std::thread::JoinHandle;
 
 use forcectl_core::record::{Record, Visitor};
@@ -67,13 +61,12 @@ pub const MAX_BATCH: usize = 64;
 
 /// What the log's thread is asked to do.
 enum Job {
-    /// Add a topic, which the writer gives the id `id` (the sink keeps the
-    /// writer's list of topics, so the caller need not wait for the answer).
+    /// Add a topic (the caller waits for the id).
     Topic {
         name: String,
         schema_name: String,
-        schema: Cow<'static, [u8]>,
-        id: TopicId,
+        schema: TopicSchema,
+        reply: SyncSender<Result<TopicId, LogError>>,
     },
     /// A record's fields, as a [`Tape`]: the batch's next `len` bytes.
     Record { id: TopicId, t: u64, len: usize },
@@ -112,11 +105,10 @@ impl Batch {
     }
 }
 
-/// A topic as the writer has it: its name, schema name and encoded schema.
-struct Added {
-    name: String,
-    schema_name: String,
-    schema: Cow<'static, [u8]>,
+/// A topic's JSON schema, to be encoded on the log's thread or already encoded.
+enum TopicSchema {
+    Value(serde_json::Value),
+    Encoded(&'static str),
 }
 
 /// A [`Sink`] that writes a [`LogWriter`]'s file on a thread of its own
@@ -131,8 +123,8 @@ pub struct BackgroundSink {
     spare_batches: Receiver<Batch>,
     thread: Option<JoinHandle<Result<(), LogError>>>,
     path: PathBuf,
-    /// The topics handed out, by id: the writer's own list.
-    topics: Vec<Added>,
+    /// The topics handed out, by id.
+    topics: Vec<String>,
 }
 
 impl BackgroundSink {
@@ -144,15 +136,6 @@ impl BackgroundSink {
         queue: usize,
     ) -> Result<Self, LogError> {
         let path = writer.path().to_owned();
-        // the topics the writer already has keep their ids
-        let topics = writer
-            .topic_list()
-            .map(|(name, schema_name, schema)| Added {
-                name: name.to_owned(),
-                schema_name: schema_name.to_owned(),
-                schema: Cow::Owned(schema.to_vec()),
-            })
-            .collect();
         let queue = queue.max(1);
         let batch_len = (queue / 8).clamp(1, MAX_BATCH);
         let batches = queue.div_ceil(batch_len);
@@ -173,7 +156,7 @@ impl BackgroundSink {
             spare_batches,
             thread: Some(thread),
             path,
-            topics,
+            topics: Vec::new(),
         })
     }
 
@@ -236,58 +219,40 @@ impl BackgroundSink {
         }
     }
 
-    /// Adds a topic as [`LogWriter::add_topic_encoded`] would: the same id, the same
-    /// errors for a conflicting schema or too many topics, found here; the writer is asked
-    /// to add it in the batch's order, and nothing waits for it.
     fn topic(
         &mut self,
         name: &str,
         schema_name: &str,
-        schema: Cow<'static, [u8]>,
+        schema: TopicSchema,
     ) -> Result<TopicId, LogError> {
-        if self.jobs.is_none() {
-            return Err(self.closed());
-        }
-        if let Some(i) = self.topics.iter().position(|t| t.name == name) {
-            let t = &self.topics[i];
-            if t.schema_name == schema_name && t.schema == schema {
-                return Ok(TopicId(i as u16));
-            }
-            return Err(LogError::TopicConflict {
-                path: self.path.clone(),
-                topic: name.to_owned(),
-            });
-        }
-        let id = TopicId(
-            u16::try_from(self.topics.len()).map_err(|_| LogError::Mcap {
-                path: self.path.clone(),
-                source: McapError::TooManyChannels,
-            })?,
-        );
+        let (reply, answer) = mpsc::sync_channel(1);
         self.send(Job::Topic {
             name: name.to_owned(),
             schema_name: schema_name.to_owned(),
-            schema: schema.clone(),
-            id,
-        })?;
-        self.topics.push(Added {
-            name: name.to_owned(),
-            schema_name: schema_name.to_owned(),
             schema,
-        });
+            reply,
+        })?;
+        // the answer comes once the log's thread has the job
+        self.hand_over()?;
+        let id = match answer.recv() {
+            Ok(r) => r?,
+            Err(_) => return Err(self.stopped()),
+        };
+        let i = id.0 as usize;
+        if i == self.topics.len() {
+            self.topics.push(name.to_owned());
+        }
         Ok(id)
     }
 }
 
 impl Sink for BackgroundSink {
     fn add_topic(&mut self, topic: &Topic, sample: &dyn Record<f64>) -> Result<TopicId, LogError> {
-        let json = schema(topic.schema, topic.title, sample);
-        let encoded = serde_json::to_vec(&json).map_err(|source| LogError::Encode {
-            path: self.path.clone(),
-            topic: topic.name.to_owned(),
-            source,
-        })?;
-        self.topic(topic.name, topic.schema, Cow::Owned(encoded))
+        self.topic(
+            topic.name,
+            topic.schema,
+            TopicSchema::Value(schema(topic.schema, topic.title, sample)),
+        )
     }
 
     fn write(
@@ -315,7 +280,7 @@ impl Sink for BackgroundSink {
         self.topic(
             topic,
             kind.schema_name(),
-            Cow::Borrowed(kind.schema_json().as_bytes()),
+            TopicSchema::Encoded(kind.schema_json()),
         )
     }
 
@@ -331,11 +296,7 @@ impl Sink for BackgroundSink {
             self.batch.bytes.truncate(start);
             return Err(LogError::Encode {
                 path: self.path.clone(),
-                topic: self
-                    .topics
-                    .get(id.0 as usize)
-                    .map(|t| t.name.clone())
-                    .unwrap_or_default(),
+                topic: self.topics.get(id.0 as usize).cloned().unwrap_or_default(),
                 source,
             });
         }
@@ -440,16 +401,16 @@ fn serve_batch<W: Write + Seek>(
                 name,
                 schema_name,
                 schema,
-                id,
+                reply,
             } => {
-                // the sink found conflicts already; what is left is the file's error
-                let got = w.add_topic_encoded(&name, &schema_name, &schema)?;
-                if got != id {
-                    return Err(LogError::TopicConflict {
-                        path: w.path().to_owned(),
-                        topic: name,
-                    });
-                }
+                // a conflicting topic is the caller's error; the log goes on
+                let added = match schema {
+                    TopicSchema::Value(v) => w.add_topic(&name, &schema_name, &v),
+                    TopicSchema::Encoded(json) => {
+                        w.add_topic_encoded(&name, &schema_name, json.as_bytes())
+                    }
+                };
+                let _ = reply.send(added);
             }
             Job::Record { id, t, len } => {
                 w.write(id, t, &Json(&Replay::new(next(len), scratch)))?;

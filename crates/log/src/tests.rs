@@ -702,46 +702,6 @@ fn background_sink_errors_of_a_call_leave_the_log_going() {
     assert_eq!(log.messages["/every"][0].0, 5);
 }
 
-/// A background sink hands out the ids its writer gives, without waiting
-/// for the log's thread: a writer's topics from before the sink keep
-/// theirs, a new topic takes the next, the same topic again its own; and a
-/// conflict, and the ids of another schema name, are the writer's answers.
-#[test]
-fn background_sink_topic_ids_are_the_writer_s() {
-    let path = TempPath::new("bg-ids");
-    let mut w = LogWriter::create(&path.0).unwrap();
-    let first = Sink::add_topic(&mut w, &EVERY, &every(0, 2)).unwrap();
-    let mut sink = BackgroundSink::spawn(w, 16).unwrap();
-    assert_eq!(sink.add_topic(&EVERY, &every(0, 2)).unwrap(), first);
-    let tf = sink
-        .add_foxglove("/tf", foxglove::Kind::FrameTransforms)
-        .unwrap();
-    assert_ne!(tf, first);
-    assert_eq!(
-        sink.add_foxglove("/tf", foxglove::Kind::FrameTransforms)
-            .unwrap(),
-        tf
-    );
-    assert!(matches!(
-        sink.add_foxglove("/tf", foxglove::Kind::SceneUpdate),
-        Err(LogError::TopicConflict { .. })
-    ));
-    let again = topics::Topic {
-        name: "/again",
-        ..EVERY
-    };
-    let third = sink.add_topic(&again, &every(0, 2)).unwrap();
-    sink.write(first, 1, &every(1, 2)).unwrap();
-    sink.write(third, 2, &every(2, 2)).unwrap();
-    Box::new(sink).finish().unwrap();
-    let log = read_log(&path.0).unwrap();
-    assert_eq!(log.messages["/every"].len(), 1);
-    assert_eq!(log.messages["/every"][0].0, 1);
-    assert_eq!(log.messages["/again"].len(), 1);
-    assert_eq!(log.messages["/again"][0].0, 2);
-    assert_eq!(log.messages["/again"][0].1["t"], 0.002);
-}
-
 /// A file that takes `room` bytes, then fails every write.
 struct Full {
     inner: Cursor<Vec<u8>>,

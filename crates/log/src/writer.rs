@@ -347,13 +347,6 @@ impl<W: Write + Seek> LogWriter<W> {
         Ok(())
     }
 
-    /// Every topic's name, schema name and encoded schema, in the order of their ids.
-    pub(crate) fn topic_list(&self) -> impl Iterator<Item = (&str, &str, &[u8])> {
-        self.topics
-            .iter()
-            .map(|t| (t.name.as_str(), t.schema_name.as_str(), t.schema.as_slice()))
-    }
-
     /// The name of `topic`, for errors (`?` for an id this writer did not hand out).
     pub(crate) fn topic_name(&self, topic: TopicId) -> String {
         self.topics
