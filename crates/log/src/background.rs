@@ -171,6 +171,15 @@ impl BackgroundSink {
         }
     }
 
+    /// [`LogError::Closed`] once the log's thread is gone: checked before a
+    /// message's bytes go into the batch, so that they never lack their job.
+    fn open(&self) -> Result<(), LogError> {
+        if self.jobs.is_none() {
+            return Err(self.closed());
+        }
+        Ok(())
+    }
+
     /// Adds `job` to the batch, and hands the batch over once it is full.
     fn send(&mut self, job: Job) -> Result<(), LogError> {
         if self.jobs.is_none() {
@@ -262,6 +271,7 @@ impl Sink for BackgroundSink {
         msg: &dyn Record<f64>,
     ) -> Result<(), LogError> {
         self.check(id)?;
+        self.open()?;
         let start = self.batch.bytes.len();
         msg.visit(&mut Tape(&mut self.batch.bytes));
         let len = self.batch.bytes.len() - start;
@@ -291,6 +301,7 @@ impl Sink for BackgroundSink {
         msg: &foxglove::Message<'_>,
     ) -> Result<(), LogError> {
         self.check(id)?;
+        self.open()?;
         let start = self.batch.bytes.len();
         if let Err(source) = serde_json::to_writer(&mut self.batch.bytes, msg) {
             self.batch.bytes.truncate(start);
@@ -316,6 +327,7 @@ impl Sink for BackgroundSink {
     ) -> Result<(), LogError> {
         self.check(tf)?;
         self.check(scene)?;
+        self.open()?;
         let start = self.batch.bytes.len();
         view::encode(v, &mut self.batch.bytes);
         let len = self.batch.bytes.len() - start;
