@@ -44,6 +44,7 @@ use forcectl_core::record::{Record, Visitor};
 
 use crate::foxglove;
 use crate::json::{schema, Json};
+use crate::tape::{self, Reader};
 use crate::topics::Topic;
 use crate::view;
 use crate::{LogError, LogWriter, Sink, TopicId};
@@ -469,29 +470,17 @@ impl Tape<'_> {
         self.0.extend_from_slice(&[kind, l0, l1]);
         self.0.extend_from_slice(name);
     }
-
-    fn len(&mut self, n: usize) {
-        self.0.extend_from_slice(&(n as u32).to_le_bytes());
-    }
-
-    fn word(&mut self, w: &str) {
-        let w = &w.as_bytes()[..w.len().min(u32::MAX as usize)];
-        self.len(w.len());
-        self.0.extend_from_slice(w);
-    }
 }
 
 impl Visitor<f64> for Tape<'_> {
     fn real(&mut self, name: &str, _: &str, value: f64) {
         self.field(REAL, name);
-        self.0.extend_from_slice(&value.to_le_bytes());
+        tape::put_f64(self.0, value);
     }
     fn reals(&mut self, name: &str, _: &str, values: &[f64]) {
         self.field(REALS, name);
-        self.len(values.len());
-        // one capacity check for the whole list, then the copies
-        self.0.reserve(8 * values.len());
-        self.0.extend(values.iter().flat_map(|v| v.to_le_bytes()));
+        tape::put_len(self.0, values.len());
+        tape::put_f64s(self.0, values);
     }
     fn flag(&mut self, name: &str, _: &str, value: bool) {
         self.field(FLAG, name);
@@ -503,13 +492,13 @@ impl Visitor<f64> for Tape<'_> {
     }
     fn label(&mut self, name: &str, _: &str, value: &str, _: &'static [&'static str]) {
         self.field(LABEL, name);
-        self.word(value);
+        tape::put_word(self.0, value);
     }
     fn labels(&mut self, name: &str, _: &str, values: &[&str]) {
         self.field(LABELS, name);
-        self.len(values.len());
+        tape::put_len(self.0, values.len());
         for v in values {
-            self.word(v);
+            tape::put_word(self.0, v);
         }
     }
     fn text(&mut self, name: &str, _: &str, value: Option<&str>) {
@@ -518,7 +507,7 @@ impl Visitor<f64> for Tape<'_> {
             None => self.0.push(0),
             Some(w) => {
                 self.0.push(1);
-                self.word(w);
+                tape::put_word(self.0, w);
             }
         }
     }
@@ -546,48 +535,10 @@ impl<'a> Replay<'a> {
     }
 }
 
-/// Reads a tape front to back; `None` past its end (a tape is only ever
-/// read by the code that wrote it, so that would be a bug here: the visit
-/// then stops).
-struct Reader<'a> {
-    tape: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn bytes(&mut self, n: usize) -> Option<&'a [u8]> {
-        let b = self.tape.get(self.at..self.at.checked_add(n)?)?;
-        self.at += n;
-        Some(b)
-    }
-    fn array<const N: usize>(&mut self) -> Option<[u8; N]> {
-        self.bytes(N)?.try_into().ok()
-    }
-    fn u8(&mut self) -> Option<u8> {
-        self.array::<1>().map(|[b]| b)
-    }
-    fn len(&mut self) -> Option<usize> {
-        self.array().map(u32::from_le_bytes).map(|n| n as usize)
-    }
-    fn f64(&mut self) -> Option<f64> {
-        self.array().map(f64::from_le_bytes)
-    }
-    fn str(&mut self, n: usize) -> Option<&'a str> {
-        core::str::from_utf8(self.bytes(n)?).ok()
-    }
-    fn word(&mut self) -> Option<&'a str> {
-        let n = self.len()?;
-        self.str(n)
-    }
-}
-
 impl Record<f64> for Replay<'_> {
     fn visit(&self, v: &mut dyn Visitor<f64>) {
         let mut scratch = self.scratch.borrow_mut();
-        let mut r = Reader {
-            tape: self.tape,
-            at: 0,
-        };
+        let mut r = Reader::new(self.tape);
         let _ = play(&mut r, &mut scratch, v);
     }
 }

@@ -26,6 +26,7 @@ pub mod foxglove;
 pub mod json;
 mod reader;
 mod sink;
+mod tape;
 pub mod topics;
 pub mod view;
 mod writer;

@@ -8,6 +8,7 @@
 //! written.
 
 use crate::foxglove::*;
+use crate::tape::{put_f64, put_f64s, put_len, put_word, Reader};
 use crate::TopicId;
 
 /// The most links the view draws.
@@ -205,107 +206,71 @@ pub fn messages<E>(
 /// for [`decode`] on the log's thread: little-endian f64s, u32 counts and
 /// lengths, a byte per option.
 pub(crate) fn encode(v: &View<'_>, out: &mut Vec<u8>) {
-    let real = |out: &mut Vec<u8>, x: f64| out.extend_from_slice(&x.to_le_bytes());
-    let reals = |out: &mut Vec<u8>, xs: &[f64]| {
-        out.reserve(8 * xs.len());
-        out.extend(xs.iter().flat_map(|x| x.to_le_bytes()));
-    };
-    let count = |out: &mut Vec<u8>, n: usize| out.extend_from_slice(&(n as u32).to_le_bytes());
-    real(out, v.t);
+    put_f64(out, v.t);
     let joints = &v.joints[..v.joints.len().min(MAX_LINKS)];
-    count(out, joints.len());
+    put_len(out, joints.len());
     for j in joints {
-        let j = &j.as_bytes()[..j.len().min(u32::MAX as usize)];
-        count(out, j.len());
-        out.extend_from_slice(j);
+        put_word(out, j);
     }
     let links = &v.links[..v.links.len().min(MAX_LINKS)];
-    count(out, links.len());
+    put_len(out, links.len());
     for (p, q) in links {
-        reals(out, p);
-        reals(out, q);
+        put_f64s(out, p);
+        put_f64s(out, q);
     }
-    reals(out, &v.tool);
+    put_f64s(out, &v.tool);
     match v.tool_orientation {
         None => out.push(0),
         Some(q) => {
             out.push(1);
-            reals(out, &q);
+            put_f64s(out, &q);
         }
     }
     match &v.surface {
         None => out.push(0),
         Some(s) => {
             out.push(1);
-            reals(out, &s.centre);
-            reals(out, &s.orientation);
-            reals(out, &s.size);
-            reals(out, &s.normal);
+            put_f64s(out, &s.centre);
+            put_f64s(out, &s.orientation);
+            put_f64s(out, &s.size);
+            put_f64s(out, &s.normal);
         }
     }
-    real(out, v.normal_force);
-}
-
-/// Reads a tape [`encode`] wrote back.
-struct Reader<'a>(&'a [u8]);
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
-        let (head, rest) = self.0.split_at_checked(n)?;
-        self.0 = rest;
-        Some(head)
-    }
-    fn real(&mut self) -> Option<f64> {
-        Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
-    }
-    fn reals<const K: usize>(&mut self) -> Option<[f64; K]> {
-        let mut out = [0.0; K];
-        for o in &mut out {
-            *o = self.real()?;
-        }
-        Some(out)
-    }
-    fn count(&mut self) -> Option<usize> {
-        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?) as usize)
-    }
-    fn flag(&mut self) -> Option<bool> {
-        Some(self.take(1)?.first()? == &1)
-    }
+    put_f64(out, v.normal_force);
 }
 
 /// Plays a tape of [`encode`] back as the view it was taken from and hands
 /// it to `f`; `None` for a tape that is not one.
 pub(crate) fn decode<R>(tape: &[u8], f: impl FnOnce(&View<'_>) -> R) -> Option<R> {
-    let mut r = Reader(tape);
-    let t = r.real()?;
+    let mut r = Reader::new(tape);
+    let t = r.f64()?;
     let mut joints = [""; MAX_LINKS];
-    let n_joints = r.count()?.min(MAX_LINKS);
+    let n_joints = r.len()?.min(MAX_LINKS);
     for j in joints.iter_mut().take(n_joints) {
-        let len = r.count()?;
-        *j = core::str::from_utf8(r.take(len)?).ok()?;
+        *j = r.word()?;
     }
     let mut links = [([0.0; 3], [0.0; 4]); MAX_LINKS];
-    let n_links = r.count()?.min(MAX_LINKS);
+    let n_links = r.len()?.min(MAX_LINKS);
     for l in links.iter_mut().take(n_links) {
-        *l = (r.reals::<3>()?, r.reals::<4>()?);
+        *l = (r.f64s::<3>()?, r.f64s::<4>()?);
     }
-    let tool = r.reals::<3>()?;
-    let tool_orientation = if r.flag()? {
-        Some(r.reals::<4>()?)
+    let tool = r.f64s::<3>()?;
+    let tool_orientation = if r.u8()? == 1 {
+        Some(r.f64s::<4>()?)
     } else {
         None
     };
-    let surface = if r.flag()? {
+    let surface = if r.u8()? == 1 {
         Some(SurfaceBox {
-            centre: r.reals()?,
-            orientation: r.reals()?,
-            size: r.reals()?,
-            normal: r.reals()?,
+            centre: r.f64s()?,
+            orientation: r.f64s()?,
+            size: r.f64s()?,
+            normal: r.f64s()?,
         })
     } else {
         None
     };
-    let normal_force = r.real()?;
+    let normal_force = r.f64()?;
     Some(f(&View {
         t,
         joints: joints.get(..n_joints)?,
