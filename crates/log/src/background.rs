@@ -172,8 +172,8 @@ impl BackgroundSink {
         }
     }
 
-    /// [`LogError::Closed`] once the log's thread is gone: checked before a
-    /// message's bytes go into the batch, so that they never lack their job.
+    /// [`LogError::Closed`] once the log's thread is gone (checked before a
+    /// message's bytes go into the batch, so that they never lack their job).
     fn open(&self) -> Result<(), LogError> {
         if self.jobs.is_none() {
             return Err(self.closed());
@@ -183,9 +183,7 @@ impl BackgroundSink {
 
     /// Adds `job` to the batch, and hands the batch over once it is full.
     fn send(&mut self, job: Job) -> Result<(), LogError> {
-        if self.jobs.is_none() {
-            return Err(self.closed());
-        }
+        self.open()?;
         self.batch.jobs.push(job);
         if self.batch.jobs.len() >= self.batch_len {
             self.hand_over()?;
@@ -343,9 +341,7 @@ impl Sink for BackgroundSink {
     }
 
     fn finish(mut self: Box<Self>) -> Result<(), LogError> {
-        if self.jobs.is_none() {
-            return Err(self.closed());
-        }
+        self.open()?;
         self.hand_over()?;
         self.jobs = None;
         match self.thread.take().map(JoinHandle::join) {
