@@ -346,9 +346,9 @@ impl<const N: usize> ChainWorld<N> {
         if !self.in_world() {
             return None;
         }
-        let (tip, j) = self.chain.tip_jacobian(q);
-        let c = self.contact_of(t, &tip.pos, &(j * qd))?;
-        Some((c, j))
+        let tip = self.chain.tip_jacobian(q);
+        let c = self.contact_at_tip(t, &tip, qd)?;
+        Some((c, tip.1))
     }
 
     /// The tool point's translational mobility bound at `q`,
@@ -383,12 +383,12 @@ impl<const N: usize> ChainWorld<N> {
     /// follows the tool out of contact too.
     /// `tip`: the tip's pose and Jacobian at `q` (`None`: no workpiece).
     fn commit_friction(&mut self, t: f64, tip: Option<&TipJacobian<N>>, qd: &SVector<f64, N>) {
-        let (Some(w), Some((tip, j))) = (&self.workpiece, tip) else {
+        let (Some(w), Some(tip)) = (&self.workpiece, tip) else {
             return;
         };
-        let local = w.local_point(t, &tip.pos);
+        let local = w.local_point(t, &tip.0.pos);
         let stiction = self
-            .contact_of(t, &tip.pos, &(j * qd))
+            .contact_at_tip(t, tip, qd)
             .map_or_else(Vector3::zeros, |c| c.stiction);
         self.stick.commit(local, stiction);
     }
@@ -396,6 +396,17 @@ impl<const N: usize> ChainWorld<N> {
     /// A workpiece exists now (not removed by a fault).
     fn in_world(&self) -> bool {
         self.workpiece.is_some() && self.surface_present
+    }
+
+    /// The contact of the tool at the tip, `tip` its pose and Jacobian at
+    /// the chain's `q`, moving with `q̇ = qd`.
+    fn contact_at_tip(
+        &self,
+        t: f64,
+        (tip, j): &TipJacobian<N>,
+        qd: &SVector<f64, N>,
+    ) -> Option<Contact> {
+        self.contact_of(t, &tip.pos, &(j * qd))
     }
 
     /// The contact of the tool at `p` moving with twist `twist` (base frame).
@@ -539,10 +550,7 @@ impl<const N: usize> ChainWorld<N> {
         conf: &Configuration<f64, N>,
     ) -> (SVector<f64, N>, SVector<f64, N>) {
         let mut t = tau - self.joint_loss(qd);
-        let contact = tip.and_then(|(tip, j)| {
-            let c = self.contact_of(time, &tip.pos, &(j * qd))?;
-            Some((c, j))
-        });
+        let contact = tip.and_then(|tip| Some((self.contact_at_tip(time, tip, qd)?, &tip.1)));
         if let Some((c, j)) = contact {
             if c.normal_force > 0.0 {
                 t -= j.fixed_rows::<3>(0).transpose() * c.force;
@@ -621,7 +629,7 @@ impl<const N: usize> ChainWorld<N> {
         let reading = self.sensor.reading();
         let qd = self.qd;
         let f = tip
-            .and_then(|(tip, j)| self.contact_of(self.time, &tip.pos, &(j * qd)))
+            .and_then(|tip| self.contact_at_tip(self.time, tip, &qd))
             .map(|c| reading.select(c.force, c.proximity.normal * c.normal_force))
             .unwrap_or_else(Vector3::zeros);
         let wrench = Vector6::new(f[0], f[1], f[2], 0.0, 0.0, 0.0);
