@@ -481,6 +481,10 @@ impl EnvironmentFaults for PlanarArmWorld {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contact::{Friction, NormalLaw};
+    use crate::profile::Profile;
+    use crate::sensor::Reading;
+    use crate::surface::{ContactSpec, Line};
 
     /// `Chol2` gives nalgebra's factor and solutions to the bit, and refuses
     /// the matrices nalgebra refuses: random symmetric matrices over several
@@ -532,10 +536,6 @@ mod tests {
             }
         }
     }
-    use crate::contact::{Friction, NormalLaw};
-    use crate::profile::Profile;
-    use crate::sensor::Reading;
-    use crate::surface::{ContactSpec, Line};
 
     #[test]
     fn free_undamped_arm_conserves_energy() {
